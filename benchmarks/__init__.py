@@ -1,0 +1,1 @@
+"""Benchmarks behind `opsynth bench`; each module has run() -> dict and prints JSON."""

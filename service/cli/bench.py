@@ -1,0 +1,26 @@
+"""``opsynth bench``: run a benchmark from ``benchmarks/`` and print its figures."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+from service.cli.common import print_json
+
+BENCHMARKS = {
+    "simulator": "benchmarks.bench_simulator",
+    "planner": "benchmarks.bench_planner",
+}
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("bench", help="run a benchmark (JSON figures)")
+    p.add_argument("name", choices=sorted(BENCHMARKS), help="what to measure")
+    p.add_argument("--json", action="store_true", help="machine-readable output (the default)")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    module = importlib.import_module(BENCHMARKS[args.name])
+    print_json(module.run())
+    return 0

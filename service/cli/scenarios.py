@@ -1,0 +1,31 @@
+"""``opsynth scenarios``: every scenario with its description, parameters and their ranges."""
+
+from __future__ import annotations
+
+import argparse
+
+from service.cli.common import format_table, print_json
+from simulator import SCENARIOS
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("scenarios", help="list the malfunction scenarios")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.json:
+        print_json([s.to_dict() for s in SCENARIOS.values()])
+        return 0
+    for s in SCENARIOS.values():
+        print(f"{s.name}: {s.title}")
+        print(f"  {s.description}")
+        rows = [
+            [p.name, f"{p.lo:g}..{p.hi:g}", f"{p.default:g}", p.unit, p.description]
+            for p in s.params
+        ]
+        table = format_table(["param", "range", "default", "unit", "meaning"], rows)
+        print("\n".join("  " + line for line in table.splitlines()))
+        print()
+    return 0

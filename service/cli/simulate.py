@@ -1,0 +1,45 @@
+"""``opsynth simulate``: run a scenario with the plant's PID alone."""
+
+from __future__ import annotations
+
+import argparse
+
+from service.cli.common import CliError, format_table, parse_key_values, print_json
+from simulator import ScenarioError, SimulationError, simulate
+from simulator.signals import SIGNALS_BY_TAG
+
+SHOWN = ("PC130.PV", "PC130.MV", "FI101.PV", "LC130.PV", "LC130.MV", "TI130.PV")
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("simulate", help="simulate a scenario under PID control alone")
+    p.add_argument("--scenario", required=True, help="scenario name (see `opsynth scenarios`)")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE", help="scenario parameter")
+    p.add_argument("--minutes", type=int, default=30, help="minutes after the procedure start")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    params = parse_key_values(args.param, "--param")
+    if args.minutes < 1 or args.minutes > 24 * 60:
+        raise CliError(f"--minutes {args.minutes}: must be between 1 and 1440")
+    try:
+        result = simulate(args.scenario, params, minutes=args.minutes)
+    except (ScenarioError, SimulationError) as exc:
+        raise CliError(str(exc)) from exc
+    if args.json:
+        print_json(result.to_dict())
+        return 0
+    values = ", ".join(f"{k}={v:g}" for k, v in result.params.items())
+    print(f"scenario {result.scenario} ({values}); PID alone, set points at normal")
+    headers = ["t_min"] + [f"{t} [{SIGNALS_BY_TAG[t].unit}]" for t in SHOWN] + ["reward"]
+    rows = []
+    for k, t in enumerate(result.t_min):
+        r = f"{result.reward[k - 1]:.3f}" if k > 0 else ""
+        rows.append([f"{t:g}"] + [f"{result.signals[tag][k]:.4g}" for tag in SHOWN] + [r])
+    print(format_table(headers, rows))
+    print(f"cumulative seed reward: {result.total_reward:.2f} of {len(result.reward)}")
+    if result.tripped:
+        print(f"TRIP at t = {result.trip_min:.2f} min")
+    return 0

@@ -1,0 +1,150 @@
+"""Malfunctions as data: what fails, where, when, how much and how fast.
+
+A :class:`Malfunction` is applied through the hooks of the feed-section model (supply
+pressures, steam, recycle gas, reactor uptake, valve positioners, transmitters). For a batch of
+plants, :class:`DisturbanceSet` holds each active channel's parameters as arrays of shape (n,),
+so every plant of a batch may run its own scenario.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+class MalfunctionKind(StrEnum):
+    """The hooks of the model a malfunction can act through."""
+
+    SUPPLY_PRESSURE = "supply_pressure"  # fresh C2H4 supply, factor on gauge pressure
+    PUMP_PRESSURE = "pump_pressure"  # HAc feed pump discharge, factor on gauge pressure
+    STEAM_SUPPLY = "steam_supply"  # steam available to the V130 heater, factor on duty
+    RECYCLE_GAS = "recycle_gas"  # recycle gas through V130, factor on flow
+    C2H4_UPTAKE = "c2h4_uptake"  # reactor consumption of C2H4, factor on rate
+    VALVE_STUCK = "valve_stuck"  # a valve's positioner fails: it goes to `magnitude` and stays
+    SENSOR_BIAS = "sensor_bias"  # a transmitter reads (1 + magnitude) times the truth
+    SENSOR_DRIFT = "sensor_drift"  # a transmitter's reading drifts by `magnitude` per minute
+
+
+FACTOR_KINDS = frozenset(
+    {
+        MalfunctionKind.SUPPLY_PRESSURE,
+        MalfunctionKind.PUMP_PRESSURE,
+        MalfunctionKind.STEAM_SUPPLY,
+        MalfunctionKind.RECYCLE_GAS,
+        MalfunctionKind.C2H4_UPTAKE,
+    }
+)
+VALVES = ("PCV101", "LCV130")
+SENSORS = ("PC130.PV", "FI101.PV", "LC130.PV", "TI130.PV", "FI130.PV")
+
+
+@dataclass(frozen=True)
+class Malfunction:
+    """One malfunction.
+
+    ``onset_min`` is when it begins (minutes of simulation time), ``ramp_min`` how long it takes
+    to reach full size (0 = step). ``magnitude`` is a factor for the factor kinds (1 = normal),
+    the stuck opening (fraction 0-1) for ``valve_stuck``, the relative bias for
+    ``sensor_bias``, and the drift rate in the tag's display unit per minute for
+    ``sensor_drift``. ``element`` names the valve or the sensor tag where the kind needs one.
+    """
+
+    kind: MalfunctionKind
+    magnitude: float
+    onset_min: float = 0.0
+    ramp_min: float = 0.0
+    element: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind is MalfunctionKind.VALVE_STUCK and self.element not in VALVES:
+            raise ValueError(f"valve_stuck needs element in {VALVES}, got {self.element!r}")
+        sensor_kinds = (MalfunctionKind.SENSOR_BIAS, MalfunctionKind.SENSOR_DRIFT)
+        if self.kind in sensor_kinds and self.element not in SENSORS:
+            raise ValueError(f"{self.kind.value} needs element in {SENSORS}, got {self.element!r}")
+        if self.ramp_min < 0:
+            raise ValueError(f"ramp_min must be >= 0, got {self.ramp_min}")
+
+    @property
+    def channel(self) -> tuple[MalfunctionKind, str | None]:
+        return (self.kind, self.element)
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One active disturbance channel over a batch: parameters as arrays of shape (n,)."""
+
+    kind: MalfunctionKind
+    element: str | None
+    magnitude: FloatArray
+    onset: FloatArray
+    ramp: FloatArray
+    active: NDArray[np.bool_]  # plants this channel applies to
+
+    def progress(self, t: float) -> FloatArray:
+        """Fraction of the full size reached at time ``t`` (0 before onset, 1 after the ramp)."""
+        ramping = np.clip((t - self.onset) / np.maximum(self.ramp, 1e-12), 0.0, 1.0)
+        stepped = (t >= self.onset).astype(np.float64)
+        return np.where(self.active, np.where(self.ramp > 0.0, ramping, stepped), 0.0)
+
+    def factor(self, t: float) -> FloatArray:
+        """Multiplier on the hooked quantity (1 where inactive)."""
+        return 1.0 + (self.magnitude - 1.0) * self.progress(t)
+
+    def elapsed(self, t: float) -> FloatArray:
+        """Minutes since onset, 0 where inactive or before onset."""
+        return np.where(self.active, np.maximum(t - self.onset, 0.0), 0.0)
+
+
+@dataclass(frozen=True)
+class DisturbanceSet:
+    """The malfunctions of a batch of ``n`` plants, grouped into channels."""
+
+    n: int
+    channels: tuple[Channel, ...] = ()
+
+    @classmethod
+    def build(cls, per_plant: Sequence[Sequence[Malfunction]]) -> DisturbanceSet:
+        """From one malfunction list per plant (a plant may have none)."""
+        n = len(per_plant)
+        keys: list[tuple[MalfunctionKind, str | None]] = []
+        for plant in per_plant:
+            for m in plant:
+                if m.channel not in keys:
+                    keys.append(m.channel)
+        channels = []
+        for kind, element in keys:
+            mag = np.ones(n) if kind in FACTOR_KINDS else np.zeros(n)
+            onset = np.zeros(n)
+            ramp = np.zeros(n)
+            active = np.zeros(n, dtype=bool)
+            for i, plant in enumerate(per_plant):
+                for m in plant:
+                    if m.channel == (kind, element):
+                        if active[i]:
+                            raise ValueError(
+                                f"plant {i}: two malfunctions on channel {kind.value}/{element}"
+                            )
+                        mag[i], onset[i], ramp[i], active[i] = (
+                            m.magnitude,
+                            m.onset_min,
+                            m.ramp_min,
+                            True,
+                        )
+            channels.append(Channel(kind, element, mag, onset, ramp, active))
+        return cls(n=n, channels=tuple(channels))
+
+    @classmethod
+    def broadcast(cls, malfunctions: Sequence[Malfunction], n: int) -> DisturbanceSet:
+        return cls.build([list(malfunctions)] * n)
+
+    def find(self, kind: MalfunctionKind, element: str | None = None) -> Channel | None:
+        for ch in self.channels:
+            if ch.kind is kind and ch.element == element:
+                return ch
+        return None

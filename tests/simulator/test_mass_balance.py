@@ -1,0 +1,41 @@
+"""Integrated inflow minus outflow equals the inventory change, for gas and liquid."""
+
+import itertools
+
+import pytest
+
+from simulator import Malfunction, MalfunctionKind, Plant
+from simulator.feed_section import S
+
+
+@pytest.mark.parametrize(
+    "malfunction",
+    [
+        Malfunction(MalfunctionKind.SUPPLY_PRESSURE, 1.2),
+        Malfunction(MalfunctionKind.STEAM_SUPPLY, 0.6, ramp_min=5.0),
+        Malfunction(MalfunctionKind.VALVE_STUCK, 0.3, element="LCV130"),
+    ],
+    ids=lambda m: m.kind.value,
+)
+def test_balances_close(malfunction):
+    plant = Plant(1, [malfunction])
+    x0 = plant.x.copy()
+    reported = [plant.read(["FI101.PV"])["FI101.PV"][0] / 60.0]
+    for k in range(45):
+        if k == 10:
+            plant.set("PC130.SV", 0.76)
+        if k == 20:
+            plant.set("HV130.MV", 55.0)
+        plant.advance(1.0)
+        reported.append(plant.read(["FI101.PV"])["FI101.PV"][0] / 60.0)
+    x = plant.x
+    cap = plant.model.cap_gas
+    gas_in, gas_out = x[0, S.N_F101], x[0, S.N_UPTAKE]
+    gas_change = cap * (x[0, S.P] - x0[0, S.P])
+    assert gas_change == pytest.approx(gas_in - gas_out, abs=1e-3 * gas_in)
+    liq_in, liq_out = x[0, S.N_LIQ], x[0, S.N_EVAP]
+    liq_change = x[0, S.ML] - x0[0, S.ML]
+    assert liq_change == pytest.approx(liq_in - liq_out, abs=1e-3 * liq_in)
+    # the accumulated inflow is the flow FI101 reports, integrated (trapezoid per minute)
+    trapezoid = sum(0.5 * (a + b) for a, b in itertools.pairwise(reported))
+    assert gas_in == pytest.approx(trapezoid, rel=0.02)
