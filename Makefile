@@ -16,8 +16,9 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
+# Until the service lands (issue 5) this runs the command-line MAL03 simulation.
 serve: $(STAMP)
-	$(BIN)/opsynth serve --host 127.0.0.1 --port 8000
+	$(BIN)/opsynth simulate --scenario mal03 --param magnitude=1.2
 
 test: $(STAMP)
 	$(BIN)/ruff check .
