@@ -215,7 +215,7 @@ class FeedSectionModel:
     # ----- process physics -------------------------------------------------------------
     def _valve_shape(self, p_up: Any, p_down: Any) -> Any:
         """Y·p1·sqrt(x) of the gas valve equation; choked at x = Fγ·xT, 0 without forward ΔP."""
-        x = np.clip((p_up - p_down) / p_up, 0.0, self.x_choke)
+        x = np.minimum(np.maximum((p_up - p_down) / p_up, 0.0), self.x_choke)
         y = 1.0 - x / (3.0 * self.x_choke)
         return y * p_up * np.sqrt(x)
 

@@ -57,7 +57,7 @@ def pi_scan(
     unclamped = p.bias + p.kc * (e + advanced)
     windup = ((unclamped > p.out_hi) & (e > 0.0)) | ((unclamped < p.out_lo) & (e < 0.0))
     i_auto = np.where(windup, integral, advanced)
-    out_auto = np.clip(p.bias + p.kc * (e + i_auto), p.out_lo, p.out_hi)
+    out_auto = np.minimum(np.maximum(p.bias + p.kc * (e + i_auto), p.out_lo), p.out_hi)
     i_man = (manual_out - p.bias) / p.kc - e
     out = np.where(auto, out_auto, manual_out)
     return out, np.where(auto, i_auto, i_man)

@@ -117,9 +117,9 @@ class CondensableTable:
 
     def __call__(self, t_c: NDArray[np.float64]) -> NDArray[np.float64]:
         """p_c in kPa at temperatures ``t_c`` (degC, any shape); clamped to the grid's ends."""
-        # NaN temperatures (a diverged integration) map to the grid's start; the model's
-        # domain check reports them.
-        pos = np.clip(np.nan_to_num((t_c - self.t0) / self.dt), 0.0, len(self.ln_pc) - 1.000001)
+        # fmax/fmin map NaN (a diverged integration) to the grid's start; the model's domain
+        # check reports it. (np.clip is avoided on this hot path: its wrapper costs more.)
+        pos = np.fmin(np.fmax((t_c - self.t0) / self.dt, 0.0), len(self.ln_pc) - 1.000001)
         i = pos.astype(np.intp)
         frac = pos - i
         lo = self.ln_pc[i]
