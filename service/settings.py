@@ -1,0 +1,43 @@
+"""Service settings from environment variables with the prefix ``OPSYNTH_``."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Settings of the service; every field can be set as ``OPSYNTH_<NAME>``."""
+
+    model_config = SettingsConfigDict(env_prefix="OPSYNTH_", extra="ignore")
+
+    data_dir: Path = Field(Path("./var"), description="database file and artifacts")
+    database_url: str | None = Field(
+        None, description="any SQLAlchemy URL; default: SQLite file opsynth.db in data_dir"
+    )
+    workers: int = Field(1, ge=1, le=64, description="training worker processes")
+    api_token: str | None = Field(None, description="when set, POST and DELETE need it")
+
+    @field_validator("api_token")
+    @classmethod
+    def _empty_token_is_none(cls, v: str | None) -> str | None:
+        return v or None
+
+    @property
+    def artifacts_dir(self) -> Path:
+        return self.data_dir / "artifacts"
+
+    @property
+    def resolved_database_url(self) -> str:
+        if self.database_url:
+            return self.database_url
+        return f"sqlite:///{(self.data_dir / 'opsynth.db').resolve()}"
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    """The process's settings, read once; tests override by clearing the cache."""
+    return Settings()

@@ -1,0 +1,175 @@
+"""Durable storage of procedure requests and results (SQLAlchemy 2; SQLite or PostgreSQL).
+
+One row per procedure request. A request moves queued → planning → training → done|failed
+(or cancelled); a finished row (done, failed, cancelled) is never rewritten. Large artifacts
+(models, normalisation statistics) live in the artifacts folder, the row keeps their paths.
+"""
+
+from __future__ import annotations
+
+import logging
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from datetime import UTC, datetime
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import JSON, DateTime, String, Text, create_engine, event, select
+from sqlalchemy.engine import Engine
+from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+
+logger = logging.getLogger(__name__)
+
+
+class Status(StrEnum):
+    QUEUED = "queued"
+    PLANNING = "planning"
+    TRAINING = "training"
+    DONE = "done"
+    FAILED = "failed"
+    CANCELLED = "cancelled"
+
+    @property
+    def finished(self) -> bool:
+        return self in (Status.DONE, Status.FAILED, Status.CANCELLED)
+
+
+class StorageError(Exception):
+    """Base of the storage errors."""
+
+
+class ProcedureNotFoundError(StorageError):
+    """No procedure with that id."""
+
+
+class AlreadyFinishedError(StorageError):
+    """A finished procedure is never rewritten."""
+
+
+def _now() -> datetime:
+    return datetime.now(UTC)
+
+
+class Base(DeclarativeBase):
+    pass
+
+
+class ProcedureRow(Base):
+    __tablename__ = "procedures"
+
+    id: Mapped[str] = mapped_column(String(36), primary_key=True)
+    status: Mapped[str] = mapped_column(String(16), index=True)
+    request: Mapped[dict[str, Any]] = mapped_column(JSON)
+    result: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    attempts: Mapped[int] = mapped_column(default=0)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "status": self.status,
+            "request": self.request,
+            "result": self.result,
+            "error": self.error,
+            "attempts": self.attempts,
+            "created_at": self.created_at.isoformat(),
+            "updated_at": self.updated_at.isoformat(),
+        }
+
+
+def make_engine(url: str) -> Engine:
+    """An engine for ``url``; SQLite files get their folder created, WAL and a busy timeout."""
+    if url.startswith("sqlite:///") and not url.endswith(":memory:"):
+        Path(url.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
+    engine = create_engine(url, pool_pre_ping=True)
+    if engine.dialect.name == "sqlite":
+
+        @event.listens_for(engine, "connect")
+        def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
+            cur = dbapi_conn.cursor()
+            cur.execute("PRAGMA journal_mode=WAL")
+            cur.execute("PRAGMA busy_timeout=10000")
+            cur.close()
+
+    return engine
+
+
+class Store:
+    """Procedure rows behind a small API; safe to share between threads and processes."""
+
+    def __init__(self, url: str) -> None:
+        self.engine = make_engine(url)
+        Base.metadata.create_all(self.engine)  # schema created at start-up
+        self._sessions = sessionmaker(self.engine, expire_on_commit=False)
+
+    @contextmanager
+    def _session(self) -> Iterator[Session]:
+        with self._sessions.begin() as session:
+            yield session
+
+    def create(self, request: dict[str, Any]) -> dict[str, Any]:
+        row = ProcedureRow(id=str(uuid.uuid4()), status=Status.QUEUED.value, request=request)
+        with self._session() as s:
+            s.add(row)
+        logger.info("procedure %s queued", row.id)
+        return row.to_dict()
+
+    def get(self, procedure_id: str) -> dict[str, Any]:
+        with self._session() as s:
+            row = s.get(ProcedureRow, procedure_id)
+            if row is None:
+                raise ProcedureNotFoundError(f"no procedure with id {procedure_id!r}")
+            return row.to_dict()
+
+    def recent(self, limit: int = 100, offset: int = 0) -> list[dict[str, Any]]:
+        with self._session() as s:
+            rows = s.scalars(
+                select(ProcedureRow)
+                .order_by(ProcedureRow.created_at.desc())
+                .limit(limit)
+                .offset(offset)
+            )
+            return [r.to_dict() for r in rows]
+
+    def unfinished(self) -> list[dict[str, Any]]:
+        """Rows that were queued or running: what a restart must run again."""
+        open_states = [s.value for s in Status if not s.finished]
+        with self._session() as s:
+            rows = s.scalars(
+                select(ProcedureRow)
+                .where(ProcedureRow.status.in_(open_states))
+                .order_by(ProcedureRow.created_at)
+            )
+            return [r.to_dict() for r in rows]
+
+    def update(
+        self,
+        procedure_id: str,
+        status: Status,
+        result: dict[str, Any] | None = None,
+        error: str | None = None,
+        new_attempt: bool = False,
+    ) -> dict[str, Any]:
+        """Move a procedure to ``status``; raises AlreadyFinishedError on a finished one."""
+        with self._session() as s:
+            row = s.get(ProcedureRow, procedure_id, with_for_update=True)
+            if row is None:
+                raise ProcedureNotFoundError(f"no procedure with id {procedure_id!r}")
+            if Status(row.status).finished:
+                raise AlreadyFinishedError(
+                    f"procedure {procedure_id} is {row.status}; a finished procedure is never "
+                    "rewritten"
+                )
+            row.status = status.value
+            if result is not None:
+                row.result = result
+            if error is not None:
+                row.error = error
+            if new_attempt:
+                row.attempts += 1
+            row.updated_at = _now()
+            return row.to_dict()

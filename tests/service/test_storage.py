@@ -1,0 +1,55 @@
+"""Storage: rows survive a new Store on the same file; finished rows are never rewritten."""
+
+import pytest
+
+from service.settings import Settings
+from service.storage import AlreadyFinishedError, ProcedureNotFoundError, Status, Store
+
+
+@pytest.fixture
+def url(tmp_path):
+    return Settings(data_dir=tmp_path).resolved_database_url
+
+
+def test_a_request_survives_a_restart(url):
+    first = Store(url)
+    row = first.create({"scenario": {"name": "mal03"}})
+    first.update(row["id"], Status.TRAINING, new_attempt=True)
+    again = Store(url)  # a new process would open the same file
+    got = again.get(row["id"])
+    assert got["status"] == "training" and got["attempts"] == 1
+    assert got["request"] == {"scenario": {"name": "mal03"}}
+    assert [r["id"] for r in again.unfinished()] == [row["id"]]
+
+
+def test_finished_rows_are_never_rewritten(url):
+    store = Store(url)
+    row = store.create({})
+    store.update(row["id"], Status.DONE, result={"kpis": {"proposed": {"reward": 27.0}}})
+    with pytest.raises(AlreadyFinishedError, match="never rewritten"):
+        store.update(row["id"], Status.FAILED, error="late")
+    assert store.get(row["id"])["result"] == {"kpis": {"proposed": {"reward": 27.0}}}
+    assert store.unfinished() == []
+
+
+def test_unknown_id_is_not_found(url):
+    with pytest.raises(ProcedureNotFoundError, match="no procedure with id 'nope'"):
+        Store(url).get("nope")
+
+
+def test_list_is_newest_first(url):
+    store = Store(url)
+    ids = [store.create({"n": i})["id"] for i in range(3)]
+    assert [r["id"] for r in store.recent()] == ids[::-1]
+    assert len(store.recent(limit=2)) == 2
+
+
+def test_settings_read_the_environment(monkeypatch, tmp_path):
+    monkeypatch.setenv("OPSYNTH_DATA_DIR", str(tmp_path))
+    monkeypatch.setenv("OPSYNTH_WORKERS", "3")
+    monkeypatch.setenv("OPSYNTH_API_TOKEN", "")
+    s = Settings()
+    assert s.workers == 3 and s.api_token is None
+    assert s.resolved_database_url.endswith("opsynth.db")
+    monkeypatch.setenv("OPSYNTH_DATABASE_URL", "postgresql+psycopg://u@127.0.0.1/x")
+    assert Settings().resolved_database_url == "postgresql+psycopg://u@127.0.0.1/x"
