@@ -16,7 +16,18 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import JSON, DateTime, String, Text, create_engine, event, select
+from sqlalchemy import (
+    JSON,
+    DateTime,
+    ForeignKey,
+    Integer,
+    String,
+    Text,
+    create_engine,
+    event,
+    select,
+    update,
+)
 from sqlalchemy.engine import Engine
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
 
@@ -79,6 +90,23 @@ class ProcedureRow(Base):
             "created_at": self.created_at.isoformat(),
             "updated_at": self.updated_at.isoformat(),
         }
+
+
+class EventRow(Base):
+    """One progress event of a procedure: a status change or a training progress report."""
+
+    __tablename__ = "events"
+
+    seq: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    procedure_id: Mapped[str] = mapped_column(
+        String(36), ForeignKey("procedures.id", ondelete="CASCADE"), index=True
+    )
+    kind: Mapped[str] = mapped_column(String(32))
+    data: Mapped[dict[str, Any]] = mapped_column(JSON)
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"seq": self.seq, "kind": self.kind, "data": self.data, "at": self.at.isoformat()}
 
 
 def make_engine(url: str) -> Engine:
@@ -146,6 +174,72 @@ class Store:
             )
             return [r.to_dict() for r in rows]
 
+    def claim(self, procedure_id: str) -> bool:
+        """Atomically move a queued procedure to planning; False if someone else took it."""
+        with self._session() as s:
+            res = s.execute(
+                update(ProcedureRow)
+                .where(ProcedureRow.id == procedure_id, ProcedureRow.status == Status.QUEUED.value)
+                .values(
+                    status=Status.PLANNING.value,
+                    attempts=ProcedureRow.attempts + 1,
+                    updated_at=_now(),
+                )
+            )
+            claimed = bool(getattr(res, "rowcount", 0))
+            if claimed:
+                s.add(
+                    EventRow(procedure_id=procedure_id, kind="status", data={"status": "planning"})
+                )
+            return claimed
+
+    def next_queued(self, limit: int) -> list[str]:
+        """Ids of the oldest queued procedures."""
+        with self._session() as s:
+            rows = s.scalars(
+                select(ProcedureRow.id)
+                .where(ProcedureRow.status == Status.QUEUED.value)
+                .order_by(ProcedureRow.created_at)
+                .limit(limit)
+            )
+            return list(rows)
+
+    def requeue_unfinished(self) -> list[str]:
+        """Put rows left running by a dead server back in the queue (at start-up)."""
+        running = [Status.PLANNING.value, Status.TRAINING.value]
+        with self._session() as s:
+            ids = list(s.scalars(select(ProcedureRow.id).where(ProcedureRow.status.in_(running))))
+            for pid in ids:
+                s.execute(
+                    update(ProcedureRow)
+                    .where(ProcedureRow.id == pid)
+                    .values(status=Status.QUEUED.value, updated_at=_now())
+                )
+                s.add(
+                    EventRow(
+                        procedure_id=pid,
+                        kind="status",
+                        data={"status": "queued", "reason": "requeued after a restart"},
+                    )
+                )
+        if ids:
+            logger.info("requeued %d procedures left running: %s", len(ids), ids)
+        return ids
+
+    def add_event(self, procedure_id: str, kind: str, data: dict[str, Any]) -> None:
+        with self._session() as s:
+            s.add(EventRow(procedure_id=procedure_id, kind=kind, data=data))
+
+    def events(self, procedure_id: str, after: int = 0) -> list[dict[str, Any]]:
+        """Events of a procedure with ``seq`` greater than ``after``, oldest first."""
+        with self._session() as s:
+            rows = s.scalars(
+                select(EventRow)
+                .where(EventRow.procedure_id == procedure_id, EventRow.seq > after)
+                .order_by(EventRow.seq)
+            )
+            return [r.to_dict() for r in rows]
+
     def update(
         self,
         procedure_id: str,
@@ -172,4 +266,8 @@ class Store:
             if new_attempt:
                 row.attempts += 1
             row.updated_at = _now()
+            data: dict[str, Any] = {"status": status.value}
+            if error is not None:
+                data["error"] = error
+            s.add(EventRow(procedure_id=procedure_id, kind="status", data=data))
             return row.to_dict()

@@ -1,0 +1,260 @@
+"""Jobs: one procedure request run to its end in a worker, behind a backend-neutral interface.
+
+A job is the plain function :func:`execute` of a serialisable :class:`JobSpec`: it opens the
+store by URL, runs the pipeline, and records status, progress events and the result there.
+Nothing passes between the server and the worker but the spec and the database, so a local
+process (:class:`LocalProcessBackend`, the embedded default) or a Ray task (a second backend
+with the same four calls: submit, cancel, poll, shutdown) runs it unchanged.
+
+The :class:`Dispatcher` (a thread in the server) feeds queued procedures to the backend up to
+its capacity, reaps finished workers, and at start-up puts back in the queue whatever a killed
+server left running, so no request is lost.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import multiprocessing
+import multiprocessing.process
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+from service.storage import AlreadyFinishedError, Status, Store
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_PIPELINE = "service.pipeline:run_pipeline"
+
+
+class PipelineError(Exception):
+    """A request that cannot be served (bad scenario, no plan, ...): the job fails with this
+    message, in plant terms, and the procedure is stored as failed."""
+
+
+@dataclass(frozen=True)
+class JobSpec:
+    """Everything a worker needs, as JSON-safe data."""
+
+    procedure_id: str
+    request: dict[str, Any]
+    database_url: str
+    artifacts_dir: str
+    pipeline: str = DEFAULT_PIPELINE
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> JobSpec:
+        return cls(**d)
+
+
+class Reporter:
+    """What a pipeline tells the world while it runs: stage changes and throttled progress."""
+
+    def __init__(self, store: Store, procedure_id: str, min_interval_s: float = 0.5) -> None:
+        self.store = store
+        self.procedure_id = procedure_id
+        self.min_interval_s = min_interval_s
+        self._last = 0.0
+
+    def stage(self, status: Status) -> None:
+        self.store.update(self.procedure_id, status)
+
+    def progress(self, data: dict[str, Any], force: bool = False) -> None:
+        now = time.monotonic()
+        if force or now - self._last >= self.min_interval_s:
+            self._last = now
+            self.store.add_event(self.procedure_id, "progress", data)
+
+
+Pipeline = Callable[[dict[str, Any], Reporter, Path], dict[str, Any]]
+
+
+def resolve_pipeline(path: str) -> Pipeline:
+    module, _, name = path.partition(":")
+    fn: Pipeline = getattr(importlib.import_module(module), name)
+    return fn
+
+
+def execute(spec: JobSpec) -> None:
+    """Run one job to its end; every outcome is recorded in the store, none is raised."""
+    store = Store(spec.database_url)
+    pid = spec.procedure_id
+    workdir = Path(spec.artifacts_dir) / pid
+    workdir.mkdir(parents=True, exist_ok=True)
+    reporter = Reporter(store, pid)
+    logger.info("procedure %s: worker started", pid)
+    try:
+        result = resolve_pipeline(spec.pipeline)(spec.request, reporter, workdir)
+    except AlreadyFinishedError:
+        logger.info("procedure %s: finished elsewhere (cancelled?) while running", pid)
+        return
+    except PipelineError as exc:
+        _finish(store, pid, Status.FAILED, error=str(exc))
+        return
+    except Exception as exc:  # the worker boundary: record the failure, never lose the row
+        logger.exception("procedure %s: pipeline raised", pid)
+        _finish(store, pid, Status.FAILED, error=f"internal error: {type(exc).__name__}: {exc}")
+        return
+    _finish(store, pid, Status.DONE, result=result)
+
+
+def _finish(store: Store, pid: str, status: Status, **kw: Any) -> None:
+    try:
+        store.update(pid, status, **kw)
+    except AlreadyFinishedError:
+        logger.info("procedure %s: already finished; %s result dropped", pid, status.value)
+
+
+def _process_entry(spec: dict[str, Any]) -> None:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    execute(JobSpec.from_dict(spec))
+
+
+class JobBackend(Protocol):
+    """Where jobs run. Implementations: :class:`LocalProcessBackend` (embedded default)."""
+
+    capacity: int
+
+    def submit(self, spec: JobSpec) -> None: ...
+
+    def cancel(self, procedure_id: str) -> bool: ...
+
+    def poll(self) -> list[tuple[str, int | None]]:
+        """Jobs that ended since the last poll, with their exit code (None if unknown)."""
+        ...
+
+    def active(self) -> list[str]: ...
+
+    def shutdown(self) -> None: ...
+
+
+class LocalProcessBackend:
+    """One worker process per job, at most ``capacity`` at once (``spawn`` by default)."""
+
+    def __init__(self, capacity: int, start_method: str = "spawn") -> None:
+        self.capacity = capacity
+        self._ctx = multiprocessing.get_context(start_method)
+        self._procs: dict[str, multiprocessing.process.BaseProcess] = {}
+
+    def submit(self, spec: JobSpec) -> None:
+        proc = self._ctx.Process(  # type: ignore[attr-defined]
+            target=_process_entry, args=(spec.to_dict(),), name=f"opsynth-{spec.procedure_id}"
+        )
+        proc.start()
+        self._procs[spec.procedure_id] = proc
+        logger.info("procedure %s: worker pid %s", spec.procedure_id, proc.pid)
+
+    def cancel(self, procedure_id: str) -> bool:
+        proc = self._procs.get(procedure_id)
+        if proc is None or not proc.is_alive():
+            return False
+        proc.terminate()
+        proc.join(5.0)
+        if proc.is_alive():
+            proc.kill()
+            proc.join(5.0)
+        return True
+
+    def poll(self) -> list[tuple[str, int | None]]:
+        ended = [(pid, p.exitcode) for pid, p in self._procs.items() if not p.is_alive()]
+        for pid, _ in ended:
+            self._procs.pop(pid).join(0)
+        return ended
+
+    def active(self) -> list[str]:
+        return [pid for pid, p in self._procs.items() if p.is_alive()]
+
+    def shutdown(self) -> None:
+        for pid in list(self._procs):
+            self.cancel(pid)
+        self._procs.clear()
+
+
+class Dispatcher:
+    """Feeds queued procedures to a backend; a daemon thread of the server."""
+
+    def __init__(
+        self,
+        store: Store,
+        backend: JobBackend,
+        database_url: str,
+        artifacts_dir: Path,
+        pipeline: str = DEFAULT_PIPELINE,
+        interval_s: float = 0.2,
+    ) -> None:
+        self.store = store
+        self.backend = backend
+        self.database_url = database_url
+        self.artifacts_dir = artifacts_dir
+        self.pipeline = pipeline
+        self.interval_s = interval_s
+        self._stop = threading.Event()
+        self._wake = threading.Event()
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        self.store.requeue_unfinished()
+        self._thread = threading.Thread(target=self._run, name="opsynth-dispatcher", daemon=True)
+        self._thread.start()
+
+    def wake(self) -> None:
+        """Look at the queue now (after a submission) instead of at the next tick."""
+        self._wake.set()
+
+    def cancel(self, procedure_id: str) -> None:
+        """Mark cancelled (if not finished) and stop its worker."""
+        try:
+            self.store.update(procedure_id, Status.CANCELLED, error="cancelled by request")
+        except AlreadyFinishedError:
+            return
+        with self._lock:
+            self.backend.cancel(procedure_id)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(10.0)
+        with self._lock:
+            self.backend.shutdown()
+
+    def tick(self) -> None:
+        """One round: reap ended workers, then start queued jobs up to the capacity."""
+        with self._lock:
+            for pid, code in self.backend.poll():
+                row = self.store.get(pid)
+                if not Status(row["status"]).finished:
+                    _finish(
+                        self.store,
+                        pid,
+                        Status.FAILED,
+                        error=f"worker ended without a result (exit code {code})",
+                    )
+            free = self.backend.capacity - len(self.backend.active())
+            if free <= 0:
+                return
+            for pid in self.store.next_queued(free):
+                if not self.store.claim(pid):
+                    continue
+                row = self.store.get(pid)
+                spec = JobSpec(
+                    pid, row["request"], self.database_url, str(self.artifacts_dir), self.pipeline
+                )
+                self.backend.submit(spec)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self.tick()
+            except Exception:  # keep dispatching; the error is logged with its traceback
+                logger.exception("dispatcher tick failed")
+            self._wake.wait(self.interval_s)
+            self._wake.clear()
