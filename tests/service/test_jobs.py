@@ -62,8 +62,10 @@ def test_execute_stores_result_events_and_artifacts(store, tmp_path):
 
 @pytest.mark.parametrize(
     ("fn", "message"),
-    [("refuses", "no manipulable element reaches PC130.PV"),
-     ("crashes", "internal error: ZeroDivisionError: boom")],
+    [
+        ("refuses", "no manipulable element reaches PC130.PV"),
+        ("crashes", "internal error: ZeroDivisionError: boom"),
+    ],
 )
 def test_pipeline_errors_become_failed_procedures(store, tmp_path, fn, message):
     row = store.create({})

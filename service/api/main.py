@@ -1,0 +1,64 @@
+"""The FastAPI application: assembles the routers, the store and the job dispatcher."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse
+
+from service.api.routes import health, procedures, scenarios
+from service.jobs import DEFAULT_PIPELINE, Dispatcher, LocalProcessBackend
+from service.settings import Settings, get_settings
+from service.storage import ProcedureNotFoundError, StorageError, Store
+
+logger = logging.getLogger(__name__)
+
+
+def create_app(
+    settings: Settings | None = None,
+    pipeline: str = DEFAULT_PIPELINE,
+    start_method: str = "spawn",
+) -> FastAPI:
+    """The app for ``settings``; ``pipeline`` and ``start_method`` are seams for tests."""
+    settings = settings or get_settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        settings.data_dir.mkdir(parents=True, exist_ok=True)
+        store = Store(settings.resolved_database_url)
+        backend = LocalProcessBackend(settings.workers, start_method=start_method)
+        dispatcher = Dispatcher(
+            store, backend, settings.resolved_database_url, settings.artifacts_dir, pipeline
+        )
+        app.state.settings = settings
+        app.state.store = store
+        app.state.dispatcher = dispatcher
+        dispatcher.start()
+        logger.info("opsynth service up: database %s", store.engine.url.render_as_string())
+        try:
+            yield
+        finally:
+            dispatcher.stop()
+            store.engine.dispose()
+
+    app = FastAPI(
+        title="opsynth",
+        description="Operation procedures for chemical-plant malfunctions, with explanations.",
+        version="0.1.0",
+        lifespan=lifespan,
+    )
+    for module in (procedures, scenarios, health):
+        app.include_router(module.router)
+
+    @app.exception_handler(ProcedureNotFoundError)
+    async def _not_found(_request: Request, exc: ProcedureNotFoundError) -> JSONResponse:
+        return JSONResponse(status_code=404, content={"detail": str(exc)})
+
+    @app.exception_handler(StorageError)
+    async def _storage(_request: Request, exc: StorageError) -> JSONResponse:
+        return JSONResponse(status_code=409, content={"detail": str(exc)})
+
+    return app

@@ -1,0 +1,121 @@
+"""Request and response schemas of the REST API (input ``XCreate``, output ``XPublic``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from simulator import ScenarioError, get_scenario
+
+
+class ScenarioRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(description="scenario name, see GET /scenarios", examples=["mal03"])
+    params: dict[str, float] = Field(
+        default_factory=dict,
+        description="scenario parameters; missing ones take their defaults",
+        examples=[{"magnitude": 1.2, "ramp_min": 0, "start_min": 0}],
+    )
+
+    @model_validator(mode="after")
+    def _known_scenario_in_range(self) -> ScenarioRequest:
+        try:
+            get_scenario(self.name).resolve(self.params)
+        except ScenarioError as exc:
+            raise ValueError(str(exc)) from None
+        return self
+
+
+class ObjectiveRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    target: str = Field("PC130.PV", description="tag to hold at its normal value")
+    normal: float | None = Field(None, description="target value; default the tag's normal")
+    scale: float = Field(50.0, gt=0, description="a in max(0, 1 - a·|s - σ|), 1/unit")
+
+
+class TrainingRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    timesteps: int = Field(20_000, ge=64, le=5_000_000, description="PPO timestep budget")
+    seed: int = Field(0, ge=0, le=2**31 - 1)
+    candidates: int = Field(1, ge=1, le=4, description="top-k plans trained side by side")
+    reuse: bool = Field(True, description="answer from a stored policy when one covers this")
+
+
+class SynthesizeCreate(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "scenario": {"name": "mal03", "params": {"magnitude": 1.2}},
+                    "knowledge_base": "vam-feed",
+                    "training": {"timesteps": 20000, "seed": 0},
+                }
+            ]
+        },
+    )
+
+    scenario: ScenarioRequest
+    knowledge_base: str = Field("vam-feed", description="knowledge base id")
+    objective: ObjectiveRequest | None = None
+    training: TrainingRequest = Field(default_factory=TrainingRequest)
+
+    @field_validator("knowledge_base")
+    @classmethod
+    def _plain_name(cls, v: str) -> str:
+        if not v or "/" in v or "\\" in v or v.startswith("."):
+            raise ValueError("knowledge_base must be the id of a stored knowledge base")
+        return v
+
+
+class Accepted(BaseModel):
+    id: str
+    status: str
+
+
+class ProcedurePublic(BaseModel):
+    id: str
+    status: str = Field(description="queued | planning | training | done | failed | cancelled")
+    request: dict[str, Any]
+    plan: dict[str, Any] | None = None
+    procedure: dict[str, Any] | None = None
+    kpis: dict[str, Any] | None = None
+    error: str | None = None
+    attempts: int
+    created_at: str
+    updated_at: str
+
+    @classmethod
+    def from_row(cls, row: dict[str, Any]) -> ProcedurePublic:
+        result = row.get("result") or {}
+        return cls(
+            id=row["id"],
+            status=row["status"],
+            request=row["request"],
+            plan=result.get("plan"),
+            procedure=result.get("procedure"),
+            kpis=result.get("kpis"),
+            error=row["error"],
+            attempts=row["attempts"],
+            created_at=row["created_at"],
+            updated_at=row["updated_at"],
+        )
+
+
+class ProcedureSummary(BaseModel):
+    id: str
+    status: str
+    scenario: dict[str, Any] | None
+    error: str | None
+    created_at: str
+
+
+class Health(BaseModel):
+    status: str
+    database: str
+    workers: int
+    active_jobs: int

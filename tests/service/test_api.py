@@ -1,0 +1,165 @@
+"""The REST API through the real app (job mechanics with a quick test pipeline)."""
+
+import json
+import time
+
+import pytest
+from fastapi.testclient import TestClient
+
+from service.api.main import create_app
+from service.jobs import PipelineError
+from service.settings import Settings
+from service.storage import Status
+
+HERE = __name__
+
+
+def quick(request, report, workdir):
+    report.stage(Status.TRAINING)
+    report.progress({"timesteps": 128, "episode_reward_mean": 12.5}, force=True)
+    return {
+        "plan": {"manipulations": [{"element": "PC130.SV", "direction": "down"}]},
+        "procedure": {"steps": [{"t_min": 0, "element": "PC130.SV", "value": 0.70}]},
+        "kpis": {"proposed": {"reward": 27.0}, "pid": {"reward": 0.9}, "oracle": None},
+    }
+
+
+def refuses(request, report, workdir):
+    raise PipelineError("no manipulable element reaches PC130.PV while PCV101 is stuck")
+
+
+def sleeps(request, report, workdir):
+    report.stage(Status.TRAINING)
+    time.sleep(60)
+    return {}
+
+
+def client_for(tmp_path, fn, token=None):
+    settings = Settings(data_dir=tmp_path, workers=2, api_token=token)
+    app = create_app(settings, pipeline=f"{HERE}:{fn}", start_method="fork")
+    return TestClient(app)
+
+
+def wait_finished(client, pid, timeout=60.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        body = client.get(f"/procedures/{pid}").json()
+        if body["status"] in ("done", "failed", "cancelled"):
+            return body
+        time.sleep(0.05)
+    raise AssertionError(body)
+
+
+BODY = {"scenario": {"name": "mal03", "params": {"magnitude": 1.2}}, "training": {"timesteps": 64}}
+
+
+def test_synthesize_returns_202_with_location_and_finishes(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        r = client.post("/synthesize", json=BODY)
+        assert r.status_code == 202
+        pid = r.json()["id"]
+        assert r.headers["location"] == f"/procedures/{pid}"
+        body = wait_finished(client, pid)
+        assert body["status"] == "done"
+        assert body["procedure"]["steps"][0]["element"] == "PC130.SV"
+        assert body["kpis"]["proposed"]["reward"] == 27.0
+        assert body["request"]["scenario"]["params"] == {"magnitude": 1.2}
+        listed = client.get("/procedures").json()
+        assert [p["id"] for p in listed] == [pid]
+
+
+def test_events_stream_status_changes_and_progress_then_ends(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        pid = client.post("/synthesize", json=BODY).json()["id"]
+        wait_finished(client, pid)
+        text = client.get(f"/procedures/{pid}/events", params={"poll_s": 0.05}).text
+        events = [json.loads(line[6:]) for line in text.splitlines() if line.startswith("data: ")]
+        statuses = [e["data"]["status"] for e in events if e.get("kind") == "status"]
+        assert statuses == ["planning", "training", "done"]
+        assert any(e.get("kind") == "progress" for e in events)
+        assert text.rstrip().endswith('data: {"status": "done"}')
+
+
+def test_unsatisfiable_request_is_a_failed_procedure_not_a_500(tmp_path):
+    with client_for(tmp_path, "refuses") as client:
+        pid = client.post("/synthesize", json=BODY).json()["id"]
+        body = wait_finished(client, pid)
+        assert body["status"] == "failed"
+        assert "PCV101 is stuck" in body["error"]
+
+
+def test_delete_cancels_a_running_procedure(tmp_path):
+    with client_for(tmp_path, "sleeps") as client:
+        pid = client.post("/synthesize", json=BODY).json()["id"]
+        end = time.monotonic() + 30
+        while client.get(f"/procedures/{pid}").json()["status"] != "training":
+            assert time.monotonic() < end
+            time.sleep(0.05)
+        r = client.delete(f"/procedures/{pid}")
+        assert r.status_code == 200 and r.json()["status"] == "cancelled"
+        assert client.get("/health").json()["active_jobs"] == 0
+
+
+@pytest.mark.parametrize(
+    ("body", "field", "message"),
+    [
+        ({"scenario": {"name": "mal99"}}, ["body", "scenario"], "unknown scenario 'mal99'"),
+        (
+            {"scenario": {"name": "mal03", "params": {"magnitude": 2}}},
+            ["body", "scenario"],
+            "'magnitude' = 2 is outside its range",
+        ),
+        (
+            {"scenario": {"name": "mal03"}, "training": {"timesteps": 1}},
+            ["body", "training", "timesteps"],
+            "greater than or equal to 64",
+        ),
+        (
+            {"scenario": {"name": "mal03"}, "knowledge_base": "../etc"},
+            ["body", "knowledge_base"],
+            "id of a stored knowledge base",
+        ),
+        ({"scenario": {"name": "mal03"}, "colour": "red"}, ["body", "colour"], "Extra inputs"),
+        ({}, ["body", "scenario"], "Field required"),
+    ],
+)
+def test_bad_bodies_are_422_naming_the_field(tmp_path, body, field, message):
+    with client_for(tmp_path, "quick") as client:
+        r = client.post("/synthesize", json=body)
+        assert r.status_code == 422
+        detail = r.json()["detail"]
+        assert any(d["loc"][: len(field)] == field and message in d["msg"] for d in detail), detail
+        assert client.get("/procedures").json() == []
+
+
+def test_unknown_ids_are_404(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        for method, path in [
+            ("get", "/procedures/nope"),
+            ("delete", "/procedures/nope"),
+            ("get", "/procedures/nope/events"),
+        ]:
+            r = client.request(method.upper(), path)
+            assert r.status_code == 404 and "no procedure with id 'nope'" in r.json()["detail"]
+
+
+def test_token_guards_post_and_delete_only(tmp_path):
+    with client_for(tmp_path, "quick", token="s3cret") as client:
+        assert client.post("/synthesize", json=BODY).status_code == 401
+        ok = client.post("/synthesize", json=BODY, headers={"Authorization": "Bearer s3cret"})
+        assert ok.status_code == 202
+        assert client.get(f"/procedures/{ok.json()['id']}").status_code == 200
+        assert client.delete(f"/procedures/{ok.json()['id']}").status_code == 401
+        r = client.delete(f"/procedures/{ok.json()['id']}", headers={"X-API-Token": "s3cret"})
+        assert r.status_code == 200
+
+
+def test_scenarios_health_and_openapi(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        names = [s["name"] for s in client.get("/scenarios").json()]
+        assert "mal03" in names and len(names) >= 8
+        h = client.get("/health").json()
+        assert h["status"] == "ok" and h["database"] == "sqlite" and h["workers"] == 2
+        spec = client.get("/openapi.json").json()
+        assert "/synthesize" in spec["paths"]
+        assert client.get("/docs").status_code == 200
