@@ -1,1 +1,58 @@
-"""knowledge package."""
+"""Plant knowledge bases: file format, loader, lint, and the bundled bases (``bases/<name>/``)."""
+
+from knowledge.errors import KnowledgeError, LintIssue
+from knowledge.loader import (
+    bundled_bases,
+    knowledge_base_from_data,
+    lint_knowledge_base,
+    load_knowledge_base,
+    resolve_base,
+)
+from knowledge.model import (
+    Citation,
+    Controller,
+    DelayClass,
+    Direction,
+    Document,
+    Effect,
+    Element,
+    KnowledgeBase,
+    Malfunction,
+    Manipulable,
+    ManipulableKind,
+    ModeCondition,
+    Observability,
+    PlannerSettings,
+    Quantity,
+    Rule,
+    Symptom,
+    Tag,
+)
+
+__all__ = [
+    "Citation",
+    "Controller",
+    "DelayClass",
+    "Direction",
+    "Document",
+    "Effect",
+    "Element",
+    "KnowledgeBase",
+    "KnowledgeError",
+    "LintIssue",
+    "Malfunction",
+    "Manipulable",
+    "ManipulableKind",
+    "ModeCondition",
+    "Observability",
+    "PlannerSettings",
+    "Quantity",
+    "Rule",
+    "Symptom",
+    "Tag",
+    "bundled_bases",
+    "knowledge_base_from_data",
+    "lint_knowledge_base",
+    "load_knowledge_base",
+    "resolve_base",
+]
