@@ -6,10 +6,10 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from service.cli import bench, scenarios, serve, simulate
+from service.cli import bench, client, scenarios, serve, simulate
 from service.cli.common import CliError
 
-COMMAND_MODULES = (simulate, scenarios, serve, bench)
+COMMAND_MODULES = (simulate, scenarios, serve, client, bench)
 
 
 def build_parser() -> argparse.ArgumentParser:
