@@ -1,0 +1,75 @@
+"""Fixtures of the service tests: a throwaway PostgreSQL server when one can be had."""
+
+import os
+import shutil
+import socket
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+PG_BIN = Path("/usr/lib/postgresql/15/bin")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _as_postgres(args: list[str]) -> list[str]:
+    # PostgreSQL refuses to run as root; CI runs as root, so run the server as `postgres`.
+    if os.geteuid() == 0 and shutil.which("runuser"):
+        return ["runuser", "-u", "postgres", "--", *args]
+    return args
+
+
+@pytest.fixture(scope="session")
+def postgres_url():
+    """OPSYNTH_TEST_POSTGRES_URL if set; else a server started from the local PostgreSQL
+    binaries on a free loopback port in a temp dir; else the test is skipped."""
+    url = os.environ.get("OPSYNTH_TEST_POSTGRES_URL")
+    if url:
+        yield url
+        return
+    initdb, pg_ctl = PG_BIN / "initdb", PG_BIN / "pg_ctl"
+    if not (initdb.exists() and pg_ctl.exists()):
+        pytest.skip("no PostgreSQL server binaries and no OPSYNTH_TEST_POSTGRES_URL")
+    root = Path(tempfile.mkdtemp(prefix="opsynth-pg-"))
+    data = root / "data"
+    if os.geteuid() == 0:
+        shutil.chown(root, "postgres", "postgres")
+    port = _free_port()
+    subprocess.run(
+        _as_postgres([str(initdb), "-D", str(data), "-U", "opsynth", "-A", "trust"]),
+        check=True,
+        capture_output=True,
+    )
+    opts = f"-c listen_addresses=127.0.0.1 -c port={port} -k {root} -c fsync=off"
+    subprocess.run(
+        _as_postgres(
+            [str(pg_ctl), "-D", str(data), "-o", opts, "-l", str(root / "log"), "-w", "start"]
+        ),
+        check=True,
+        capture_output=True,
+    )
+    try:
+        url = f"postgresql+psycopg://opsynth@127.0.0.1:{port}/postgres"
+        deadline = time.monotonic() + 20
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.1)
+        yield url
+    finally:
+        subprocess.run(
+            _as_postgres([str(pg_ctl), "-D", str(data), "-m", "immediate", "stop"]),
+            capture_output=True,
+        )
+        shutil.rmtree(root, ignore_errors=True)
