@@ -6,6 +6,7 @@ from knowledge.loader import (
     knowledge_base_from_data,
     lint_knowledge_base,
     load_knowledge_base,
+    paired_simulator,
     resolve_base,
 )
 from knowledge.model import (
@@ -54,5 +55,6 @@ __all__ = [
     "knowledge_base_from_data",
     "lint_knowledge_base",
     "load_knowledge_base",
+    "paired_simulator",
     "resolve_base",
 ]

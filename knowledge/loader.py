@@ -1,0 +1,412 @@
+"""Load a knowledge base from YAML: parse with line marks, validate, lint, convert to dataclasses.
+
+``load_knowledge_base`` raises ``KnowledgeError`` naming file and line of every problem;
+``lint_knowledge_base`` returns the problems instead. Tags are checked against a set of known
+tag names the caller passes (the CLI and service pass the paired simulator's signal table);
+this package never imports the simulator.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Collection, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from knowledge.documents import ParsedDocument, find_excerpt, parse_markdown
+from knowledge.errors import KnowledgeError, LintIssue
+from knowledge.files import CitationFile, KnowledgeBaseFile
+from knowledge.lint import lint_model
+from knowledge.model import (
+    Citation,
+    Controller,
+    DelayClass,
+    Direction,
+    Document,
+    Effect,
+    Element,
+    ElementKind,
+    KnowledgeBase,
+    Malfunction,
+    Manipulable,
+    ManipulableKind,
+    ModeCondition,
+    Observability,
+    PlannerSettings,
+    Quantity,
+    Rule,
+    SourceRef,
+    Symptom,
+    Tag,
+)
+
+logger = logging.getLogger(__name__)
+
+BASE_FILE = "base.yaml"
+Path_ = tuple[str | int, ...]
+
+_Loader: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+@dataclass
+class LineMap:
+    """1-based line of every mapping key and sequence item of a YAML document, by path."""
+
+    lines: dict[Path_, int] = field(default_factory=dict)
+
+    def line(self, path: Path_) -> int | None:
+        """The line of ``path`` or of its nearest ancestor that has one."""
+        for end in range(len(path), -1, -1):
+            found = self.lines.get(tuple(path[:end]))
+            if found is not None:
+                return found
+        return None
+
+
+def bundled_bases() -> tuple[str, ...]:
+    """Names of the knowledge bases shipped in ``knowledge/bases/``."""
+    root = resources.files("knowledge") / "bases"
+    return tuple(sorted(p.name for p in root.iterdir() if p.is_dir() and (p / BASE_FILE).is_file()))
+
+
+def resolve_base(name_or_path: str | Path) -> Path:
+    """The base file for a bundled base name or a path (a directory or a YAML file)."""
+    text = str(name_or_path)
+    bundled = resources.files("knowledge") / "bases" / text / BASE_FILE
+    if "/" not in text and "\\" not in text and bundled.is_file():
+        return Path(str(bundled))
+    path = Path(text)
+    if path.is_dir():
+        path = path / BASE_FILE
+    if path.is_file():
+        return path
+    known = ", ".join(bundled_bases())
+    raise KnowledgeError(
+        [
+            LintIssue(
+                "not-found",
+                f"no bundled knowledge base named {text!r} (bundled: {known}) and no such file",
+                text,
+            )
+        ]
+    )
+
+
+def _walk(node: yaml.Node, path: Path_, lines: LineMap, issues: list[LintIssue], file: str) -> None:
+    if isinstance(node, yaml.MappingNode):
+        seen: dict[str, int] = {}
+        for key_node, value_node in node.value:
+            key = str(key_node.value)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                issues.append(
+                    LintIssue(
+                        "duplicate-key",
+                        f"key {key!r} repeats the key on line {seen[key]}",
+                        file,
+                        line,
+                    )
+                )
+            seen[key] = line
+            lines.lines[(*path, key)] = line
+            _walk(value_node, (*path, key), lines, issues, file)
+    elif isinstance(node, yaml.SequenceNode):
+        for index, item in enumerate(node.value):
+            lines.lines[(*path, index)] = item.start_mark.line + 1
+            _walk(item, (*path, index), lines, issues, file)
+
+
+def parse_yaml(text: str, file: str) -> tuple[Any, LineMap, list[LintIssue]]:
+    """Parse YAML text into plain data plus a line map; syntax errors become issues."""
+    lines = LineMap()
+    issues: list[LintIssue] = []
+    try:
+        node = yaml.compose(text, Loader=_Loader)
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else None
+        issues.append(LintIssue("yaml-syntax", f"{exc.problem or exc}", file, line))
+        return None, lines, issues
+    except yaml.YAMLError as exc:  # pragma: no cover - non-marked YAML errors are rare
+        issues.append(LintIssue("yaml-syntax", str(exc), file, None))
+        return None, lines, issues
+    if node is not None:
+        lines.lines[()] = node.start_mark.line + 1
+        _walk(node, (), lines, issues, file)
+    return data, lines, issues
+
+
+def _schema_issues(exc: ValidationError, lines: LineMap, file: str) -> list[LintIssue]:
+    issues = []
+    for error in exc.errors():
+        loc = tuple(error["loc"])
+        where = ".".join(str(p) for p in loc) or "(top level)"
+        issues.append(LintIssue("schema", f"{where}: {error['msg']}", file, lines.line(loc)))
+    return issues
+
+
+def _read_documents(
+    model: KnowledgeBaseFile,
+    lines: LineMap,
+    file: str,
+    base_dir: Path | None,
+    texts: Mapping[str, str] | None,
+) -> tuple[dict[str, ParsedDocument], list[LintIssue]]:
+    parsed: dict[str, ParsedDocument] = {}
+    issues: list[LintIssue] = []
+    for index, doc in enumerate(model.documents):
+        text: str | None = None
+        if texts is not None and doc.id in texts:
+            text = texts[doc.id]
+        elif base_dir is not None:
+            try:
+                text = (base_dir / doc.path).read_text(encoding="utf-8")
+            except OSError as exc:
+                issues.append(
+                    LintIssue(
+                        "document-unreadable",
+                        f"document {doc.id!r}: cannot read {doc.path}: {exc.strerror or exc}",
+                        file,
+                        lines.line(("documents", index, "path")),
+                    )
+                )
+                continue
+        if text is None:
+            issues.append(
+                LintIssue(
+                    "document-unreadable",
+                    f"document {doc.id!r}: no text given for {doc.path}",
+                    file,
+                    lines.line(("documents", index)),
+                )
+            )
+            continue
+        result = parse_markdown(text)
+        doc_file = str(base_dir / doc.path) if base_dir is not None else doc.path
+        for anchor, line in result.duplicate_anchors:
+            issues.append(
+                LintIssue("duplicate-anchor", f"section anchor {anchor!r} repeats", doc_file, line)
+            )
+        parsed[doc.id] = result
+    return parsed, issues
+
+
+def _citations(items: list[CitationFile], docs: dict[str, ParsedDocument]) -> tuple[Citation, ...]:
+    out = []
+    for c in items:
+        section = docs[c.document].sections[c.section]
+        out.append(
+            Citation(
+                document=c.document,
+                section=c.section,
+                excerpt=" ".join(c.excerpt.split()),
+                line=find_excerpt(section, c.excerpt),
+                section_title=section.title,
+            )
+        )
+    return tuple(out)
+
+
+def _convert(
+    model: KnowledgeBaseFile,
+    lines: LineMap,
+    file: str,
+    docs: dict[str, ParsedDocument],
+) -> KnowledgeBase:
+    tag_quantity = {t.tag: t.quantity for t in model.tags}
+    documents = tuple(
+        Document(d.id, d.title, d.path, dict(docs[d.id].sections)) for d in model.documents
+    )
+    manipulables = []
+    for i, m in enumerate(model.manipulables):
+        manipulables.append(
+            Manipulable(
+                id=m.id,
+                kind=ManipulableKind(m.kind),
+                description=m.description,
+                tag=m.tag,
+                quantity=tag_quantity.get(m.tag) if m.tag else None,
+                controller=m.controller,
+                range=m.range,
+                max_step=m.max_step,
+                unit=m.unit,
+                requires_mode=m.requires_mode,
+                cost=m.cost,
+                citations=_citations(m.citations, docs),
+                source=SourceRef(file, lines.line(("manipulables", i))),
+            )
+        )
+    rules = []
+    for i, r in enumerate(model.rules):
+        rules.append(
+            Rule(
+                id=r.id,
+                text=r.text,
+                cause=Effect(r.if_.quantity, Direction(r.if_.direction)),
+                effect=Effect(r.then.quantity, Direction(r.then.direction)),
+                conditions=tuple(ModeCondition(c.controller, c.mode) for c in r.when),
+                delay=DelayClass(r.delay),
+                citations=_citations(r.citations, docs),
+                source=SourceRef(file, lines.line(("rules", i))),
+            )
+        )
+    malfunctions = []
+    for i, f in enumerate(model.malfunctions):
+        malfunctions.append(
+            Malfunction(
+                id=f.id,
+                title=f.title,
+                description=f.description,
+                root=Effect(f.root.quantity, Direction(f.root.direction)),
+                both_directions=f.both_directions,
+                prior=f.prior,
+                disables=tuple(f.disables),
+                symptoms=tuple(Symptom(s.tag, Direction(s.direction)) for s in f.symptoms),
+                citations=_citations(f.citations, docs),
+                source=SourceRef(file, lines.line(("malfunctions", i))),
+            )
+        )
+    p = model.planner
+    return KnowledgeBase(
+        name=model.name,
+        title=model.title,
+        version=model.version,
+        format_version=model.format_version,
+        paired_simulator=model.paired_simulator,
+        path=file,
+        description=model.description,
+        documents=documents,
+        elements=tuple(
+            Element(e.id, ElementKind(e.kind), e.description, tuple(e.tags)) for e in model.elements
+        ),
+        quantities=tuple(
+            Quantity(q.id, q.description, q.element, q.unit) for q in model.quantities
+        ),
+        tags=tuple(
+            Tag(
+                tag=t.tag,
+                quantity=t.quantity,
+                description=t.description,
+                unit=t.unit,
+                normal=t.normal,
+                band=t.band,
+                span=t.span,
+                observability=Observability(t.observability),
+                protected=t.protected,
+                alarm_lo=t.alarm_lo,
+                alarm_hi=t.alarm_hi,
+                trip_lo=t.trip_lo,
+                trip_hi=t.trip_hi,
+            )
+            for t in model.tags
+        ),
+        controllers=tuple(
+            Controller(
+                id=c.id,
+                pv=c.pv,
+                sv=c.sv,
+                mv=c.mv,
+                action=c.action,
+                modes=tuple(c.modes),
+                normal_mode=c.normal_mode,
+                citations=_citations(c.citations, docs),
+            )
+            for c in model.controllers
+        ),
+        manipulables=tuple(manipulables),
+        rules=tuple(rules),
+        malfunctions=tuple(malfunctions),
+        planner=PlannerSettings(p.max_path_length, p.max_steps, p.max_causes, p.timeout_s),
+    )
+
+
+def _analyse(
+    data: Any,
+    lines: LineMap,
+    file: str,
+    base_dir: Path | None,
+    documents: Mapping[str, str] | None,
+    known_tags: Collection[str] | None,
+) -> tuple[list[LintIssue], KnowledgeBase | None]:
+    if not isinstance(data, Mapping):
+        return [LintIssue("schema", "the file must be a YAML mapping", file, lines.line(()))], None
+    try:
+        model = KnowledgeBaseFile.model_validate(data)
+    except ValidationError as exc:
+        return _schema_issues(exc, lines, file), None
+    docs, issues = _read_documents(model, lines, file, base_dir, documents)
+    issues.extend(lint_model(model, lines.line, file, docs, known_tags))
+    if issues:
+        return issues, None
+    return [], _convert(model, lines, file, docs)
+
+
+def _read(source: str | Path) -> tuple[Path, str]:
+    path = resolve_base(source)
+    try:
+        return path, path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise KnowledgeError([LintIssue("unreadable", str(exc), str(path))]) from None
+
+
+def paired_simulator(source: str | Path) -> str | None:
+    """The ``paired_simulator`` a base declares, read without checking the rest (None if the
+    file cannot be read or does not say)."""
+    try:
+        _path, text = _read(source)
+        data = yaml.load(text, Loader=_Loader)
+    except (KnowledgeError, yaml.YAMLError):
+        return None
+    value = data.get("paired_simulator") if isinstance(data, Mapping) else None
+    return value if isinstance(value, str) else None
+
+
+def lint_knowledge_base(
+    source: str | Path, known_tags: Collection[str] | None = None
+) -> tuple[LintIssue, ...]:
+    """Every problem of the base at ``source`` (bundled name, directory or file); () if clean."""
+    try:
+        path, text = _read(source)
+    except KnowledgeError as exc:
+        return exc.issues
+    data, lines, issues = parse_yaml(text, str(path))
+    if any(i.code == "yaml-syntax" for i in issues):
+        return tuple(issues)
+    more, _ = _analyse(data, lines, str(path), path.parent, None, known_tags)
+    return tuple(issues + more)
+
+
+def load_knowledge_base(
+    source: str | Path, known_tags: Collection[str] | None = None
+) -> KnowledgeBase:
+    """Load and check the base at ``source``; raises ``KnowledgeError`` with file and line."""
+    path, text = _read(source)
+    data, lines, issues = parse_yaml(text, str(path))
+    if issues:
+        raise KnowledgeError(issues)
+    more, kb = _analyse(data, lines, str(path), path.parent, None, known_tags)
+    if more or kb is None:
+        raise KnowledgeError(more)
+    logger.debug("loaded knowledge base %s from %s", kb.name, path)
+    return kb
+
+
+def knowledge_base_from_data(
+    data: Mapping[str, Any],
+    *,
+    file: str = "<memory>",
+    documents: Mapping[str, str] | None = None,
+    base_dir: Path | None = None,
+    known_tags: Collection[str] | None = None,
+) -> KnowledgeBase:
+    """Check and convert an in-memory base (generated bases); documents given as texts by id."""
+    more, kb = _analyse(data, LineMap(), file, base_dir, documents, known_tags)
+    if more or kb is None:
+        raise KnowledgeError(more)
+    return kb

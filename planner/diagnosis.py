@@ -1,0 +1,233 @@
+"""Step 1, diagnosis by abduction: the fewest known malfunctions that explain the observations.
+
+All optimal answer sets of ``diagnose.lp`` are enumerated; each is one diagnosis. Diagnoses
+of equal cost are ranked by the malfunctions' priors. The rule chains come from the shown
+``chain/8`` atoms, folded from each observation back to the malfunction's root.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from clingo import Symbol
+
+from knowledge.model import Direction, KnowledgeBase, Observability
+from planner.errors import Unsatisfiable
+from planner.explanation import Cause, Diagnosis, Discriminator, Explanation, RuleStep
+from planner.facts import atom, diagnosis_facts, graph_facts
+from planner.request import PlanRequest
+from planner.solving import GroundProgram, Model, value
+
+logger = logging.getLogger(__name__)
+
+DIAGNOSIS_ENCODINGS = ("influence.lp", "diagnose.lp")
+
+ChainMap = dict[tuple[str, int], tuple[str, str, int, int]]  # (Q,P) -> (R, X, PX, depth)
+
+
+@dataclass(frozen=True)
+class DiagnosisResult:
+    diagnoses: tuple[Diagnosis, ...]
+    discriminators: tuple[Discriminator, ...]
+    ground_s: float
+    solve_s: float
+
+
+def rule_step(
+    kb: KnowledgeBase, rule_id: str, x: str, px: int, q: str, p: int, depth: int
+) -> RuleStep:
+    rule = kb.rules_by_id[rule_id]
+    return RuleStep(
+        rule=rule.id,
+        text=rule.text,
+        cause=kb.label(x),
+        cause_direction=Direction.from_sign(px),
+        effect=kb.label(q),
+        effect_direction=Direction.from_sign(p),
+        depth=depth,
+        citations=rule.citations,
+    )
+
+
+def fold_chain(
+    kb: KnowledgeBase, links: ChainMap, quantity: str, sign: int
+) -> tuple[RuleStep, ...]:
+    """Follow the shown links from (quantity, sign) back to the root; root-first order."""
+    steps: list[RuleStep] = []
+    key = (quantity, sign)
+    seen: set[tuple[str, int]] = set()
+    while key in links and key not in seen:
+        seen.add(key)
+        rule_id, x, px, depth = links[key]
+        steps.append(rule_step(kb, rule_id, x, px, key[0], key[1], depth))
+        key = (x, px)
+    return tuple(reversed(steps))
+
+
+def _cause(
+    kb: KnowledgeBase,
+    model: Model,
+    malfunction: str,
+    direction: int,
+    observed: dict[str, int],
+) -> Cause:
+    links: ChainMap = {}
+    for m, d, q, p, r, x, px, n in model.atoms("chain", 8):
+        if value(m) == malfunction and value(d) == direction:
+            links[(str(value(q)), int(value(p)))] = (
+                str(value(r)),
+                str(value(x)),
+                int(value(px)),
+                int(value(n)),
+            )
+
+    def explanations(name: str, use_observed: bool) -> tuple[Explanation, ...]:
+        out = []
+        predicted = {
+            str(value(q)): int(value(p))
+            for m, d, q, p in model.atoms("predicts", 4)
+            if value(m) == malfunction and value(d) == direction
+        }
+        for m, d, q in model.atoms(name, 3):
+            if value(m) != malfunction or value(d) != direction:
+                continue
+            quantity = str(value(q))
+            sign = observed[quantity] if use_observed else predicted.get(quantity, 0)
+            note = ""
+            if name == "masked":
+                note = "held at its set point by its controller; the deviation shows downstream"
+            elif name == "contra":
+                note = f"predicted {Direction.from_sign(sign).value}, observed " + (
+                    Direction.from_sign(observed[quantity]).value
+                )
+            elif name == "weak":
+                note = "both directions reach this tag; the explanation is undetermined"
+            chain = fold_chain(kb, links, quantity, sign)
+            if not chain and not note:
+                note = "the tag reads the malfunction's root quantity itself"
+            out.append(Explanation(kb.label(quantity), Direction.from_sign(sign), chain, note))
+        return tuple(sorted(out, key=lambda e: e.tag))
+
+    mal = kb.malfunctions_by_id[malfunction]
+    return Cause(
+        malfunction=mal.id,
+        title=mal.title,
+        root=kb.label(mal.root.quantity),
+        direction=Direction.from_sign(direction),
+        prior=mal.prior,
+        explains=explanations("explains", True),
+        weakly_explains=explanations("weak", True),
+        masked=explanations("masked", False),
+        contradictions=explanations("contra", False),
+        citations=mal.citations,
+    )
+
+
+def _predictions(kb: KnowledgeBase, model: Model) -> tuple[tuple[str, Direction], ...]:
+    """The combined prediction of a diagnosis per tag (tags on which its causes disagree are left
+    out)."""
+    seen: dict[str, set[int]] = {}
+    for _m, _d, q, p in model.atoms("predicts", 4):
+        seen.setdefault(kb.label(str(value(q))), set()).add(int(value(p)))
+    return tuple(
+        sorted((tag, Direction.from_sign(next(iter(s)))) for tag, s in seen.items() if len(s) == 1)
+    )
+
+
+def _discriminators(
+    kb: KnowledgeBase, diagnoses: Sequence[Diagnosis], observed_tags: set[str]
+) -> tuple[Discriminator, ...]:
+    if len(diagnoses) < 2:
+        return ()
+    out = []
+    for tag in kb.tags:
+        if tag.observability is Observability.HIDDEN or tag.tag in observed_tags:
+            continue
+        preds = tuple(
+            (d.rank, dict(d.predictions).get(tag.tag, Direction.NORMAL)) for d in diagnoses
+        )
+        if len({p for _, p in preds}) > 1:
+            out.append(Discriminator(tag.tag, tag.observability.value, preds))
+    return tuple(out)
+
+
+def diagnose(request: PlanRequest) -> DiagnosisResult:
+    """All optimal diagnoses of the request's observations, ranked.
+
+    Raises ``Unsatisfiable`` if no combination of at most ``max_causes`` known malfunctions
+    explains the deviations, naming the observations that cannot be explained together.
+    """
+    kb = request.kb
+    observed = {kb.tag(tag).quantity: d.sign for tag, d in request.observations}
+    facts = graph_facts(kb) + diagnosis_facts(
+        kb,
+        observed,
+        request.current_modes(),
+        kb.planner.max_path_length,
+        request.causes_limit,
+    )
+    program = GroundProgram(
+        DIAGNOSIS_ENCODINGS,
+        facts,
+        options=["--opt-mode=optN", "0"],
+        stage="diagnosis",
+        levels=(3, 2, 1),
+    )
+    assumptions = [(atom("obs_on", q, s), True) for q, s in observed.items()]
+    outcome = program.solve(assumptions, request.timeout)
+    if not outcome.satisfiable:
+        raise _unexplained(request, program, assumptions)
+    optimal = [m for m in outcome.models if m.optimal] or list(outcome.models[-1:])
+    unique: dict[frozenset[tuple[str, int]], Model] = {}
+    for model in optimal:
+        key = frozenset((str(value(m)), int(value(d))) for m, d in model.atoms("cause", 2))
+        unique.setdefault(key, model)
+
+    def order(item: tuple[frozenset[tuple[str, int]], Model]) -> tuple[object, ...]:
+        causes, model = item
+        prior = sum(kb.malfunctions_by_id[m].prior for m, _ in causes)
+        return (model.cost, prior, sorted(causes))
+
+    diagnoses = []
+    for rank, (causes, model) in enumerate(sorted(unique.items(), key=order), start=1):
+        diagnoses.append(
+            Diagnosis(
+                rank=rank,
+                causes=tuple(_cause(kb, model, m, d, observed) for m, d in sorted(causes)),
+                cost=tuple(model.cost),
+                predictions=_predictions(kb, model),
+            )
+        )
+    observed_tags = {tag for tag, _ in request.observations}
+    logger.debug(
+        "diagnosis of %s: %d optimal diagnoses (ground %.3f s, solve %.3f s)",
+        kb.name,
+        len(diagnoses),
+        program.ground_s,
+        outcome.solve_s,
+    )
+    return DiagnosisResult(
+        tuple(diagnoses),
+        _discriminators(kb, diagnoses, observed_tags),
+        program.ground_s,
+        outcome.solve_s,
+    )
+
+
+def _unexplained(
+    request: PlanRequest, program: GroundProgram, assumptions: list[tuple[Symbol, bool]]
+) -> Unsatisfiable:
+    kb = request.kb
+    core = program.minimal_core(assumptions, request.timeout)
+    parts = []
+    for symbol in core:
+        quantity, sign = value(symbol.arguments[0]), value(symbol.arguments[1])
+        parts.append(f"{kb.label(str(quantity))} {Direction.from_sign(int(sign)).value}")
+    limit = request.causes_limit
+    reason = (
+        f"no combination of at most {limit} known malfunction(s) of {kb.name} explains "
+        f"the observations {', '.join(parts)} together"
+    )
+    return Unsatisfiable("diagnosis", reason, tuple(f"observed {p}" for p in parts))

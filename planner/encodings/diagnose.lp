@@ -1,0 +1,78 @@
+% diagnose.lp -- abduction: the fewest known malfunctions whose causal effects explain every
+% observed deviation. Loaded together with influence.lp.
+%
+% Input   malfunction(M,Q,D)  malfunction M moves root quantity Q in direction D (1 or -1)
+%         disables(M,R)       rule R does not hold while M is present (a stuck valve)
+%         obs(Q,D)            quantity Q (through its tag) is observed up 1, down -1, normal 0
+%         mode(C,Mo)          controller C is currently in mode Mo
+%         control_mode(C,Mo)  the mode in which C acts on its PV (its normal mode)
+%         pv(C,Q)             C's measured variable is quantity Q
+%         cond(R,C,Mo)        rule R holds only while C is in mode Mo
+%         tagged(Q)           Q is read by a tag
+%         max_causes(N), horizon(H), arc/4, delay/3
+% Assumptions (externals, set by the driver; unsat cores are taken over them)
+%         obs_on(Q,D)         the observation obs(Q,D) is asserted
+% Shown   cause(M,D)          M is diagnosed, its root moving D
+%         explains(M,D,Q)     M's primary effect on Q matches the observed deviation
+%         weak(M,D,Q)         Q's deviation is explained only by an undetermined effect of M
+%         masked(M,D,Q)       M moves Q, but Q's controller holds it at its set point (normal)
+%         contra(M,D,Q)       M predicts for Q something that was not observed
+%         chain(M,D,Q,P,R,X,PX,N)  rule R carries X (direction PX) to Q (direction P), depth N
+%         predicts(M,D,Q,P)   M's primary effect on the tagged quantity Q is P
+
+% Only malfunctions whose root lies within the horizon upstream of a deviation are candidates.
+near(Q,0) :- obs(Q,D), D != 0.
+near(X,N+1) :- near(Y,N), arc(_,X,Y,_), horizon(H), N < H.
+candidate(M,D) :- malfunction(M,Q,D), near(Q,_).
+src(c(M,D),Q) :- candidate(M,D), malfunction(M,Q,D).
+
+fails(R) :- cond(R,C,Mo), not mode(C,Mo).
+use(c(M,D),R) :- candidate(M,D), reached(c(M,D),X), arc(R,X,_,_), not fails(R), not disables(M,R).
+
+pred(M,D,Q,D*Sg) :- candidate(M,D), eff(c(M,D),Q,Sg,_), not amb(c(M,D),Q).
+pred_class(M,D,Q,D*Sg,K) :- candidate(M,D), cls(c(M,D),Q,Sg,K), not amb(c(M,D),Q).
+open(M,D,Q) :- candidate(M,D), amb(c(M,D),Q).
+
+#external obs_on(Q,D) : obs(Q,D). [free]
+
+{ cause(M,D) : candidate(M,D) }.
+:- cause(M,1), cause(M,-1).
+:- max_causes(N), #count { M,D : cause(M,D) } > N.
+
+explains(M,D,Q) :- cause(M,D), obs_on(Q,O), O != 0, pred(M,D,Q,O).
+firm(Q) :- explains(_,_,Q).
+weak(M,D,Q) :- cause(M,D), obs_on(Q,O), O != 0, open(M,D,Q), not firm(Q).
+explained(Q) :- firm(Q).
+explained(Q) :- weak(_,_,Q).
+:- obs_on(Q,O), O != 0, not explained(Q).
+
+% A controller in its control mode holds its PV at the set point: a predicted deviation of the
+% PV may show only in the controller's output (compensatory response).
+maskable(Q) :- pv(C,Q), control_mode(C,Mo), mode(C,Mo).
+masked(M,D,Q) :- cause(M,D), obs_on(Q,0), pred(M,D,Q,P), P != 0, maskable(Q).
+% Contradictions: an immediate effect that did not show, or an effect of the opposite sign
+% that should have shown by now (immediate or fast).
+contra(M,D,Q) :- cause(M,D), obs_on(Q,0), pred_class(M,D,Q,P,0), P != 0, not maskable(Q).
+contra(M,D,Q) :- cause(M,D), obs_on(Q,O), O != 0, pred_class(M,D,Q,P,K), K <= 1, P = -O.
+
+#minimize { 1@3,M,D : cause(M,D) }.
+#minimize { 1@2,M,D,Q : contra(M,D,Q) }.
+#minimize { 1@1,M,D,Q : masked(M,D,Q) ; 1@1,M,D,Q : weak(M,D,Q) }.
+
+% Explanation chains: from each explained, masked or contradicted quantity back to the root.
+need(c(M,D),Q,O*D) :- explains(M,D,Q), obs_on(Q,O).
+need(c(M,D),Q,O*D) :- weak(M,D,Q), obs_on(Q,O).
+need(c(M,D),Q,P*D) :- masked(M,D,Q), pred(M,D,Q,P).
+need(c(M,D),Q,P*D) :- contra(M,D,Q), pred(M,D,Q,P).
+need(S,X,SgX) :- need(S,Q,Sg), via(S,Q,Sg,_,X,SgX,_).
+
+chain(M,D,Q,Sg*D,R,X,SgX*D,N) :- cause(M,D), need(c(M,D),Q,Sg), via(c(M,D),Q,Sg,R,X,SgX,N).
+predicts(M,D,Q,P) :- cause(M,D), pred(M,D,Q,P), tagged(Q).
+
+#show cause/2.
+#show explains/3.
+#show weak/3.
+#show masked/3.
+#show contra/3.
+#show chain/8.
+#show predicts/4.

@@ -1,0 +1,55 @@
+"""Errors of the planner: bad requests, time limits, and plans that cannot exist."""
+
+from __future__ import annotations
+
+
+class PlanningError(Exception):
+    """Planning failed; the message says why in plant terms."""
+
+
+class InvalidRequestError(PlanningError):
+    """An observation, goal or option names something the knowledge base does not have.
+
+    ``field`` names the request field ("observations", "goals", ...) and ``item`` the entry.
+    """
+
+    def __init__(self, field: str, item: str, message: str) -> None:
+        self.field = field
+        self.item = item
+        self.reason = message
+        super().__init__(f"{field} {item!r}: {message}")
+
+
+class PlanningTimeoutError(PlanningError):
+    """The solver did not finish within the time limit."""
+
+    def __init__(self, stage: str, timeout_s: float) -> None:
+        self.stage = stage
+        self.timeout_s = timeout_s
+        super().__init__(
+            f"planning stopped at the time limit of {timeout_s:g} s during {stage}; "
+            "raise the time limit or shorten max_path_length in the knowledge base"
+        )
+
+
+class Unsatisfiable(PlanningError):  # noqa: N818 - the name the design gives it
+    """No diagnosis or no plan exists; ``reason`` states why in plant terms.
+
+    ``core`` lists the conflicting conditions (one plant-terms sentence each, from a minimal
+    unsat core over the solver's assumptions); ``stage`` is "diagnosis" or "selection";
+    ``details`` carries what the reasoning found before it failed (the diagnosis, and why each
+    candidate element cannot help) as JSON-ready data.
+    """
+
+    def __init__(
+        self,
+        stage: str,
+        reason: str,
+        core: tuple[str, ...] = (),
+        details: dict[str, object] | None = None,
+    ) -> None:
+        self.stage = stage
+        self.reason = reason
+        self.core = core
+        self.details = details or {}
+        super().__init__(reason)

@@ -1,0 +1,102 @@
+"""Facts for the ASP encodings, built from typed values (never from program text).
+
+Every predicate the encodings read is built here by a small typed function, so the
+Python-ASP boundary is one module. Identifiers are passed as clingo strings, directions and
+signs as integers (+1 up, -1 down, 0 normal), delay classes as 0/1/2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from clingo import Function, Number, String, Symbol
+
+from knowledge.model import KnowledgeBase, ManipulableKind
+
+Term = str | int
+
+
+def atom(name: str, *args: Term) -> Symbol:
+    """``name(args...)`` with strings as clingo strings and ints as numbers."""
+    return Function(name, [String(a) if isinstance(a, str) else Number(a) for a in args])
+
+
+def graph_facts(kb: KnowledgeBase) -> list[Symbol]:
+    """The causal graph: arc/4, delay/2, cond/3 and the controllers."""
+    out: list[Symbol] = []
+    for q in kb.quantities:
+        out.append(atom("quantity", q.id))
+    for t in kb.tags:
+        out.append(atom("tagged", t.quantity))
+    for r in kb.rules:
+        out.append(atom("arc", r.id, r.cause.quantity, r.effect.quantity, r.sign))
+        out.append(atom("delay", r.id, r.delay.rank))
+        for cond in r.conditions:
+            out.append(atom("cond", r.id, cond.controller, cond.mode))
+    for c in kb.controllers:
+        out.append(atom("controller", c.id))
+        out.append(atom("pv", c.id, kb.tag(c.pv).quantity))
+        out.append(atom("control_mode", c.id, c.normal_mode))
+        for mode in c.modes:
+            out.append(atom("mode_opt", c.id, mode))
+    return out
+
+
+def diagnosis_facts(
+    kb: KnowledgeBase,
+    observations: Mapping[str, int],
+    modes: Mapping[str, str],
+    horizon: int,
+    max_causes: int,
+) -> list[Symbol]:
+    """Candidate malfunctions, observations (by quantity) and current modes."""
+    out = [atom("horizon", horizon), atom("max_causes", max_causes)]
+    for m in kb.malfunctions:
+        for direction in m.directions():
+            out.append(atom("malfunction", m.id, m.root.quantity, direction.sign))
+        for rule in m.disables:
+            out.append(atom("disables", m.id, rule))
+    for quantity, sign in observations.items():
+        out.append(atom("obs", quantity, sign))
+    for controller, mode in modes.items():
+        out.append(atom("mode", controller, mode))
+    return out
+
+
+def plan_facts(
+    kb: KnowledgeBase,
+    *,
+    goals: Iterable[str],
+    protect: Iterable[str],
+    current: Mapping[str, int],
+    modes: Mapping[str, str],
+    disabled: Iterable[str],
+    excluded: Iterable[str],
+    held: Iterable[str],
+    forced: Iterable[str],
+    horizon: int,
+    max_steps: int,
+) -> list[Symbol]:
+    """Manipulables, goals and protected quantities (by quantity), restrictions, bounds."""
+    out = [atom("horizon", horizon), atom("max_steps", max_steps)]
+    for m in kb.manipulables:
+        if m.kind is ManipulableKind.MODE:
+            if m.controller is not None:
+                out.append(atom("switch_cost", m.controller, m.cost))
+            continue
+        if m.quantity is None:
+            continue
+        out.append(atom("manip", m.id, m.quantity))
+        out.append(atom("cost", m.id, m.cost))
+        if m.controller is not None and m.requires_mode is not None:
+            out.append(atom("requires", m.id, m.controller, m.requires_mode))
+    for controller, mode in modes.items():
+        out.append(atom("mode_init", controller, mode))
+    out.extend(atom("goal", q) for q in goals)
+    out.extend(atom("protect", q) for q in protect)
+    out.extend(atom("cur", q, sign) for q, sign in current.items())
+    out.extend(atom("disabled", r) for r in disabled)
+    out.extend(atom("excluded", e) for e in excluded)
+    out.extend(atom("hold", c) for c in held)
+    out.extend(atom("forced", e) for e in forced)
+    return out

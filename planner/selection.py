@@ -1,0 +1,624 @@
+"""Steps 2-4: select and order manipulations, explain them, and answer "why not X".
+
+``plan`` diagnoses (``planner.diagnosis``), then solves ``plan.lp`` for the top-ranked
+diagnosis: its malfunctions' broken rules and its predictions of unobserved goals are inputs.
+The answer set's shown atoms are folded into the Plan; no explanation text is invented here
+beyond rendering the shown reasons as sentences.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, replace
+
+from clingo import Symbol
+
+from knowledge.model import Direction, KnowledgeBase, ManipulableKind
+from planner.diagnosis import ChainMap, DiagnosisResult, diagnose, fold_chain
+from planner.errors import InvalidRequestError, Unsatisfiable
+from planner.explanation import (
+    Alternative,
+    Diagnosis,
+    GoalChain,
+    GoalState,
+    Manipulation,
+    Plan,
+    Reason,
+    ReasoningStep,
+    RuleStep,
+    SideEffect,
+    WhyNot,
+)
+from planner.facts import atom, graph_facts, plan_facts
+from planner.request import PlanRequest
+from planner.solving import GroundProgram, Model, value
+
+logger = logging.getLogger(__name__)
+
+PLAN_ENCODINGS = ("influence.lp", "plan.lp")
+DELAY_NAMES = {0: "immediate", 1: "fast", 2: "slow"}
+REASON_ORDER = (
+    "not_needed",
+    "excluded",
+    "no_path",
+    "blocked",
+    "ambiguous",
+    "worsens",
+    "adverse",
+    "held",
+    "needs_mode",
+    "costlier",
+    "longer",
+    "covered",
+)
+COST_NAMES = ("adverse_effects", "manipulations", "preference", "path_length")
+
+
+@dataclass(frozen=True)
+class _Context:
+    """What the selection step knows from the diagnosis."""
+
+    request: PlanRequest
+    diagnosis: DiagnosisResult
+    goals: tuple[GoalState, ...]
+    current: dict[str, int]  # quantity -> sign, for goals and protected quantities
+    goal_quantities: tuple[str, ...]
+    protected: tuple[str, ...]
+    disabled: dict[str, str]  # rule id -> malfunction that breaks it
+
+
+def plan(request: PlanRequest) -> Plan:
+    """Diagnose, select, order and explain; raises ``Unsatisfiable`` if no plan exists."""
+    start = time.perf_counter()
+    result = diagnose(request)
+    context = _context(request, result)
+    return _select(context, start)
+
+
+def why_not(request: PlanRequest, element: str, baseline: Plan | None = None) -> WhyNot:
+    """Re-solve with ``element`` forced into the plan and compare with the optimal plan.
+
+    ``baseline`` is the optimal plan for ``request`` if already computed. Infeasibility is
+    explained from an unsat core over the assumptions, in plant terms.
+    """
+    kb = request.kb
+    manipulables = {m.id for m in kb.manipulables if m.kind is not ManipulableKind.MODE}
+    if element not in manipulables:
+        raise InvalidRequestError(
+            "element",
+            element,
+            f"not a manipulable element (known: {', '.join(sorted(manipulables))})",
+        )
+    if baseline is None:
+        try:
+            baseline = plan(request)
+        except Unsatisfiable:
+            baseline = None
+    if baseline is not None and element in baseline.elements:
+        return WhyNot(element, True, f"{element} is already part of the plan", (), baseline)
+    original: tuple[Reason, ...] = ()
+    if baseline is not None:
+        original = next(
+            (a.rejected_because for a in baseline.alternatives if a.element == element), ()
+        )
+    forced = replace(request, forced=(element,))
+    try:
+        forced_plan = plan(forced)
+    except Unsatisfiable as exc:
+        reasons = tuple(r.text for r in original) + exc.core
+        return WhyNot(
+            element,
+            False,
+            f"no plan can use {element}: {exc.reason}",
+            tuple(dict.fromkeys(reasons)),
+        )
+    difference: dict[str, int] = {}
+    if baseline is not None:
+        for name, new, old in zip(COST_NAMES, forced_plan.cost, baseline.cost, strict=False):
+            if new != old:
+                difference[name] = new - old
+    worse = ", ".join(f"{k.replace('_', ' ')} {v:+d}" for k, v in difference.items())
+    steps = "; ".join(_step_text(m) for m in forced_plan.manipulations)
+    summary = f"a plan with {element} exists ({steps})"
+    summary += f" but it is worse: {worse}" if worse else " and it is as good as the chosen plan"
+    return WhyNot(
+        element,
+        True,
+        summary,
+        tuple(r.text for r in original),
+        forced_plan,
+        difference,
+    )
+
+
+# --- context --------------------------------------------------------------------------------
+
+
+def _context(request: PlanRequest, result: DiagnosisResult) -> _Context:
+    kb = request.kb
+    observed = request.observed()
+    top: Diagnosis | None = result.diagnoses[0] if result.diagnoses else None
+    predicted = dict(top.predictions) if top is not None else {}
+    goal_quantities = tuple(kb.tag(t).quantity for t in request.goals)
+    protected_tags = [t.tag for t in kb.tags if t.protected] + list(request.protect)
+    protected = tuple(dict.fromkeys(kb.tag(t).quantity for t in protected_tags))
+    current: dict[str, int] = {}
+    states: dict[str, GoalState] = {}
+    for tag in list(request.goals) + protected_tags:
+        quantity = kb.tag(tag).quantity
+        if tag in observed:
+            direction, source = observed[tag], "observed"
+        elif tag in predicted:
+            direction, source = predicted[tag], "predicted"
+        else:
+            direction, source = Direction.NORMAL, "assumed normal"
+        current[quantity] = direction.sign
+        if tag in request.goals:
+            states[tag] = GoalState(tag, direction, source)
+    disabled: dict[str, str] = {}
+    if top is not None:
+        for cause in top.causes:
+            for rule in kb.malfunctions_by_id[cause.malfunction].disables:
+                disabled.setdefault(rule, cause.malfunction)
+    return _Context(
+        request=request,
+        diagnosis=result,
+        goals=tuple(states[t] for t in request.goals),
+        current=current,
+        goal_quantities=goal_quantities,
+        protected=protected,
+        disabled=disabled,
+    )
+
+
+def _assumptions(context: _Context) -> list[tuple[Symbol, bool]]:
+    request = context.request
+    out = [
+        (atom("goal_on", q), True)
+        for q in context.goal_quantities
+        if context.current.get(q, 0) != 0
+    ]
+    out += [(atom("broken", r), True) for r in context.disabled]
+    out += [(atom("excluded_on", e), True) for e in request.exclude]
+    out += [(atom("hold_on", c), True) for c in request.hold_modes]
+    out += [(atom("forced_on", e), True) for e in request.forced]
+    return out
+
+
+def _program(context: _Context) -> GroundProgram:
+    request = context.request
+    kb = request.kb
+    facts = graph_facts(kb) + plan_facts(
+        kb,
+        goals=context.goal_quantities,
+        protect=context.protected,
+        current=context.current,
+        modes=request.current_modes(),
+        disabled=context.disabled,
+        excluded=request.exclude,
+        held=request.hold_modes,
+        forced=request.forced,
+        horizon=kb.planner.max_path_length,
+        max_steps=request.steps,
+    )
+    return GroundProgram(
+        PLAN_ENCODINGS, facts, options=["--opt-mode=opt"], stage="selection", levels=(5, 4, 3, 2)
+    )
+
+
+# --- selection -----------------------------------------------------------------------------
+
+
+def _select(context: _Context, start: float) -> Plan:
+    request = context.request
+    program = _program(context)
+    assumptions = _assumptions(context)
+    outcome = program.solve(assumptions, request.timeout)
+    if not outcome.satisfiable:
+        raise _no_plan(context, program, assumptions)
+    model = outcome.models[-1]
+    timings = {
+        "diagnosis_ground": context.diagnosis.ground_s,
+        "diagnosis_solve": context.diagnosis.solve_s,
+        "selection_ground": program.ground_s,
+        "selection_solve": outcome.solve_s,
+        "total": time.perf_counter() - start,
+    }
+    return _fold_plan(context, model, timings)
+
+
+def _chains(model: Model) -> dict[str, ChainMap]:
+    links: dict[str, ChainMap] = {}
+    for e, q, sg, r, x, sgx, n in model.atoms("chain", 7):
+        links.setdefault(str(value(e)), {})[(str(value(q)), int(value(sg)))] = (
+            str(value(r)),
+            str(value(x)),
+            int(value(sgx)),
+            int(value(n)),
+        )
+    return links
+
+
+def _oriented(chain: tuple[RuleStep, ...], direction: int) -> tuple[RuleStep, ...]:
+    """A chain computed for "element up" turned into the chain for ``direction``."""
+    if direction == 1:
+        return chain
+    return tuple(
+        replace(
+            s,
+            cause_direction=s.cause_direction.opposite(),
+            effect_direction=s.effect_direction.opposite(),
+        )
+        for s in chain
+    )
+
+
+def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Plan:
+    kb = context.request.kb
+    links = _chains(model)
+    steps: list[tuple[int, Manipulation]] = []
+    side: dict[str, list[tuple[str, int, int]]] = {}
+    for e, q, p, k in model.atoms("side", 4):
+        side.setdefault(str(value(e)), []).append((str(value(q)), int(value(p)), int(value(k))))
+    adverse = {(str(value(e)), str(value(q))) for e, q in model.atoms("adverse", 2)}
+    serves: dict[str, list[tuple[str, int]]] = {}
+    for e, g, n in model.atoms("serves", 3):
+        serves.setdefault(str(value(e)), []).append((str(value(g)), int(value(n))))
+    for e, dr, t in model.atoms("act", 3):
+        element, direction, step = str(value(e)), int(value(dr)), int(value(t))
+        manip = kb.manipulables_by_id[element]
+        chains = []
+        for goal, _n in sorted(serves.get(element, [])):
+            goal_sign = -context.current[goal]  # the manipulation moves the goal back
+            relative = goal_sign * direction
+            chain = _oriented(fold_chain(kb, links.get(element, {}), goal, relative), direction)
+            chains.append(GoalChain(kb.label(goal), Direction.from_sign(goal_sign), chain))
+        because: list[RuleStep] = []
+        for goal_chain in chains:
+            because.extend(s for s in goal_chain.chain if s.rule not in {b.rule for b in because})
+        effects = []
+        for quantity, sign, delay in sorted(side.get(element, [])):
+            chain = _oriented(
+                fold_chain(kb, links.get(element, {}), quantity, sign * direction), direction
+            )
+            effects.append(
+                SideEffect(
+                    kb.label(quantity),
+                    Direction.from_sign(sign),
+                    DELAY_NAMES[delay],
+                    (element, quantity) in adverse,
+                    chain,
+                )
+            )
+        steps.append(
+            (
+                step,
+                Manipulation(
+                    step=step,
+                    element=element,
+                    action="move",
+                    direction=Direction.from_sign(direction),
+                    mode=None,
+                    because=tuple(because),
+                    serves=tuple(chains),
+                    side_effects=tuple(effects),
+                    range=manip.range,
+                    max_step=manip.max_step,
+                    unit=manip.unit,
+                    controller=manip.controller,
+                ),
+            )
+        )
+    enables = {
+        (str(value(c)), str(value(mo)), int(value(t))): str(value(e))
+        for c, mo, t, e in model.atoms("enables", 4)
+    }
+    for c, mo, t in model.atoms("switch", 3):
+        controller, mode, step = str(value(c)), str(value(mo)), int(value(t))
+        enabled = enables.get((controller, mode, step), "")
+        target = kb.manipulables_by_id.get(enabled)
+        switch = next(
+            (
+                m
+                for m in kb.manipulables
+                if m.kind is ManipulableKind.MODE and m.controller == controller
+            ),
+            None,
+        )
+        citations = (target.citations if target else ()) + (switch.citations if switch else ())
+        precondition = RuleStep(
+            rule=f"precondition:{enabled}",
+            text=f"{enabled} can be moved only while {controller} is in {mode}",
+            cause=switch.id if switch else controller,
+            cause_direction=Direction.NORMAL,
+            effect=enabled,
+            effect_direction=Direction.NORMAL,
+            depth=1,
+            citations=citations,
+        )
+        steps.append(
+            (
+                step,
+                Manipulation(
+                    step=step,
+                    element=switch.id if switch else controller,
+                    action="switch_mode",
+                    direction=None,
+                    mode=mode,
+                    because=(precondition,),
+                    controller=controller,
+                ),
+            )
+        )
+    manipulations = tuple(m for _, m in sorted(steps, key=lambda s: s[0]))
+    alternatives = _alternatives(context, model, links)
+    status = "planned" if manipulations else "satisfied"
+    return Plan(
+        knowledge_base=kb.name,
+        knowledge_base_version=kb.version,
+        status=status,
+        observations=context.request.observations,
+        goals=context.goals,
+        diagnosis=context.diagnosis.diagnoses,
+        discriminators=context.diagnosis.discriminators,
+        manipulations=manipulations,
+        alternatives=alternatives,
+        reasoning=_reasoning(context, manipulations, alternatives),
+        cost=tuple(model.cost),
+        timings=timings,
+    )
+
+
+# --- rejected alternatives ---------------------------------------------------------------------
+
+
+def _rule_ref(kb: KnowledgeBase, rule_id: str) -> RuleStep:
+    rule = kb.rules_by_id[rule_id]
+    return RuleStep(
+        rule=rule.id,
+        text=rule.text,
+        cause=kb.label(rule.cause.quantity),
+        cause_direction=rule.cause.direction,
+        effect=kb.label(rule.effect.quantity),
+        effect_direction=rule.effect.direction,
+        depth=0,
+        citations=rule.citations,
+    )
+
+
+def _alternatives(
+    context: _Context, model: Model, links: dict[str, ChainMap]
+) -> tuple[Alternative, ...]:
+    kb = context.request.kb
+    blocked_why: dict[str, list[Symbol]] = {}
+    for r, why in model.atoms("why_blocked", 2):
+        blocked_why.setdefault(str(value(r)), []).append(why)
+    options: dict[str, list[tuple[int, str, int]]] = {}
+    for e, dr, g, n in model.atoms("option_shown", 4):
+        options.setdefault(str(value(e)), []).append((int(value(dr)), str(value(g)), int(value(n))))
+    reasons: dict[str, list[tuple[int, Reason]]] = {}
+    for e, why in model.atoms("rejected", 2):
+        element = str(value(e))
+        reason = _reason(context, element, why, blocked_why, options, links)
+        reasons.setdefault(element, []).append((REASON_ORDER.index(reason.code), reason))
+    out = []
+    for m in kb.manipulables:
+        if m.kind is ManipulableKind.MODE or m.id not in reasons:
+            continue
+        ordered = tuple(
+            dict.fromkeys(r for _, r in sorted(reasons[m.id], key=lambda x: (x[0], x[1].text)))
+        )
+        out.append(Alternative(m.id, ordered))
+    return tuple(out)
+
+
+def _reason(
+    context: _Context,
+    element: str,
+    why: Symbol,
+    blocked_why: dict[str, list[Symbol]],
+    options: dict[str, list[tuple[int, str, int]]],
+    links: dict[str, ChainMap],
+) -> Reason:
+    kb = context.request.kb
+    horizon = kb.planner.max_path_length
+    name = why.name
+    args = [value(a) for a in why.arguments]
+
+    def label(q: object) -> str:
+        return kb.label(str(q))
+
+    def goal_text(q: object) -> str:
+        d = Direction.from_sign(context.current.get(str(q), 0)).value
+        return f"{label(q)} ({d})"
+
+    def option_chain(goal: str) -> tuple[RuleStep, ...]:
+        for dr, g, _n in options.get(element, []):
+            if g == goal:
+                relative = -context.current[goal] * dr
+                return _oriented(fold_chain(kb, links.get(element, {}), goal, relative), dr)
+        return ()
+
+    if name == "not_needed":
+        return Reason(name, "no goal deviates from normal, so nothing needs to move")
+    if name == "excluded":
+        return Reason(name, f"{element} is excluded by the operator")
+    if name == "no_path":
+        return Reason(
+            name,
+            f"no causal path leads from {element} to {goal_text(args[0])} within {horizon} rules",
+        )
+    if name == "blocked":
+        goal, rule_id = args
+        causes = []
+        for w in blocked_why.get(str(rule_id), []):
+            if w.name == "broken":
+                mal = kb.malfunctions_by_id[context.disabled[str(rule_id)]]
+                causes.append(f"the diagnosed malfunction {mal.id} ({mal.title}) breaks it")
+            elif w.name == "needs_mode":
+                c, mo = (value(a) for a in w.arguments)
+                causes.append(f"it holds only while {c} is in {mo}")
+        rule = kb.rules_by_id[str(rule_id)]
+        return Reason(
+            name,
+            f"its causal path to {goal_text(goal)} runs through rule {rule.id} "
+            f"({rule.text}), which does not hold: {'; '.join(causes) or 'inactive'}",
+            (_rule_ref(kb, str(rule_id)),),
+        )
+    if name == "ambiguous":
+        return Reason(
+            name,
+            f"its effect on {goal_text(args[0])} is undetermined: causal chains of equal length "
+            "move it both ways",
+        )
+    if name == "worsens":
+        return Reason(name, f"it would push {goal_text(args[0])} further from normal")
+    if name == "adverse":
+        quantity, p = str(args[0]), int(args[1])
+        chain: tuple[RuleStep, ...] = ()
+        for dr, _g, _n in options.get(element, []):
+            chain = _oriented(fold_chain(kb, links.get(element, {}), quantity, p * dr), dr)
+            break
+        return Reason(
+            name,
+            f"counteracting the goal with it would move the protected {label(quantity)} "
+            f"{Direction.from_sign(p).value}",
+            chain,
+        )
+    if name == "needs_mode":
+        return Reason(
+            name,
+            f"it overrides {args[0]}: {args[0]} must first be switched to {args[1]} "
+            "(set-point changes are preferred over overriding a controller)",
+        )
+    if name == "held":
+        return Reason(name, f"{args[0]} must stay in its current mode")
+    if name == "costlier":
+        other, x, x0 = args
+        return Reason(
+            name, f"it costs more than {other} ({x} against {x0} in the base's preference costs)"
+        )
+    if name == "longer":
+        goal, n, other, n0 = args
+        return Reason(
+            name,
+            f"its causal chain to {label(goal)} is longer than {other}'s ({n} rules against {n0})",
+            option_chain(str(goal)),
+        )
+    if name == "covered":
+        goal, other = args
+        return Reason(
+            name, f"{label(goal)} is already brought back by {other}", option_chain(str(goal))
+        )
+    return Reason(name, str(why))  # pragma: no cover - every shown reason is handled above
+
+
+# --- no plan -----------------------------------------------------------------------------------
+
+
+def _core_text(context: _Context, symbol: Symbol) -> str:
+    kb = context.request.kb
+    arg = str(value(symbol.arguments[0]))
+    if symbol.name == "goal_on":
+        d = Direction.from_sign(context.current.get(arg, 0)).value
+        return f"bring {kb.label(arg)} ({d}) back to normal"
+    if symbol.name == "broken":
+        rule = kb.rules_by_id[arg]
+        mal = kb.malfunctions_by_id[context.disabled[arg]]
+        return f"rule {rule.id} ({rule.text}) does not hold because of {mal.id} ({mal.title})"
+    if symbol.name == "excluded_on":
+        return f"{arg} is excluded by the operator"
+    if symbol.name == "hold_on":
+        mode = context.request.current_modes().get(arg, "?")
+        return f"{arg} must stay in {mode}"
+    if symbol.name == "forced_on":
+        return f"{arg} must be used"
+    return str(symbol)  # pragma: no cover
+
+
+def _no_plan(
+    context: _Context, program: GroundProgram, assumptions: list[tuple[Symbol, bool]]
+) -> Unsatisfiable:
+    request = context.request
+    core = program.minimal_core(assumptions, request.timeout)
+    goals = [s for s in core if s.name == "goal_on"]
+    others = [s for s in core if s.name != "goal_on"]
+    goal_text = " and ".join(_core_text(context, s) for s in goals)
+    other_text = "; ".join(_core_text(context, s) for s in others)
+    if goals:
+        reason = f"no manipulable element can {goal_text}"
+        if other_text:
+            reason += f" while {other_text}"
+    else:
+        reason = f"no plan satisfies: {other_text}"
+    if request.steps and not others and goals:
+        reason += (
+            f" (within {request.steps} steps and {request.kb.planner.max_path_length}-rule chains)"
+        )
+    relaxed = [(s, v) for s, v in assumptions if s not in set(goals) and s.name != "forced_on"]
+    alternatives: tuple[Alternative, ...] = ()
+    relaxed_outcome = program.solve(relaxed, request.timeout)
+    if relaxed_outcome.satisfiable:
+        model = relaxed_outcome.models[-1]
+        alternatives = _alternatives(context, model, _chains(model))
+    details: dict[str, object] = {
+        "diagnosis": [d.to_dict() for d in context.diagnosis.diagnoses],
+        "goals": [g.to_dict() for g in context.goals],
+        "alternatives": [a.to_dict() for a in alternatives],
+    }
+    return Unsatisfiable("selection", reason, tuple(_core_text(context, s) for s in core), details)
+
+
+# --- reasoning summary ---------------------------------------------------------------------------
+
+
+def _step_text(m: Manipulation) -> str:
+    if m.action == "switch_mode":
+        return f"step {m.step}: switch {m.controller} to {m.mode}"
+    direction = m.direction.value if m.direction else "?"
+    return f"step {m.step}: move {m.element} {direction}"
+
+
+def _rules(chains: Iterable[RuleStep]) -> str:
+    return ", ".join(dict.fromkeys(s.rule for s in chains))
+
+
+def _reasoning(
+    context: _Context,
+    manipulations: tuple[Manipulation, ...],
+    alternatives: tuple[Alternative, ...],
+) -> tuple[ReasoningStep, ...]:
+    diagnoses = context.diagnosis.diagnoses
+    if diagnoses:
+        best = diagnoses[0]
+        names = " + ".join(f"{c.malfunction} ({c.direction.value})" for c in best.causes) or "none"
+        used = _rules(s for c in best.causes for e in c.explains for s in e.chain)
+        diag = f"{len(diagnoses)} optimal diagnosis(es); best: {names}"
+        if used:
+            diag += f", explaining the deviations through rules {used}"
+    else:
+        diag = "no deviation observed; no malfunction assumed"
+    moves = [m for m in manipulations if m.action == "move"]
+    if moves:
+        selected = "; ".join(
+            f"{m.element} {m.direction.value if m.direction else ''} counteracts "
+            + ", ".join(f"{g.goal}" for g in m.serves)
+            for m in moves
+        )
+    else:
+        selected = "every goal is already normal; no manipulation is needed"
+    selected += f" ({len(alternatives)} alternatives rejected)"
+    order = "; ".join(_step_text(m) for m in manipulations) or "no steps"
+    cited = {(c.document, c.section) for m in manipulations for s in m.because for c in s.citations}
+    explanation = (
+        f"{sum(len(m.because) for m in manipulations)} rule(s) justify the steps, citing "
+        f"{len(cited)} document section(s); every rejected element carries its reason"
+    )
+    return (
+        ReasoningStep("diagnosis", diag),
+        ReasoningStep("selection", selected),
+        ReasoningStep("ordering", order),
+        ReasoningStep("explanation", explanation),
+    )
