@@ -1,0 +1,284 @@
+"""Many episodes over one batched :class:`simulator.Plant`: start states, actions, one step.
+
+The simulator steps ``n`` independent plants on one clock. An episode begins at its
+procedure start, ``start_min`` after the malfunction's onset, and the plant's PID runs alone
+until then. :func:`warm_up` brings a batch of plants to their procedure starts at once by
+shifting each plant's onset (onset = T − start_min, so every plant starts at the same batch
+time T) and captures the rows as :class:`StartStates`, with the malfunctions re-expressed
+relative to the procedure start. The model is time-invariant apart from the malfunctions, so
+a start state can be placed into any row of any plant at any time by shifting its onsets
+again; :class:`EpisodeBatch` uses that to restart single slots (after a trip) while the
+others run on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agent.spec import EnvSpec
+from simulator import FeedSectionModel, Malfunction, Mode, Plant, get_scenario
+from simulator.feed_section import Inputs
+from simulator.signals import SIGNALS_BY_TAG
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
+
+
+def _take_inputs(inputs: Inputs, rows: IntArray) -> Inputs:
+    return Inputs(**{f.name: getattr(inputs, f.name)[rows].copy() for f in fields(inputs)})
+
+
+def _put_inputs(into: Inputs, slots: IntArray, source: Inputs) -> None:
+    for f in fields(into):
+        getattr(into, f.name)[slots] = getattr(source, f.name)
+
+
+def _shift(malfunctions: Sequence[Malfunction], by: float) -> tuple[Malfunction, ...]:
+    return tuple(replace(m, onset_min=m.onset_min + by) for m in malfunctions)
+
+
+@dataclass(frozen=True)
+class StartStates:
+    """``m`` plants at their procedure start.
+
+    ``x`` (shape (m, N_STATES)) and ``inputs`` (arrays (m,)) are the plant rows;
+    ``malfunctions[i]`` are plant i's malfunctions with onsets relative to its procedure start
+    (so a malfunction that began ``start_min`` before has ``onset_min = −start_min``).
+    """
+
+    scenario: str
+    params: tuple[Mapping[str, float], ...]
+    malfunctions: tuple[tuple[Malfunction, ...], ...]
+    x: FloatArray
+    inputs: Inputs
+
+    @property
+    def m(self) -> int:
+        return len(self.params)
+
+    def take(self, rows: Sequence[int] | IntArray) -> StartStates:
+        """The start states ``rows`` (repeats allowed), e.g. one scenario replicated."""
+        idx = np.asarray(rows, dtype=np.int64)
+        return StartStates(
+            self.scenario,
+            tuple(self.params[i] for i in idx),
+            tuple(self.malfunctions[i] for i in idx),
+            self.x[idx].copy(),
+            _take_inputs(self.inputs, idx),
+        )
+
+
+def warm_up(
+    scenario: str, params: Sequence[Mapping[str, float]], model: FeedSectionModel | None = None
+) -> StartStates:
+    """Run each plant from its malfunction's onset to its procedure start under PID alone.
+
+    ``params`` are resolved scenario parameters, one mapping per plant (``start_min`` in
+    minutes, 0 if the scenario has none). All plants are integrated in one batch.
+    """
+    model = model or FeedSectionModel()
+    sc = get_scenario(scenario)
+    if not params:
+        raise ValueError("warm_up needs at least one parameter set")
+    starts = [float(p.get("start_min", 0.0)) for p in params]
+    dt = model.params.dt
+    horizon = math.ceil(max(starts) / dt - 1e-9) * dt
+    built = [sc.build(p) for p in params]
+    plant = Plant(
+        len(params),
+        [list(_shift(b, horizon - s)) for b, s in zip(built, starts, strict=True)],
+        model=model,
+    )
+    if horizon > 0:
+        plant.advance(horizon)
+    return StartStates(
+        scenario,
+        tuple(dict(p) for p in params),
+        tuple(_shift(b, -s) for b, s in zip(built, starts, strict=True)),
+        plant.x.copy(),
+        plant.inputs.copy(),
+    )
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """What one minute of every slot produced (arrays over the slots)."""
+
+    readings: dict[str, FloatArray]  # every tag at the end of the minute, display units
+    reward: FloatArray  # (n,)
+    terminated: BoolArray  # (n,) tripped (now or earlier in this episode)
+    new_trip: BoolArray  # (n,) tripped during this minute
+
+
+class EpisodeBatch:
+    """``n`` episode slots of one :class:`EnvSpec` over a single batched plant.
+
+    A slot runs one episode at a time: :meth:`begin` starts every slot, :meth:`restart`
+    replaces some slots with fresh start states while the rest run on; :meth:`apply` maps
+    actions in [-1, 1]^k to element values (range, then rate limit) and sets them;
+    :meth:`advance` runs one simulated minute and scores it with the objective.
+    """
+
+    def __init__(self, spec: EnvSpec, model: FeedSectionModel | None = None) -> None:
+        self.spec = spec
+        self.model = model or FeedSectionModel()
+        el = spec.elements
+        self.lo = np.array([e.lo for e in el])
+        self.hi = np.array([e.hi for e in el])
+        self.max_step = np.array([e.max_step for e in el])
+        obs_sigs = [SIGNALS_BY_TAG[t] for t in spec.observations]
+        self.obs_center = np.array([s.normal for s in obs_sigs])
+        self.obs_half_span = np.array([0.5 * (s.hi - s.lo) for s in obs_sigs])
+        self.obs_low = (np.array([s.lo for s in obs_sigs]) - self.obs_center) / self.obs_half_span
+        self.obs_high = (np.array([s.hi for s in obs_sigs]) - self.obs_center) / self.obs_half_span
+        if spec.time_feature:
+            self.obs_low = np.append(self.obs_low, 0.0)
+            self.obs_high = np.append(self.obs_high, 1.0)
+        self.plant: Plant | None = None
+        self.manipulate = True
+        self.values = np.zeros((0, len(el)))
+        self.steps = np.zeros(0, dtype=np.int64)
+        self.params: list[Mapping[str, float]] = []
+        self._malfunctions: list[tuple[Malfunction, ...]] = []
+        self._readings: dict[str, FloatArray] = {}
+
+    @property
+    def n(self) -> int:
+        return len(self.params)
+
+    def _plant(self) -> Plant:
+        if self.plant is None:
+            raise RuntimeError("EpisodeBatch: call begin() before stepping")
+        return self.plant
+
+    # ----- episodes -------------------------------------------------------------------
+    def begin(self, starts: StartStates, manipulate: bool = True) -> None:
+        """Start one episode per start state (slot i from ``starts`` row i).
+
+        ``manipulate=False`` leaves the plant to its PID (no mode switch; :meth:`apply` is
+        then not to be called): the PID-alone baseline.
+        """
+        self.manipulate = manipulate
+        self.params = list(starts.params)
+        self._malfunctions = list(starts.malfunctions)
+        self.steps = np.zeros(starts.m, dtype=np.int64)
+        self.plant = self._build(starts.x.copy(), starts.inputs.copy())
+        self._start_slots(np.arange(starts.m))
+
+    def restart(self, slots: Sequence[int] | IntArray, starts: StartStates) -> None:
+        """Replace the episodes in ``slots`` by fresh ones from ``starts`` (same order)."""
+        idx = np.asarray(slots, dtype=np.int64)
+        if len(idx) != starts.m:
+            raise ValueError(f"{len(idx)} slots but {starts.m} start states")
+        if len(idx) == 0:
+            return
+        old = self._plant()
+        x = old.x.copy()
+        x[idx] = starts.x
+        inputs = old.inputs.copy()
+        _put_inputs(inputs, idx, starts.inputs)
+        tripped = old.tripped.copy()
+        tripped[idx] = False
+        for j, i in enumerate(idx):
+            self.params[i] = starts.params[j]
+            self._malfunctions[i] = starts.malfunctions[j]
+        self.steps[idx] = 0
+        self.plant = self._build(x, inputs)
+        self.plant.tripped[:] = tripped
+        self._start_slots(idx)
+
+    def _build(self, x: FloatArray, inputs: Inputs) -> Plant:
+        """A fresh plant at t = 0 holding these rows, each slot's onsets shifted to its age."""
+        per_plant = [
+            list(_shift(m, -float(age)))
+            for m, age in zip(self._malfunctions, self.steps, strict=True)
+        ]
+        plant = Plant(len(per_plant), per_plant, model=self.model)
+        plant.x = x
+        plant.inputs = inputs
+        return plant
+
+    def _start_slots(self, idx: IntArray) -> None:
+        plant = self._plant()
+        if self.manipulate:
+            for e in self.spec.elements:
+                ctrl = e.manual_controller
+                if ctrl is not None:
+                    plant.set_mode(ctrl, Mode.MAN, plants=idx)
+        self._readings = plant.read()
+        current = np.stack([self._readings[e.tag] for e in self.spec.elements], axis=1)
+        if self.values.shape != current.shape:
+            self.values = current.copy()
+        else:
+            self.values[idx] = current[idx]
+
+    # ----- actions ----------------------------------------------------------------------
+    def action_values(self, actions: FloatArray) -> FloatArray:
+        """Element values (n, k) for actions in [-1, 1]^k: the range maps linearly, then the
+        rate limit (``max_step`` per step from the current value) and the range clip apply."""
+        a = np.clip(np.asarray(actions, dtype=float).reshape(self.n, -1), -1.0, 1.0)
+        target = self.lo + 0.5 * (a + 1.0) * (self.hi - self.lo)
+        return self.limit(target)
+
+    def limit(self, target: FloatArray) -> FloatArray:
+        """``target`` values (n, k) bounded by the rate limit, then by the range."""
+        v = np.clip(target, self.values - self.max_step, self.values + self.max_step)
+        return np.clip(v, self.lo, self.hi)
+
+    def values_to_actions(self, values: FloatArray) -> FloatArray:
+        """The actions that map to ``values`` (inverse of the range map, before rate limits)."""
+        return np.asarray(2.0 * (values - self.lo) / (self.hi - self.lo) - 1.0)
+
+    def apply(self, actions: FloatArray) -> FloatArray:
+        """Set the element values the actions ask for; returns them, shape (n, k)."""
+        return self.set_values(self.action_values(actions))
+
+    def set_values(self, target: FloatArray) -> FloatArray:
+        """Set element values (n, k), bounded by rate limit and range; returns what was set."""
+        if not self.manipulate:
+            raise RuntimeError("EpisodeBatch: begun with manipulate=False (PID alone)")
+        plant = self._plant()
+        v = self.limit(np.asarray(target, dtype=float).reshape(self.n, -1))
+        for j, e in enumerate(self.spec.elements):
+            plant.set(e.tag, v[:, j])
+        self.values = v
+        return v
+
+    # ----- time -------------------------------------------------------------------------
+    def advance(self) -> StepOutcome:
+        """One simulated minute for every slot, scored by the spec's objective."""
+        plant = self._plant()
+        before = plant.tripped.copy()
+        plant.advance(1.0)
+        self.steps += 1
+        self._readings = plant.read()
+        new_trip = plant.tripped & ~before
+        reward = self.spec.objective.step_reward(self._readings, new_trip)
+        return StepOutcome(self._readings, reward, plant.tripped.copy(), new_trip)
+
+    @property
+    def tripped(self) -> BoolArray:
+        """Slots whose plant tripped in the current episode, shape (n,)."""
+        return self._plant().tripped.copy()
+
+    # ----- observations -----------------------------------------------------------------
+    @property
+    def readings(self) -> dict[str, FloatArray]:
+        """Every tag at the current minute, display units, arrays (n,)."""
+        return self._readings
+
+    def observe(self) -> NDArray[np.float32]:
+        """Observations (n, d): each tag as (value − normal) / (half its span), bounded to the
+        instrument span; with ``time_feature``, the fraction of the episode elapsed last."""
+        raw = np.stack([self._readings[t] for t in self.spec.observations], axis=1)
+        obs = (raw - self.obs_center) / self.obs_half_span
+        if self.spec.time_feature:
+            frac = np.minimum(self.steps / self.spec.episode_minutes, 1.0)
+            obs = np.concatenate([obs, frac[:, None]], axis=1)
+        return np.clip(obs, self.obs_low, self.obs_high).astype(np.float32)

@@ -1,0 +1,208 @@
+"""PPO hyperparameters: one YAML section per env id (``agent/hyperparams/ppo.yml``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from agent.errors import SpecError
+
+DEFAULT_KEY = "default"
+ACTIVATIONS = ("tanh", "relu")
+SCHEDULES = ("constant", "linear")
+
+
+@dataclass(frozen=True)
+class PPOHyperparams:
+    """PPO's arguments plus the batched VecEnv size and the VecNormalize settings."""
+
+    n_envs: int = 64
+    policy: str = "MlpPolicy"
+    n_steps: int = 30
+    batch_size: int = 480
+    n_epochs: int = 10
+    learning_rate: float = 1e-3
+    lr_schedule: str = "constant"
+    gamma: float = 0.95
+    gae_lambda: float = 0.9
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    net_arch: tuple[int, ...] = (64, 64)
+    activation_fn: str = "tanh"
+    log_std_init: float = -1.0
+    norm_obs: bool = True
+    norm_reward: bool = False
+    clip_obs: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.n_envs < 1 or self.n_steps < 1 or self.batch_size < 2 or self.n_epochs < 1:
+            raise SpecError(
+                f"hyperparameters: n_envs ({self.n_envs}), n_steps ({self.n_steps}), "
+                f"n_epochs ({self.n_epochs}) must be >= 1 and batch_size ({self.batch_size}) >= 2"
+            )
+        if (self.n_envs * self.n_steps) % self.batch_size:
+            raise SpecError(
+                f"hyperparameters: the rollout n_steps x n_envs = {self.n_steps} x {self.n_envs} "
+                f"= {self.n_steps * self.n_envs} is not a multiple of batch_size "
+                f"{self.batch_size}; pick batch_size dividing it"
+            )
+        if self.activation_fn not in ACTIVATIONS:
+            raise SpecError(
+                f"hyperparameters: activation_fn {self.activation_fn!r}; valid: "
+                f"{', '.join(ACTIVATIONS)}"
+            )
+        if self.lr_schedule not in SCHEDULES:
+            raise SpecError(
+                f"hyperparameters: lr_schedule {self.lr_schedule!r}; valid: {', '.join(SCHEDULES)}"
+            )
+        if not (0 < self.gamma <= 1 and 0 < self.gae_lambda <= 1 and self.learning_rate > 0):
+            raise SpecError(
+                "hyperparameters: need 0 < gamma, gae_lambda <= 1 and learning_rate > 0"
+            )
+        if not self.net_arch or any(w < 1 for w in self.net_arch):
+            raise SpecError(f"hyperparameters: net_arch {list(self.net_arch)} needs widths >= 1")
+
+    def ppo_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``stable_baselines3.PPO`` (without env, seed, logger)."""
+        import torch.nn as nn
+
+        activation: type[nn.Module] = nn.Tanh if self.activation_fn == "tanh" else nn.ReLU
+        lr0 = self.learning_rate
+        lr: float | Callable[[float], float] = lr0
+        if self.lr_schedule == "linear":
+
+            def lr_linear(progress_remaining: float) -> float:
+                return lr0 * progress_remaining
+
+            lr = lr_linear
+        return {
+            "policy": self.policy,
+            "n_steps": self.n_steps,
+            "batch_size": self.batch_size,
+            "n_epochs": self.n_epochs,
+            "learning_rate": lr,
+            "gamma": self.gamma,
+            "gae_lambda": self.gae_lambda,
+            "clip_range": self.clip_range,
+            "ent_coef": self.ent_coef,
+            "vf_coef": self.vf_coef,
+            "max_grad_norm": self.max_grad_norm,
+            "policy_kwargs": {
+                "net_arch": list(self.net_arch),
+                "activation_fn": activation,
+                "log_std_init": self.log_std_init,
+            },
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """The YAML layout (nested ``policy_kwargs`` and ``normalize``)."""
+        flat = asdict(self)
+        return {
+            **{
+                k: v
+                for k, v in flat.items()
+                if k
+                not in (
+                    "net_arch",
+                    "activation_fn",
+                    "log_std_init",
+                    "norm_obs",
+                    "norm_reward",
+                    "clip_obs",
+                )
+            },
+            "policy_kwargs": {
+                "net_arch": list(self.net_arch),
+                "activation_fn": self.activation_fn,
+                "log_std_init": self.log_std_init,
+            },
+            "normalize": {
+                "norm_obs": self.norm_obs,
+                "norm_reward": self.norm_reward,
+                "clip_obs": self.clip_obs,
+            },
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], where: str = "hyperparameters") -> PPOHyperparams:
+        """From the YAML layout; unknown keys raise SpecError naming them."""
+        flat: dict[str, Any] = {}
+        for key, value in d.items():
+            if key in ("policy_kwargs", "normalize"):
+                if not isinstance(value, Mapping):
+                    raise SpecError(f"{where}: {key} must be a mapping, got {value!r}")
+                flat.update(value)
+            else:
+                flat[key] = value
+        names = {f.name: f for f in fields(cls)}
+        unknown = sorted(set(flat) - set(names))
+        if unknown:
+            raise SpecError(f"{where}: unknown keys {unknown}; valid: {', '.join(names)}")
+        typed: dict[str, Any] = {}
+        for key, value in flat.items():
+            kind = type(getattr(cls(), key))
+            try:
+                if key == "net_arch":
+                    typed[key] = tuple(int(w) for w in value)
+                elif kind is bool:
+                    typed[key] = bool(value)
+                else:
+                    typed[key] = kind(value)
+            except (TypeError, ValueError):
+                raise SpecError(
+                    f"{where}: {key} = {value!r} is not a valid {kind.__name__}"
+                ) from None
+        return cls(**typed)
+
+
+def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def read_hyperparams_file(path: str | Path | None = None) -> dict[str, Any]:
+    """All sections of a hyperparameter YAML file (default: the packaged ppo.yml)."""
+    if path is None:
+        text = resources.files("agent").joinpath("hyperparams", "ppo.yml").read_text("utf-8")
+        where = "agent/hyperparams/ppo.yml"
+    else:
+        try:
+            text = Path(path).read_text("utf-8")
+        except OSError as exc:
+            raise SpecError(f"hyperparameter file {path}: {exc.strerror}") from None
+        where = str(path)
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise SpecError(f"hyperparameter file {where}: {exc}") from None
+    if not isinstance(data, dict):
+        raise SpecError(f"hyperparameter file {where}: expected a mapping of env ids")
+    return data
+
+
+def load_hyperparams(
+    key: str = DEFAULT_KEY,
+    path: str | Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> PPOHyperparams:
+    """The section ``key`` (falling back to ``default``), with ``overrides`` merged in."""
+    data = read_hyperparams_file(path)
+    section = data.get(key, data.get(DEFAULT_KEY))
+    if section is None:
+        raise SpecError(
+            f"no hyperparameters for {key!r} and no {DEFAULT_KEY!r} section; "
+            f"sections: {', '.join(map(str, data))}"
+        )
+    return PPOHyperparams.from_dict(_merge(section, overrides or {}), where=f"hyperparams[{key}]")

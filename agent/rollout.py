@@ -1,0 +1,122 @@
+"""Whole episodes over a batch of start states: PID alone, open-loop values, or a policy.
+
+Every rollout runs ``spec.episode_minutes`` one-minute steps for all plants at once and
+records every tag, the element values and the objective's reward. After a trip the plant
+is still integrated (so trajectories keep their length) but the episode is over: later
+rewards count 0, as in the env.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agent.episodes import EpisodeBatch, StartStates
+from agent.spec import EnvSpec
+from simulator import FeedSectionModel
+
+FloatArray = NDArray[np.float64]
+
+# A policy over a batch: observations (m, d) -> actions (m, k) in [-1, 1].
+BatchPolicy = Callable[[NDArray[np.float32]], NDArray[np.floating]]
+
+
+@dataclass(frozen=True)
+class BatchRollout:
+    """``m`` episodes of ``T`` steps: arrays indexed [plant, minute].
+
+    ``signals[tag]`` has shape (m, T + 1) (minute 0 = procedure start); ``values`` (m, T, k)
+    holds the element values in force during minute t → t + 1 (None for PID alone);
+    ``reward`` (m, T) is scored at the end of each minute and is 0 after a trip.
+    """
+
+    t_min: FloatArray
+    signals: dict[str, FloatArray]
+    values: FloatArray | None
+    reward: FloatArray
+    tripped: NDArray[np.bool_]
+    trip_step: NDArray[np.int64]  # step (1-based minute) of the trip, 0 if none
+    observations: NDArray[np.float32]  # (m, T + 1, d)
+
+    @property
+    def total_reward(self) -> FloatArray:
+        return np.asarray(self.reward.sum(axis=1))
+
+
+def _run(
+    spec: EnvSpec,
+    starts: StartStates,
+    choose: Callable[[int, EpisodeBatch], FloatArray] | None,
+    model: FeedSectionModel | None,
+) -> BatchRollout:
+    batch = EpisodeBatch(spec, model)
+    batch.begin(starts, manipulate=choose is not None)
+    T, m = spec.episode_minutes, starts.m
+    signals = {tag: np.empty((m, T + 1)) for tag in batch.readings}
+    for tag, v in batch.readings.items():
+        signals[tag][:, 0] = v
+    obs = np.empty((m, T + 1, len(batch.obs_low)), dtype=np.float32)
+    obs[:, 0] = batch.observe()
+    values = np.empty((m, T, len(spec.elements))) if choose is not None else None
+    reward = np.zeros((m, T))
+    alive = np.ones(m, dtype=bool)
+    trip_step = np.zeros(m, dtype=np.int64)
+    for t in range(T):
+        if choose is not None and values is not None:
+            values[:, t] = batch.set_values(choose(t, batch))
+        out = batch.advance()
+        reward[:, t] = np.where(alive, out.reward, 0.0)
+        trip_step[alive & out.new_trip] = t + 1
+        alive &= ~out.terminated
+        for tag, v in out.readings.items():
+            signals[tag][:, t + 1] = v
+        obs[:, t + 1] = batch.observe()
+    return BatchRollout(
+        np.arange(T + 1, dtype=float),
+        signals,
+        values,
+        reward,
+        trip_step > 0,
+        trip_step,
+        obs,
+    )
+
+
+def run_pid(
+    spec: EnvSpec, starts: StartStates, model: FeedSectionModel | None = None
+) -> BatchRollout:
+    """The plant's PID alone, set points held at normal (no element is touched)."""
+    return _run(spec, starts, None, model)
+
+
+def run_values(
+    spec: EnvSpec,
+    starts: StartStates,
+    values: FloatArray,
+    model: FeedSectionModel | None = None,
+) -> BatchRollout:
+    """Open loop: ``values`` (m, T, k) set at the start of each minute (rate limits and
+    ranges still apply)."""
+    v = np.asarray(values, dtype=float)
+    expected = (starts.m, spec.episode_minutes, len(spec.elements))
+    if v.shape != expected:
+        raise ValueError(f"values must have shape {expected}, got {v.shape}")
+    return _run(spec, starts, lambda t, b: v[:, t], model)
+
+
+def run_policy(
+    spec: EnvSpec,
+    starts: StartStates,
+    policy: BatchPolicy,
+    model: FeedSectionModel | None = None,
+) -> BatchRollout:
+    """Closed loop: ``policy(observations)`` chooses the actions once a minute."""
+    return _run(
+        spec,
+        starts,
+        lambda t, b: b.action_values(np.asarray(policy(b.observe()), dtype=float)),
+        model,
+    )

@@ -1,0 +1,386 @@
+"""What a task is, as plain data: manipulated elements, objective, scenario space, env spec.
+
+Everything here is a frozen dataclass with ``to_dict()`` / ``from_dict()`` producing and
+reading JSON-safe dicts, so a spec can cross a process boundary or be stored with a run.
+The manipulated elements are the planner's choice, passed in as data (tag, range, maximum
+change per step); this package never imports ``planner``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agent.errors import SpecError
+from simulator import ScenarioError, SignalKind, get_scenario
+from simulator.run import SEED_NORMAL_MPAG, SEED_SCALE
+from simulator.signals import FEED_SECTION_SIGNALS, SEED_OBSERVATIONS, SIGNALS_BY_TAG
+
+FloatArray = NDArray[np.float64]
+
+# Default maximum change per one-minute step, display units (PC130.SV: 0.1 MPa as the seed's
+# one-element case; the others about a tenth of their span).
+DEFAULT_MAX_STEP: Mapping[str, float] = MappingProxyType(
+    {"PC130.SV": 0.1, "LC130.SV": 10.0, "PC130.MV": 10.0, "LC130.MV": 10.0, "HV130.MV": 10.0}
+)
+
+# Every element of the feed section an operator can manipulate.
+SET_POINT_ELEMENTS: tuple[str, ...] = ("PC130.SV", "LC130.SV", "HV130.MV")
+MANUAL_OUTPUT_ELEMENTS: tuple[str, ...] = ("PC130.MV", "LC130.MV")
+
+
+def _settable_tags() -> list[str]:
+    return [s.tag for s in FEED_SECTION_SIGNALS if s.settable]
+
+
+@dataclass(frozen=True)
+class Element:
+    """One manipulated element: a settable tag, the range the procedure may use, a rate limit.
+
+    ``lo``/``hi`` and ``max_step`` are in the tag's display unit (``max_step`` per one-minute
+    step). A controller output (``PC130.MV``, ``LC130.MV``) is manipulated with its controller
+    in MAN; the env switches it (bumplessly) at the procedure start.
+    """
+
+    tag: str
+    lo: float
+    hi: float
+    max_step: float
+
+    def __post_init__(self) -> None:
+        sig = SIGNALS_BY_TAG.get(self.tag)
+        if sig is None or not sig.settable:
+            raise SpecError(
+                f"element {self.tag!r} is not a settable tag; settable: "
+                f"{', '.join(_settable_tags())}"
+            )
+        assert sig.set_lo is not None and sig.set_hi is not None  # settable implies both
+        if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi):
+            raise SpecError(f"element {self.tag}: need lo < hi, got {self.lo:g}..{self.hi:g}")
+        if self.lo < sig.set_lo or self.hi > sig.set_hi:
+            raise SpecError(
+                f"element {self.tag}: range {self.lo:g}..{self.hi:g} {sig.unit} is outside the "
+                f"settable range {sig.set_lo:g}..{sig.set_hi:g} {sig.unit}"
+            )
+        if not (math.isfinite(self.max_step) and self.max_step > 0):
+            raise SpecError(
+                f"element {self.tag}: max_step must be > 0 {sig.unit} per step, "
+                f"got {self.max_step:g}"
+            )
+
+    @classmethod
+    def for_tag(
+        cls,
+        tag: str,
+        lo: float | None = None,
+        hi: float | None = None,
+        max_step: float | None = None,
+    ) -> Element:
+        """An element with the signal table's settable range and the default rate limit."""
+        sig = SIGNALS_BY_TAG.get(tag)
+        if sig is None or not sig.settable:
+            raise SpecError(
+                f"element {tag!r} is not a settable tag; settable: {', '.join(_settable_tags())}"
+            )
+        assert sig.set_lo is not None and sig.set_hi is not None
+        step = DEFAULT_MAX_STEP.get(tag, 0.1 * (sig.set_hi - sig.set_lo))
+        return cls(
+            tag,
+            sig.set_lo if lo is None else lo,
+            sig.set_hi if hi is None else hi,
+            step if max_step is None else max_step,
+        )
+
+    @property
+    def unit(self) -> str:
+        return SIGNALS_BY_TAG[self.tag].unit
+
+    @property
+    def manual_controller(self) -> str | None:
+        """The controller to put in MAN for this element (None for set values, hand valves)."""
+        sig = SIGNALS_BY_TAG[self.tag]
+        return sig.controller if sig.kind is SignalKind.OUTPUT else None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"tag": self.tag, "lo": self.lo, "hi": self.hi, "max_step": self.max_step}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Element:
+        try:
+            return cls(str(d["tag"]), float(d["lo"]), float(d["hi"]), float(d["max_step"]))
+        except KeyError as exc:
+            raise SpecError(f"element {dict(d)}: missing field {exc.args[0]!r}") from None
+
+
+def default_elements() -> tuple[Element, ...]:
+    """The seed's single element: PC130.SV over 0.50-0.86 MPaG, at most 0.1 MPa per step."""
+    return (Element.for_tag("PC130.SV"),)
+
+
+def all_elements(manual_outputs: bool = False) -> tuple[Element, ...]:
+    """Every manipulable element of the section (set values and the hand valve; optionally the
+    controller outputs in MAN, which replace their loop's set value)."""
+    tags = list(SET_POINT_ELEMENTS)
+    if manual_outputs:
+        tags = ["PC130.MV", "LC130.MV", "HV130.MV"]
+    return tuple(Element.for_tag(t) for t in tags)
+
+
+@dataclass(frozen=True)
+class Objective:
+    """What the procedure is for, as data.
+
+    Per step the reward is ``max(0, 1 − scale·|s − normal|)`` on ``target`` (the seed's, with
+    a = 50 /MPa on PC130.PV), minus ``alarm_weight`` times the alarm-approach degree: for each
+    of ``alarm_tags`` the fraction of the way from ``alarm_onset`` of the normal-to-alarm
+    distance to the alarm limit, clipped to [0, 1] (0 fine, 1 at the alarm), the worst tag
+    counting. A trip ends the episode (``terminated``) and costs ``trip_penalty`` once.
+    ``settle_band`` (target's unit) is the band the KPI ``settle_min`` uses.
+    """
+
+    target: str = "PC130.PV"
+    normal: float = SEED_NORMAL_MPAG
+    scale: float = SEED_SCALE
+    alarm_weight: float = 0.0
+    alarm_tags: tuple[str, ...] = ("PC130.PV", "LC130.PV")
+    alarm_onset: float = 0.8
+    trip_penalty: float = 0.0
+    settle_band: float = 0.005
+
+    def __post_init__(self) -> None:
+        for tag in (self.target, *self.alarm_tags):
+            if tag not in SIGNALS_BY_TAG:
+                raise SpecError(
+                    f"objective: unknown tag {tag!r}; valid tags: {', '.join(SIGNALS_BY_TAG)}"
+                )
+        if not (self.scale > 0 and math.isfinite(self.scale)):
+            raise SpecError(f"objective: scale must be > 0, got {self.scale:g}")
+        if self.alarm_weight < 0 or self.trip_penalty < 0:
+            raise SpecError("objective: alarm_weight and trip_penalty must be >= 0")
+        if not 0.0 <= self.alarm_onset < 1.0:
+            raise SpecError(f"objective: alarm_onset must be in [0, 1), got {self.alarm_onset:g}")
+        if not self.settle_band > 0:
+            raise SpecError(f"objective: settle_band must be > 0, got {self.settle_band:g}")
+
+    def tracking_reward(self, target_values: Any) -> FloatArray:
+        """The seed-form reward ``max(0, 1 − a·|s − σ|)``, element-wise."""
+        s = np.asarray(target_values, dtype=float)
+        return np.maximum(0.0, 1.0 - self.scale * np.abs(s - self.normal))
+
+    def alarm_approach(self, readings: Mapping[str, FloatArray]) -> FloatArray:
+        """Worst alarm-approach degree over ``alarm_tags``, in [0, 1], shape (n,)."""
+        worst: FloatArray | None = None
+        for tag in self.alarm_tags:
+            sig = SIGNALS_BY_TAG[tag]
+            v = np.asarray(readings[tag], dtype=float)
+            deg = np.zeros_like(v)
+            for limit in (sig.alarm_lo, sig.alarm_hi):
+                if limit is None or limit == sig.normal:
+                    continue
+                frac = (v - sig.normal) / (limit - sig.normal)  # 1 at the limit, on its side
+                deg = np.maximum(deg, (frac - self.alarm_onset) / (1.0 - self.alarm_onset))
+            deg = np.clip(deg, 0.0, 1.0)
+            worst = deg if worst is None else np.maximum(worst, deg)
+        if worst is None:
+            return np.zeros_like(np.asarray(readings[self.target], dtype=float))
+        return worst
+
+    def step_reward(self, readings: Mapping[str, FloatArray], tripped: Any) -> FloatArray:
+        """Reward of one step from the readings at its end; ``tripped`` marks new trips."""
+        r = self.tracking_reward(readings[self.target])
+        if self.alarm_weight > 0:
+            r = r - self.alarm_weight * self.alarm_approach(readings)
+        if self.trip_penalty > 0:
+            r = r - self.trip_penalty * np.asarray(tripped, dtype=float)
+        return r
+
+    def tags(self) -> tuple[str, ...]:
+        """Every tag the reward reads."""
+        return tuple(dict.fromkeys((self.target, *self.alarm_tags)))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "target": self.target,
+            "normal": self.normal,
+            "scale": self.scale,
+            "alarm_weight": self.alarm_weight,
+            "alarm_tags": list(self.alarm_tags),
+            "alarm_onset": self.alarm_onset,
+            "trip_penalty": self.trip_penalty,
+            "settle_band": self.settle_band,
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Objective:
+        known = cls().to_dict()
+        unknown = sorted(set(d) - set(known))
+        if unknown:
+            raise SpecError(f"objective: unknown fields {unknown}; valid: {', '.join(known)}")
+        merged = {**known, **d}
+        return cls(
+            target=str(merged["target"]),
+            normal=float(merged["normal"]),
+            scale=float(merged["scale"]),
+            alarm_weight=float(merged["alarm_weight"]),
+            alarm_tags=tuple(str(t) for t in merged["alarm_tags"]),
+            alarm_onset=float(merged["alarm_onset"]),
+            trip_penalty=float(merged["trip_penalty"]),
+            settle_band=float(merged["settle_band"]),
+        )
+
+
+@dataclass(frozen=True)
+class ScenarioSpace:
+    """A scenario with some parameters fixed and others sampled uniformly per episode.
+
+    ``params`` fixes values; ``ranges`` maps a parameter to ``(lo, hi)`` drawn uniformly
+    (from the caller's RNG) for each episode; parameters in neither take the scenario default.
+    """
+
+    name: str = "mal03"
+    params: Mapping[str, float] = field(default_factory=dict)
+    ranges: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        try:
+            scenario = get_scenario(self.name)
+            scenario.resolve(self.params)
+            for pname, (lo, hi) in self.ranges.items():
+                if pname in self.params:
+                    raise SpecError(
+                        f"scenario {self.name}: parameter {pname!r} is both fixed and sampled"
+                    )
+                if not lo <= hi:
+                    raise SpecError(
+                        f"scenario {self.name}: range of {pname!r} needs lo <= hi, "
+                        f"got {lo:g}..{hi:g}"
+                    )
+                scenario.resolve({pname: lo})
+                scenario.resolve({pname: hi})
+        except ScenarioError as exc:
+            raise SpecError(str(exc)) from exc
+
+    @property
+    def randomized(self) -> bool:
+        return any(hi > lo for lo, hi in self.ranges.values())
+
+    def fixed_values(self) -> dict[str, float]:
+        """The parameters of a fixed space (ranges at their midpoint if any)."""
+        mid = {k: 0.5 * (lo + hi) for k, (lo, hi) in self.ranges.items()}
+        return get_scenario(self.name).resolve({**self.params, **mid})
+
+    def sample(self, rng: np.random.Generator, n: int) -> list[dict[str, float]]:
+        """``n`` resolved parameter sets, one uniform draw per sampled parameter and episode."""
+        scenario = get_scenario(self.name)
+        names = list(self.ranges)
+        if not names:
+            values = scenario.resolve(self.params)
+            return [dict(values) for _ in range(n)]
+        lo = np.array([self.ranges[k][0] for k in names])
+        hi = np.array([self.ranges[k][1] for k in names])
+        draws = rng.uniform(lo, hi, size=(n, len(names)))
+        return [
+            scenario.resolve({**self.params, **dict(zip(names, map(float, row), strict=True))})
+            for row in draws
+        ]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "params": dict(self.params),
+            "ranges": {k: [lo, hi] for k, (lo, hi) in self.ranges.items()},
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> ScenarioSpace:
+        ranges = {str(k): (float(v[0]), float(v[1])) for k, v in dict(d.get("ranges", {})).items()}
+        params = {str(k): float(v) for k, v in dict(d.get("params", {})).items()}
+        return cls(str(d.get("name", "mal03")), params, ranges)
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """Everything that defines an env: scenario space, elements, objective, observations.
+
+    ``observations`` are tags of the signal table (default: the seed's seven);
+    ``episode_minutes`` is the number of one-minute steps after the procedure start;
+    ``time_feature`` appends the fraction of the episode elapsed to the observation.
+    """
+
+    scenario: ScenarioSpace = field(default_factory=ScenarioSpace)
+    elements: tuple[Element, ...] = field(default_factory=default_elements)
+    objective: Objective = field(default_factory=Objective)
+    observations: tuple[str, ...] = SEED_OBSERVATIONS
+    episode_minutes: int = 30
+    time_feature: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.elements:
+            raise SpecError("env spec: at least one element to manipulate is needed")
+        tags = [e.tag for e in self.elements]
+        if len(set(tags)) != len(tags):
+            raise SpecError(f"env spec: duplicate elements in {tags}")
+        for e in self.elements:
+            ctrl = e.manual_controller
+            if ctrl is not None and f"{ctrl}.SV" in tags:
+                raise SpecError(
+                    f"env spec: {e.tag} (with {ctrl} in MAN) and {ctrl}.SV cannot both be "
+                    "manipulated; in MAN the set value has no effect"
+                )
+        unknown = [t for t in self.observations if t not in SIGNALS_BY_TAG]
+        if unknown or not self.observations:
+            raise SpecError(
+                f"env spec: unknown observation tags {unknown}; valid: {', '.join(SIGNALS_BY_TAG)}"
+            )
+        if not 1 <= self.episode_minutes <= 24 * 60:
+            raise SpecError(
+                f"env spec: episode_minutes must be in 1..1440, got {self.episode_minutes}"
+            )
+
+    def with_scenario(self, scenario: ScenarioSpace) -> EnvSpec:
+        return EnvSpec(
+            scenario,
+            self.elements,
+            self.objective,
+            self.observations,
+            self.episode_minutes,
+            self.time_feature,
+        )
+
+    def with_elements(self, elements: Sequence[Element]) -> EnvSpec:
+        return EnvSpec(
+            self.scenario,
+            tuple(elements),
+            self.objective,
+            self.observations,
+            self.episode_minutes,
+            self.time_feature,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "scenario": self.scenario.to_dict(),
+            "elements": [e.to_dict() for e in self.elements],
+            "objective": self.objective.to_dict(),
+            "observations": list(self.observations),
+            "episode_minutes": self.episode_minutes,
+            "time_feature": self.time_feature,
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> EnvSpec:
+        return cls(
+            scenario=ScenarioSpace.from_dict(d.get("scenario", {})),
+            elements=tuple(Element.from_dict(e) for e in d.get("elements", []))
+            or default_elements(),
+            objective=Objective.from_dict(d.get("objective", {})),
+            observations=tuple(d.get("observations", SEED_OBSERVATIONS)),
+            episode_minutes=int(d.get("episode_minutes", 30)),
+            time_feature=bool(d.get("time_feature", False)),
+        )
