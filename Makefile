@@ -3,6 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+WEB_STAMP := service/web/node_modules/.installed
 
 .PHONY: serve test lint typecheck check bench clean
 
@@ -16,9 +17,13 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
-# Until the service lands (issue 5) this runs the command-line MAL03 simulation.
-serve: $(STAMP)
-	$(BIN)/opsynth simulate --scenario mal03 --param magnitude=1.2
+# The web client's chart library comes from the npm registry (package-lock.json), no CDN.
+$(WEB_STAMP): service/web/package.json service/web/package-lock.json
+	npm ci --prefix service/web --no-audit --no-fund --silent
+	touch $(WEB_STAMP)
+
+serve: $(STAMP) $(WEB_STAMP)
+	$(BIN)/opsynth serve --host 127.0.0.1 --port 8000
 
 test: $(STAMP)
 	$(BIN)/ruff check .

@@ -33,7 +33,12 @@ DEFAULT_PIPELINE = "service.pipeline:run_pipeline"
 
 class PipelineError(Exception):
     """A request that cannot be served (bad scenario, no plan, ...): the job fails with this
-    message, in plant terms, and the procedure is stored as failed."""
+    message, in plant terms, and the procedure is stored as failed, with ``partial`` (what the
+    reasoning found before it failed, JSON-safe) as its result."""
+
+    def __init__(self, message: str, partial: dict[str, Any] | None = None) -> None:
+        super().__init__(message)
+        self.partial = partial
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,7 @@ class JobSpec:
     database_url: str
     artifacts_dir: str
     pipeline: str = DEFAULT_PIPELINE
+    knowledge_dir: str | None = None  # uploaded knowledge bases, beside the bundled ones
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -73,7 +79,15 @@ class Reporter:
             self.store.add_event(self.procedure_id, "progress", data)
 
 
-Pipeline = Callable[[dict[str, Any], Reporter, Path], dict[str, Any]]
+@dataclass(frozen=True)
+class JobContext:
+    """Where a job keeps its files: its own artifacts folder and the uploaded bases."""
+
+    workdir: Path
+    knowledge_dir: Path | None = None
+
+
+Pipeline = Callable[[dict[str, Any], Reporter, JobContext], dict[str, Any]]
 
 
 def resolve_pipeline(path: str) -> Pipeline:
@@ -91,12 +105,14 @@ def execute(spec: JobSpec) -> None:
     reporter = Reporter(store, pid)
     logger.info("procedure %s: worker started", pid)
     try:
-        result = resolve_pipeline(spec.pipeline)(spec.request, reporter, workdir)
+        kdir = Path(spec.knowledge_dir) if spec.knowledge_dir else None
+        ctx = JobContext(workdir=workdir, knowledge_dir=kdir)
+        result = resolve_pipeline(spec.pipeline)(spec.request, reporter, ctx)
     except AlreadyFinishedError:
         logger.info("procedure %s: finished elsewhere (cancelled?) while running", pid)
         return
     except PipelineError as exc:
-        _finish(store, pid, Status.FAILED, error=str(exc))
+        _finish(store, pid, Status.FAILED, error=str(exc), result=exc.partial)
         return
     except Exception as exc:  # the worker boundary: record the failure, never lose the row
         logger.exception("procedure %s: pipeline raised", pid)
@@ -188,6 +204,7 @@ class Dispatcher:
         artifacts_dir: Path,
         pipeline: str = DEFAULT_PIPELINE,
         interval_s: float = 0.2,
+        knowledge_dir: Path | None = None,
     ) -> None:
         self.store = store
         self.backend = backend
@@ -195,6 +212,7 @@ class Dispatcher:
         self.artifacts_dir = artifacts_dir
         self.pipeline = pipeline
         self.interval_s = interval_s
+        self.knowledge_dir = knowledge_dir
         self._stop = threading.Event()
         self._wake = threading.Event()
         self._lock = threading.Lock()

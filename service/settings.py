@@ -31,6 +31,11 @@ class Settings(BaseSettings):
         return self.data_dir / "artifacts"
 
     @property
+    def knowledge_dir(self) -> Path:
+        """Uploaded knowledge bases, one folder each (the bundled ones ship in the package)."""
+        return self.data_dir / "knowledge-bases"
+
+    @property
     def resolved_database_url(self) -> str:
         if self.database_url:
             return self.database_url

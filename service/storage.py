@@ -63,6 +63,11 @@ def _now() -> datetime:
     return datetime.now(UTC)
 
 
+def _iso(t: datetime) -> str:
+    """ISO 8601 in UTC (SQLite hands back naive datetimes; they were written as UTC)."""
+    return (t if t.tzinfo else t.replace(tzinfo=UTC)).isoformat()
+
+
 class Base(DeclarativeBase):
     pass
 
@@ -87,8 +92,8 @@ class ProcedureRow(Base):
             "result": self.result,
             "error": self.error,
             "attempts": self.attempts,
-            "created_at": self.created_at.isoformat(),
-            "updated_at": self.updated_at.isoformat(),
+            "created_at": _iso(self.created_at),
+            "updated_at": _iso(self.updated_at),
         }
 
 
@@ -106,7 +111,7 @@ class EventRow(Base):
     at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"seq": self.seq, "kind": self.kind, "data": self.data, "at": self.at.isoformat()}
+        return {"seq": self.seq, "kind": self.kind, "data": self.data, "at": _iso(self.at)}
 
 
 def make_engine(url: str) -> Engine:

@@ -9,7 +9,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
-from service.api.routes import health, procedures, scenarios
+from service.api.routes import health, knowledge_bases, procedures, scenarios, web
 from service.jobs import DEFAULT_PIPELINE, Dispatcher, LocalProcessBackend
 from service.settings import Settings, get_settings
 from service.storage import ProcedureNotFoundError, StorageError, Store
@@ -31,7 +31,12 @@ def create_app(
         store = Store(settings.resolved_database_url)
         backend = LocalProcessBackend(settings.workers, start_method=start_method)
         dispatcher = Dispatcher(
-            store, backend, settings.resolved_database_url, settings.artifacts_dir, pipeline
+            store,
+            backend,
+            settings.resolved_database_url,
+            settings.artifacts_dir,
+            pipeline,
+            knowledge_dir=settings.knowledge_dir,
         )
         app.state.settings = settings
         app.state.store = store
@@ -50,7 +55,7 @@ def create_app(
         version="0.1.0",
         lifespan=lifespan,
     )
-    for module in (procedures, scenarios, health):
+    for module in (procedures, scenarios, knowledge_bases, health, web):
         app.include_router(module.router)
 
     @app.exception_handler(ProcedureNotFoundError)

@@ -39,8 +39,12 @@ class ObjectiveRequest(BaseModel):
 class TrainingRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    timesteps: int = Field(20_000, ge=64, le=5_000_000, description="PPO timestep budget")
+    timesteps: int = Field(200_000, ge=64, le=5_000_000, description="PPO timestep budget")
     seed: int = Field(0, ge=0, le=2**31 - 1)
+    wall_time_s: float = Field(60.0, gt=0, le=24 * 3600, description="training wall-time budget")
+    stop_at: float = Field(
+        0.99, ge=0, le=1, description="stop when the policy reaches this fraction of the oracle"
+    )
     candidates: int = Field(1, ge=1, le=4, description="top-k plans trained side by side")
     reuse: bool = Field(True, description="answer from a stored policy when one covers this")
 
@@ -53,7 +57,7 @@ class SynthesizeCreate(BaseModel):
                 {
                     "scenario": {"name": "mal03", "params": {"magnitude": 1.2}},
                     "knowledge_base": "vam-feed",
-                    "training": {"timesteps": 20000, "seed": 0},
+                    "training": {"timesteps": 200000, "seed": 0},
                 }
             ]
         },
@@ -63,6 +67,9 @@ class SynthesizeCreate(BaseModel):
     knowledge_base: str = Field("vam-feed", description="knowledge base id")
     objective: ObjectiveRequest | None = None
     training: TrainingRequest = Field(default_factory=TrainingRequest)
+    force_element: str | None = Field(
+        None, description="plan with this element forced in (what why-not with train asks)"
+    )
 
     @field_validator("knowledge_base")
     @classmethod

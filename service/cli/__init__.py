@@ -6,10 +6,10 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from service.cli import bench, client, kb, plan, scenarios, serve, simulate
+from service.cli import bench, client, kb, plan, scenarios, serve, simulate, synthesize
 from service.cli.common import CliError
 
-COMMAND_MODULES = (simulate, scenarios, plan, kb, serve, client, bench)
+COMMAND_MODULES = (simulate, scenarios, plan, kb, synthesize, serve, client, bench)
 
 
 def build_parser() -> argparse.ArgumentParser:

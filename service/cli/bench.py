@@ -10,6 +10,7 @@ from service.cli.common import print_json
 BENCHMARKS = {
     "simulator": "benchmarks.bench_simulator",
     "planner": "benchmarks.bench_planner",
+    "mal03": "benchmarks.bench_mal03",
 }
 
 

@@ -14,7 +14,7 @@ from service.storage import Status
 HERE = __name__
 
 
-def quick(request, report, workdir):
+def quick(request, report, ctx):
     report.stage(Status.TRAINING)
     report.progress({"timesteps": 128, "episode_reward_mean": 12.5}, force=True)
     return {
@@ -24,11 +24,11 @@ def quick(request, report, workdir):
     }
 
 
-def refuses(request, report, workdir):
+def refuses(request, report, ctx):
     raise PipelineError("no manipulable element reaches PC130.PV while PCV101 is stuck")
 
 
-def sleeps(request, report, workdir):
+def sleeps(request, report, ctx):
     report.stage(Status.TRAINING)
     time.sleep(60)
     return {}

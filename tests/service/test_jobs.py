@@ -3,7 +3,6 @@ a dead server's running jobs are run again, concurrent submissions all finish on
 
 import os
 import time
-from pathlib import Path
 
 import pytest
 
@@ -13,27 +12,27 @@ from service.storage import Status, Store
 HERE = __name__
 
 
-def quick(request, report, workdir: Path):
+def quick(request, report, ctx):
     report.stage(Status.TRAINING)
     for k in range(3):
         report.progress({"timesteps": k}, force=True)
-    (workdir / "artifact.txt").write_text("model")
+    (ctx.workdir / "artifact.txt").write_text("model")
     return {"echo": request, "pid": os.getpid()}
 
 
-def refuses(request, report, workdir):
+def refuses(request, report, ctx):
     raise PipelineError("no manipulable element reaches PC130.PV")
 
 
-def crashes(request, report, workdir):
+def crashes(request, report, ctx):
     raise ZeroDivisionError("boom")
 
 
-def dies(request, report, workdir):
+def dies(request, report, ctx):
     os._exit(3)
 
 
-def slow(request, report, workdir):
+def slow(request, report, ctx):
     report.stage(Status.TRAINING)
     time.sleep(60)
     return {}

@@ -12,7 +12,7 @@ pytestmark = pytest.mark.postgres
 HERE = __name__
 
 
-def quick(request, report, workdir):
+def quick(request, report, ctx):
     report.stage(Status.TRAINING)
     report.progress({"timesteps": 1}, force=True)
     return {"echo": request}

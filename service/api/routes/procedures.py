@@ -7,12 +7,16 @@ import json
 from collections.abc import AsyncIterator
 from typing import Any
 
-from fastapi import APIRouter, Query, Response, status
+from fastapi import APIRouter, HTTPException, Query, Response, status
 from fastapi.responses import StreamingResponse
+from pydantic import BaseModel, ConfigDict, Field
 from starlette.concurrency import run_in_threadpool
 
-from service.api.deps import DispatcherDep, StoreDep, TokenDep
+from planner import InvalidRequestError, PlanningError, make_request, why_not
+from service.api.deps import DispatcherDep, SettingsDep, StoreDep, TokenDep
 from service.api.schemas import Accepted, ProcedurePublic, ProcedureSummary, SynthesizeCreate
+from service.jobs import PipelineError
+from service.pipeline import base_path, load_base
 from service.storage import Status
 
 router = APIRouter(tags=["procedures"])
@@ -26,8 +30,18 @@ router = APIRouter(tags=["procedures"])
     summary="Ask for a procedure; the job runs in a worker process",
 )
 def synthesize(
-    body: SynthesizeCreate, store: StoreDep, dispatcher: DispatcherDep, response: Response
+    body: SynthesizeCreate,
+    store: StoreDep,
+    dispatcher: DispatcherDep,
+    settings: SettingsDep,
+    response: Response,
 ) -> Accepted:
+    try:
+        base_path(body.knowledge_base, settings.knowledge_dir)
+    except PipelineError as exc:
+        raise HTTPException(
+            422, [{"loc": ["body", "knowledge_base"], "type": "value_error", "msg": str(exc)}]
+        ) from exc
     row = store.create(body.model_dump(mode="json"))
     dispatcher.wake()
     response.headers["Location"] = f"/procedures/{row['id']}"
@@ -99,3 +113,88 @@ async def procedure_events(
             await asyncio.sleep(poll_s)
 
     return StreamingResponse(stream(), media_type="text/event-stream")
+
+
+@router.get(
+    "/procedures/{procedure_id}/explanation",
+    summary="Diagnosis, selection and ordering, rule chains with citations, alternatives, "
+    "and the simulated evidence per step",
+)
+def get_explanation(procedure_id: str, store: StoreDep) -> dict[str, Any]:
+    row = store.get(procedure_id)
+    result = row.get("result") or {}
+    st = Status(row["status"])
+    if st is Status.DONE:
+        return {"id": procedure_id, "status": st.value, **result["explanation"]}
+    if st in (Status.FAILED, Status.CANCELLED):
+        return {
+            "id": procedure_id,
+            "status": st.value,
+            "error": row["error"],
+            "observations": result.get("observations"),
+            "planning": result.get("planning"),
+        }
+    raise HTTPException(
+        409, f"procedure {procedure_id} is {st.value}; its explanation is ready when it is done"
+    )
+
+
+class WhyNotCreate(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [{"element": "LC130.SV"}, {"element": "PC130.MV", "train": True}]
+        },
+    )
+
+    element: str = Field(description="a manipulable element the plan did not choose")
+    train: bool = Field(False, description="also train and simulate the plan forced to use it")
+
+
+@router.post(
+    "/procedures/{procedure_id}/why-not",
+    summary="The contrastive answer for one element: the plan re-solved with it forced",
+)
+def why_not_element(
+    procedure_id: str,
+    body: WhyNotCreate,
+    store: StoreDep,
+    dispatcher: DispatcherDep,
+    settings: SettingsDep,
+) -> dict[str, Any]:
+    row = store.get(procedure_id)
+    result = row.get("result") or {}
+    observations = (result.get("observations") or {}).get("qualified")
+    if observations is None:
+        raise HTTPException(
+            409,
+            f"procedure {procedure_id} has no observations yet "
+            f"({row['status']}); ask again when it has been planned",
+        )
+    request = row["request"]
+    kb_id = request.get("knowledge_base", "vam-feed")
+    goals = [g["tag"] for g in (result.get("plan") or {}).get("goals", [])] or [
+        (request.get("objective") or {}).get("target", "PC130.PV")
+    ]
+    try:
+        kb = load_base(kb_id, settings.knowledge_dir)
+        answer = why_not(make_request(kb, observations, goals), body.element)
+    except InvalidRequestError as exc:
+        raise HTTPException(
+            422, [{"loc": ["body", "element"], "type": "value_error", "msg": str(exc)}]
+        ) from exc
+    except (PipelineError, PlanningError) as exc:
+        raise HTTPException(409, str(exc)) from exc
+    out: dict[str, Any] = {"id": procedure_id, **answer.to_dict()}
+    if body.train:
+        if not answer.feasible:
+            out["training"] = {"started": False, "reason": "no plan uses this element"}
+        else:
+            forced = store.create({**request, "force_element": body.element})
+            dispatcher.wake()
+            out["training"] = {
+                "started": True,
+                "procedure_id": forced["id"],
+                "location": f"/procedures/{forced['id']}",
+            }
+    return out

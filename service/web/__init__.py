@@ -1,0 +1,1 @@
+"""The operator web client: static files served by the service; vendor files from npm."""

@@ -1,0 +1,138 @@
+"""The real pipeline behind the real app, in spawned worker processes (tiny PPO budgets)."""
+
+import time
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from service.api.main import create_app
+from service.settings import Settings
+
+VAM = Path(__file__).resolve().parents[2] / "knowledge" / "bases" / "vam-feed"
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory):
+    settings = Settings(data_dir=tmp_path_factory.mktemp("var"), workers=2)
+    with TestClient(create_app(settings)) as c:
+        yield c
+
+
+def finished(client, pid, timeout=240.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        body = client.get(f"/procedures/{pid}").json()
+        if body["status"] in ("done", "failed", "cancelled"):
+            return body
+        time.sleep(0.2)
+    raise AssertionError(body)
+
+
+def submit(client, name, params=None, timesteps=1024, **extra):
+    body = {
+        "scenario": {"name": name, "params": params or {}},
+        "training": {"timesteps": timesteps, "seed": 1},
+        **extra,
+    }
+    r = client.post("/synthesize", json=body)
+    assert r.status_code == 202, r.text
+    return r.json()["id"]
+
+
+@pytest.fixture(scope="module")
+def mal03(client):
+    pid = submit(client, "mal03", {"magnitude": 1.2})
+    return pid, finished(client, pid)
+
+
+def test_mal03_gives_a_procedure_on_pc130_sv_better_than_pid(mal03):
+    _, body = mal03
+    assert body["status"] == "done", body["error"]
+    steps = body["procedure"]["steps"]
+    assert steps and {s["element"] for s in steps} == {"PC130.SV"}
+    assert steps[0]["t_min"] == 0 and steps[0]["value"] < 0.784  # lower the SV against the rise
+    k = body["kpis"]
+    assert k["proposed"]["reward"] > k["pid"]["reward"] + 5
+    assert k["oracle"]["reward"] >= k["proposed"]["reward"] - 1e-6
+    for run in ("proposed", "pid", "oracle"):
+        assert {"reward", "iae", "peak_deviation", "settle_min", "limit_margin"} <= set(k[run])
+
+
+def test_mal03_explanation_cites_the_rules_and_rejects_alternatives(client, mal03):
+    pid, _ = mal03
+    e = client.get(f"/procedures/{pid}/explanation").json()
+    assert e["diagnosis"][0]["malfunctions"] == ["mal03"]
+    move = next(m for m in e["manipulations"] if m["element"] == "PC130.SV")
+    assert move["direction"] == "down"
+    assert move["because"] and all(r["citations"] for r in move["because"])
+    cited = {c["document"] for r in move["because"] for c in r["citations"]}
+    assert "manual" in cited
+    rejected = {a["element"]: a["rejected_because"] for a in e["alternatives"]}
+    assert "LC130.SV" in rejected and rejected["LC130.SV"][0]["text"]
+    assert e["evidence"]["steps"][0]["element"] == "PC130.SV"
+    assert e["observations"]["qualified"]["FI101.PV"] == "up"
+
+
+def test_why_not_answers_in_plant_terms(client, mal03):
+    pid, _ = mal03
+    no = client.post(f"/procedures/{pid}/why-not", json={"element": "LC130.SV"}).json()
+    assert no["feasible"] is False and no["reasons"]
+    alt = client.post(f"/procedures/{pid}/why-not", json={"element": "PC130.MV"}).json()
+    assert alt["feasible"] is True and alt["forced_plan"]["manipulations"]
+    bad = client.post(f"/procedures/{pid}/why-not", json={"element": "XX9.SV"})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["body", "element"]
+
+
+def test_why_not_with_training_runs_the_forced_plan(client, mal03):
+    pid, _ = mal03
+    r = client.post(f"/procedures/{pid}/why-not", json={"element": "PC130.MV", "train": True})
+    forced = r.json()["training"]["procedure_id"]
+    body = finished(client, forced)
+    assert body["status"] == "done", body["error"]
+    assert {s["element"] for s in body["procedure"]["steps"]} <= {"PC130.MV"}
+
+
+def test_stuck_valve_has_no_plan_and_fails_with_the_reason(client):
+    pid = submit(client, "pcv101_stuck")
+    body = finished(client, pid)
+    assert body["status"] == "failed"
+    assert "no plan" in body["error"] and "PC130.PV" in body["error"]
+    e = client.get(f"/procedures/{pid}/explanation")
+    assert e.status_code == 200 and e.json()["planning"]["reason"]
+
+
+def test_instrument_fault_needs_no_manipulation(client):
+    pid = submit(client, "fi101_bias")
+    body = finished(client, pid)
+    assert body["status"] == "done" and body["procedure"]["steps"] == []
+    assert body["plan"]["status"] == "satisfied"
+
+
+def test_unknown_knowledge_base_is_422(client):
+    r = client.post("/synthesize", json={"scenario": {"name": "mal03"}, "knowledge_base": "nope"})
+    assert r.status_code == 422
+    assert r.json()["detail"][0]["loc"] == ["body", "knowledge_base"]
+    assert "known: vam-feed" in r.json()["detail"][0]["msg"]
+
+
+def test_knowledge_bases_listed_shown_and_uploaded_with_lint_errors(client):
+    listed = client.get("/knowledge-bases").json()
+    assert {"id": "vam-feed", "origin": "bundled"}.items() <= listed[0].items()
+    kb = client.get("/knowledge-bases/vam-feed").json()
+    assert len(kb["rules"]) >= 25 and kb["rules"][0]["citations"]
+    assert client.get("/knowledge-bases/nope").status_code == 404
+    files = {"base.yaml": (VAM / "base.yaml").read_text()}
+    for doc in (VAM / "docs").glob("*.md"):
+        files[f"docs/{doc.name}"] = doc.read_text()
+    ok = client.post("/knowledge-bases", json={"id": "vam-copy", "files": files})
+    assert ok.status_code == 201, ok.text
+    again = client.post("/knowledge-bases", json={"id": "vam-copy", "files": files})
+    assert again.status_code == 409
+    broken = dict(files)
+    broken["base.yaml"] = files["base.yaml"].replace("FI101.PV", "FI999.PV", 1)
+    bad = client.post("/knowledge-bases", json={"id": "vam-broken", "files": broken})
+    assert bad.status_code == 422
+    problem = bad.json()["detail"][0]
+    assert problem["file"] == "base.yaml" and problem["line"] and "FI999.PV" in problem["message"]
+    assert "vam-broken" not in {k["id"] for k in client.get("/knowledge-bases").json()}

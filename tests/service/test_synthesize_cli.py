@@ -1,0 +1,54 @@
+"""`opsynth synthesize`: the service's pipeline in-process, JSON shape, progress, bad input."""
+
+import json
+
+import pytest
+
+from service.cli import main
+
+
+def test_json_output_mirrors_the_procedure_resource(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("OPSYNTH_DATA_DIR", str(tmp_path))
+    code = main([
+        "synthesize", "--scenario", "mal03", "--param", "magnitude=1.2", "--timesteps", "256",
+        "--seed", "1", "--run-dir", str(tmp_path / "run"), "--json",
+    ])  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    out = json.loads(captured.out)
+    assert {"id", "status", "plan", "procedure", "kpis", "explanation", "error"} <= set(out)
+    assert out["status"] == "done" and out["error"] is None
+    assert out["plan"]["diagnosis"][0]["malfunctions"] == ["mal03"]  # the planner's choice
+    assert [m["element"] for m in out["plan"]["manipulations"]] == ["PC130.SV"]
+    assert out["procedure"]["elements"][0]["tag"] == "PC130.SV"
+    assert set(out["kpis"]) == {"proposed", "pid", "oracle"}
+    assert out["kpis"]["oracle"]["reward"] > 28
+    for step in out["procedure"]["steps"]:
+        assert {"t_min", "element", "value", "change"} <= set(step)
+    assert "planning" in captured.err and "training" in captured.err  # stages and the bar
+    assert (tmp_path / "run" / "run" / "model.zip").is_file()
+
+
+def test_unsatisfiable_request_prints_the_reason(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("OPSYNTH_DATA_DIR", str(tmp_path))
+    code = main(["synthesize", "--scenario", "pcv101_stuck", "--no-progress"])
+    assert code == 1
+    assert "no procedure: no plan:" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--scenario", "mal99"], "--scenario/--param: unknown scenario 'mal99'"),
+        (["--scenario", "mal03", "--param", "magnitude"], "--param 'magnitude'"),
+        (["--scenario", "mal03", "--param", "magnitude=2"], "outside its range"),
+        (["--scenario", "mal03", "--timesteps", "0"], "--timesteps: Input should be greater"),
+        (["--scenario", "mal03", "--stop-at", "2"], "--stop-at: Input should be less"),
+        (["--scenario", "mal03", "--kb", "../x"], "--kb: knowledge_base must be the id"),
+    ],
+)
+def test_bad_input_is_one_line_naming_the_option(capsys, argv, message):
+    assert main(["synthesize", *argv, "--json"]) == 2
+    captured = capsys.readouterr()
+    assert message in captured.err and "Traceback" not in captured.err
+    assert captured.out == ""
