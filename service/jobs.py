@@ -17,6 +17,7 @@ import importlib
 import logging
 import multiprocessing
 import multiprocessing.process
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -128,8 +129,23 @@ def _finish(store: Store, pid: str, status: Status, **kw: Any) -> None:
         logger.info("procedure %s: already finished; %s result dropped", pid, status.value)
 
 
-def _process_entry(spec: dict[str, Any]) -> None:
+def _exit_with_parent(parent: int, interval_s: float = 0.5) -> None:
+    """A worker must not outlive its server: a killed server's jobs are run again at restart,
+    and an orphan finishing the same job beside the new worker would run it twice."""
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent:
+                logger.warning("server %d is gone; worker %d exits", parent, os.getpid())
+                os._exit(3)
+            time.sleep(interval_s)
+
+    threading.Thread(target=watch, name="opsynth-parent-watch", daemon=True).start()
+
+
+def _process_entry(spec: dict[str, Any], parent: int) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    _exit_with_parent(parent)
     execute(JobSpec.from_dict(spec))
 
 
@@ -161,7 +177,9 @@ class LocalProcessBackend:
 
     def submit(self, spec: JobSpec) -> None:
         proc = self._ctx.Process(  # type: ignore[attr-defined]
-            target=_process_entry, args=(spec.to_dict(),), name=f"opsynth-{spec.procedure_id}"
+            target=_process_entry,
+            args=(spec.to_dict(), os.getpid()),
+            name=f"opsynth-{spec.procedure_id}",
         )
         proc.start()
         self._procs[spec.procedure_id] = proc

@@ -1,0 +1,146 @@
+"""Durability: the server killed during training loses nothing; after a restart the job runs
+again and finishes with a valid procedure. `opsynth submit/status/explain` talk to it."""
+
+import json
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.slow
+
+OPSYNTH = Path(sys.executable).parent / "opsynth"
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(data_dir, port):
+    env = {**os.environ, "OPSYNTH_DATA_DIR": str(data_dir), "OPSYNTH_WORKERS": "1"}
+    proc = subprocess.Popen(
+        [str(OPSYNTH), "serve", "--port", str(port), "--log-level", "warning"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            get(port, "/health")
+            return proc
+        except OSError:
+            time.sleep(0.2)
+    proc.kill()
+    raise AssertionError("server did not start")
+
+
+def get(port, path):
+    with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=10) as r:
+        return json.loads(r.read())
+
+
+def wait_status(port, pid, wanted, timeout=180):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        status = get(port, f"/procedures/{pid}")["status"]
+        if status in wanted:
+            return status
+        time.sleep(0.2)
+    raise AssertionError(f"still {status}")
+
+
+def wait_progress(db, pid, timeout=120):
+    """Until the worker has reported training progress (timesteps) for ``pid``."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with sqlite3.connect(db) as conn:
+            rows = conn.execute(
+                "SELECT data FROM events WHERE procedure_id = ? AND kind = 'progress'", (pid,)
+            ).fetchall()
+        if any("timesteps" in json.loads(r[0]) for r in rows):
+            return
+        time.sleep(0.1)
+    raise AssertionError("no training progress")
+
+
+def cli(*args):
+    return subprocess.run([str(OPSYNTH), *args], capture_output=True, text=True, timeout=60)
+
+
+def worker_pids(server_pid):
+    out = subprocess.run(
+        ["ps", "-o", "pid=", "--ppid", str(server_pid)], capture_output=True, text=True
+    ).stdout
+    return [int(x) for x in out.split()]
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    st = Path(f"/proc/{pid}/stat")
+    return st.exists() and st.read_text().split()[2] != "Z"
+
+
+def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path):
+    port = free_port()
+    url = f"http://127.0.0.1:{port}"
+    server = start_server(tmp_path, port)
+    try:
+        sub = cli(
+            "submit",
+            "--url",
+            url,
+            "--scenario",
+            "mal03",
+            "--param",
+            "magnitude=1.2",
+            "--timesteps",
+            "60000",
+            "--json",
+        )
+        assert sub.returncode == 0, sub.stderr
+        pid = json.loads(sub.stdout)["id"]
+        wait_progress(tmp_path / "opsynth.db", pid)  # inside PPO's training loop
+        workers = worker_pids(server.pid)
+        assert workers
+    finally:
+        server.send_signal(signal.SIGKILL)
+        server.wait(10)
+    deadline = time.monotonic() + 15
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(alive(w) for w in workers), "an orphaned worker kept running"
+
+    server = start_server(tmp_path, port)
+    try:
+        assert wait_status(port, pid, {"done", "failed"}) == "done"
+        body = get(port, f"/procedures/{pid}")
+        assert body["attempts"] == 2
+        assert body["procedure"]["steps"] and body["kpis"]["proposed"]["reward"] > 5
+        status = cli("status", "--url", url, pid)
+        assert status.returncode == 0 and f"procedure {pid}: done" in status.stdout
+        explain = cli("explain", "--url", url, pid, "--json")
+        assert json.loads(explain.stdout)["diagnosis"][0]["malfunctions"] == ["mal03"]
+        missing = cli("status", "--url", url, "nope")
+        assert missing.returncode == 2 and "HTTP 404" in missing.stderr
+    finally:
+        server.terminate()
+        server.wait(20)
+
+
+def test_cli_reports_an_unreachable_service_in_one_line():
+    out = cli("status", "--url", "http://127.0.0.1:9", "x")
+    assert out.returncode == 2 and "cannot reach the service" in out.stderr
+    assert "Traceback" not in out.stderr
