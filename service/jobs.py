@@ -86,6 +86,8 @@ class JobContext:
 
     workdir: Path
     knowledge_dir: Path | None = None
+    store: Store | None = None  # for policy reuse; None runs without (the CLI)
+    procedure_id: str = ""
 
 
 Pipeline = Callable[[dict[str, Any], Reporter, JobContext], dict[str, Any]]
@@ -107,7 +109,7 @@ def execute(spec: JobSpec) -> None:
     logger.info("procedure %s: worker started", pid)
     try:
         kdir = Path(spec.knowledge_dir) if spec.knowledge_dir else None
-        ctx = JobContext(workdir=workdir, knowledge_dir=kdir)
+        ctx = JobContext(workdir=workdir, knowledge_dir=kdir, store=store, procedure_id=pid)
         result = resolve_pipeline(spec.pipeline)(spec.request, reporter, ctx)
     except AlreadyFinishedError:
         logger.info("procedure %s: finished elsewhere (cancelled?) while running", pid)

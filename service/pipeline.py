@@ -11,7 +11,9 @@ The result is JSON-safe: ``plan``, ``procedure``, ``kpis``, ``explanation``, ``t
 
 from __future__ import annotations
 
+import json
 import logging
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -22,7 +24,13 @@ from agent.procedure import Trajectory, compute_kpis, synthesize_procedure
 from agent.rollout import run_pid
 from agent.spec import Element, EnvSpec, Objective, ScenarioSpace, default_elements
 from agent.training import TrainingSpec, load_run, train
-from knowledge import KnowledgeBase, KnowledgeError, bundled_bases, load_knowledge_base
+from knowledge import (
+    Direction,
+    KnowledgeBase,
+    KnowledgeError,
+    bundled_bases,
+    load_knowledge_base,
+)
 from knowledge.loader import resolve_base
 from planner import PlanningError, Unsatisfiable, make_request, plan, qualify_readings, why_not
 from service.api.schemas import SynthesizeCreate
@@ -34,9 +42,13 @@ from simulator.signals import SIGNALS_BY_TAG
 
 logger = logging.getLogger(__name__)
 
-# A malfunction shows no symptom at its onset: when the procedure starts earlier than this,
-# the planner reads the plant this long after the onset (the seed's MAL03 case starts at 0).
+# A malfunction shows no symptom at its onset. The planner reads the plant at the procedure
+# start, but not before OBSERVE_AFTER_MIN after the onset (the seed's MAL03 case starts at
+# 0); if the objective's target is still inside its band then, it keeps watching minute by
+# minute, up to WATCH_MIN more, until the target leaves it (a slow ramp shows late; a sensor
+# fault never moves it). The elements chosen then are moved from the procedure start.
 OBSERVE_AFTER_MIN = 2.0
+WATCH_MIN = 15
 
 
 class Report(Protocol):
@@ -71,11 +83,20 @@ def load_base(name: str, knowledge_dir: Path | None = None) -> KnowledgeBase:
         raise PipelineError(f"knowledge base {name!r}: {exc}") from exc
 
 
-def observe(scenario: str, values: dict[str, float]) -> tuple[float, dict[str, float]]:
-    """The minute after onset the planner reads the plant, and every reading then."""
+def observe(
+    scenario: str, values: dict[str, float], kb: KnowledgeBase, target: str
+) -> tuple[float, dict[str, float], dict[str, Direction]]:
+    """When the planner reads the plant (minutes after onset), the readings and their
+    qualification against ``kb`` (see OBSERVE_AFTER_MIN)."""
     at = max(values.get("start_min", 0.0), OBSERVE_AFTER_MIN)
     plant, _, _ = prepare(scenario, {**values, "start_min": at})
-    return at, {tag: float(v[0]) for tag, v in plant.read().items()}
+    for k in range(WATCH_MIN + 1):
+        readings = {tag: float(v[0]) for tag, v in plant.read().items()}
+        qualified = qualify_readings(readings, kb)
+        if k == WATCH_MIN or qualified.get(target, Direction.NORMAL) is not Direction.NORMAL:
+            return at + k, readings, qualified
+        plant.advance(1.0)
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def objective_for(req: SynthesizeCreate) -> Objective:
@@ -97,9 +118,8 @@ def run_pipeline(request: dict[str, Any], report: Report, ctx: JobContext) -> di
     objective = objective_for(req)
 
     # 1-2. the plant as the planner sees it, qualified against the knowledge base
-    observed_at, readings = observe(name, values)
     kb = load_base(req.knowledge_base, ctx.knowledge_dir)
-    observations = qualify_readings(readings, kb)
+    observed_at, readings, observations = observe(name, values, kb, objective.target)
     seen = {
         "at_min": observed_at,
         "readings": {t: readings[t] for t in observations},
@@ -137,42 +157,141 @@ def run_pipeline(request: dict[str, Any], report: Report, ctx: JobContext) -> di
     if not the_plan.elements:
         return _nothing_to_do(name, values, objective, plan_dict, seen)
 
-    # 4. env from the plan, PPO training
-    elements = tuple(_element(m) for m in the_plan.manipulations if m.action == "move")
-    env = EnvSpec(
-        scenario=ScenarioSpace(name, params=values), elements=elements, objective=objective
-    )
+    # 4-5. for each candidate plan: env from the plan, PPO (or a stored policy), procedure
+    plans = [the_plan]
+    if req.training.candidates > 1 and not req.force_element:
+        plans += _runner_up_plans(plan_request, the_plan, req.training.candidates - 1)
     report.stage(Status.TRAINING)
-    # the oracle first: the ceiling the training curve is drawn against and stops near
-    ceiling = oracle(env, warm_up(name, [values]))
-    best = float(ceiling.total_reward[0])
-    report.progress({"oracle_reward": best}, force=True)
+    runs = []
+    for rank, candidate in enumerate(plans, start=1):
+        sub = ctx.workdir if len(plans) == 1 else ctx.workdir / f"candidate-{rank}"
+        runs.append(_procedure_for(candidate, req, name, values, objective, kb, ctx, sub, report))
+    best = max(range(len(runs)), key=lambda i: runs[i]["procedure"]["kpis"]["proposed"]["reward"])
+    chosen_plan, chosen = plans[best], runs[best]
+    plan_dict = chosen_plan.to_dict()
+    proc = chosen["procedure"]
+    result: dict[str, Any] = {
+        "plan": plan_dict,
+        "procedure": proc,
+        "kpis": proc["kpis"],
+        "training": chosen["training"],
+        "reused": chosen["reused"],
+        "observations": seen,
+    }
+    if len(plans) > 1:
+        result["candidates"] = [
+            {
+                "rank": i + 1,
+                "elements": list(p.elements),
+                "plan_cost": p.to_dict()["cost"],
+                "kpis": runs[i]["procedure"]["kpis"]["proposed"],
+                "chosen": i == best,
+            }
+            for i, p in enumerate(plans)
+        ]
+    result["explanation"] = explanation(plan_dict, proc, seen, result.get("candidates"))
+    return result
+
+
+def _runner_up_plans(plan_request: Any, best: Any, k: int) -> list[Any]:
+    """The next ``k`` plans by the planner's cost: each rejected element forced in turn."""
+    forced = []
+    for alt in best.alternatives:
+        try:
+            answer = why_not(plan_request, alt.element, baseline=best)
+        except PlanningError:
+            continue
+        if answer.forced_plan is not None and answer.forced_plan.elements != best.elements:
+            forced.append(answer.forced_plan)
+    forced.sort(key=lambda p: tuple(p.cost))
+    unique: list[Any] = []
+    for p in forced:
+        if all(p.elements != q.elements for q in unique):
+            unique.append(p)
+    return unique[:k]
+
+
+def family_key(
+    kb: KnowledgeBase, scenario: str, elements: tuple[Element, ...], objective: Objective
+) -> str:
+    """What a stored policy is for, as a JSON key (knowledge, scenario, elements, objective)."""
+    return json.dumps(
+        {
+            "knowledge_base": [kb.name, kb.version],
+            "scenario": scenario,
+            "elements": [e.to_dict() for e in elements],
+            "objective": objective.to_dict(),
+        },
+        sort_keys=True,
+    )
+
+
+def _procedure_for(
+    the_plan: Any,
+    req: SynthesizeCreate,
+    name: str,
+    values: dict[str, float],
+    objective: Objective,
+    kb: KnowledgeBase,
+    ctx: JobContext,
+    workdir: Path,
+    report: Report,
+) -> dict[str, Any]:
+    elements = tuple(_element(m) for m in the_plan.manipulations if m.action == "move")
     t = req.training
+    family = family_key(kb, name, elements, objective)
+    stored = ctx.store.find_policy(family, values) if (ctx.store and t.reuse) else None
+    if stored is not None:
+        policy = load_run(stored["run_dir"])
+        procedure = synthesize_procedure(policy.spec, values, policy.act)
+        logger.info("procedure for %s %s from stored policy %s", name, values, stored["id"])
+        return {
+            "procedure": procedure.to_dict(),
+            "training": None,
+            "reused": {
+                "policy_id": stored["id"],
+                "ranges": stored["ranges"],
+                "trained_by": stored["trained_by"],
+            },
+        }
+
+    ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in (t.ranges or {}).items()}
+    fixed = {k: v for k, v in values.items() if k not in ranges}
+    space = ScenarioSpace(name, params=fixed, ranges=ranges)
+    env = EnvSpec(
+        scenario=space, elements=elements, objective=objective, time_feature=space.randomized
+    )
+    # the oracle first: the ceiling the training curve is drawn against and stops near
+    ceiling = oracle(
+        replace(env, scenario=ScenarioSpace(name, params=values)), warm_up(name, [values])
+    )
+    best = float(ceiling.total_reward[0])
+    report.progress({"oracle_reward": best, "elements": [e.tag for e in elements]}, force=True)
     spec = TrainingSpec(
         env=env,
-        run_dir=str(ctx.workdir / "run"),
+        run_dir=str(workdir / "run"),
         timesteps=t.timesteps,
         seed=t.seed,
-        reward_threshold=t.stop_at * best if t.stop_at > 0 else None,
+        # a family policy is judged on many scenarios, not against this one's oracle
+        reward_threshold=t.stop_at * best if t.stop_at > 0 and not space.randomized else None,
         wall_time_s=t.wall_time_s,
     )
     trained = train(spec, progress=lambda p: report.progress(_jsonable(p)))
     if trained.curve:
         report.progress(_jsonable(trained.curve[-1]), force=True)
     policy = load_run(trained.run_dir)
-
-    # 5. procedure with PID alone and the oracle beside it
     procedure = synthesize_procedure(env, values, policy.act, oracle_result=ceiling)
-    proc = procedure.to_dict()
-    kpis = proc["kpis"]
-    return {
-        "plan": plan_dict,
-        "procedure": proc,
-        "kpis": kpis,
-        "explanation": explanation(plan_dict, proc, seen),
-        "training": trained.to_dict(),
-        "observations": seen,
-    }
+    if space.randomized and ctx.store is not None:
+        ctx.store.add_policy(
+            family,
+            name,
+            fixed,
+            {k: [lo, hi] for k, (lo, hi) in ranges.items()},
+            trained.run_dir,
+            ctx.procedure_id,
+            {"best_eval_reward": trained.best_eval_reward, "timesteps": trained.timesteps},
+        )
+    return {"procedure": procedure.to_dict(), "training": trained.to_dict(), "reused": None}
 
 
 def _element(m: Any) -> Element:
@@ -218,12 +337,16 @@ def _nothing_to_do(
         "kpis": kpis,
         "explanation": explanation(plan_dict, proc, seen),
         "training": None,
+        "reused": None,
         "observations": seen,
     }
 
 
 def explanation(
-    plan_dict: dict[str, Any], proc: dict[str, Any], seen: dict[str, Any]
+    plan_dict: dict[str, Any],
+    proc: dict[str, Any],
+    seen: dict[str, Any],
+    candidates: list[dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """The planner's reasoning with, per procedure step, the simulated evidence."""
     traj = proc.get("trajectories", {})
@@ -247,4 +370,5 @@ def explanation(
         "manipulations": plan_dict.get("manipulations", []),
         "alternatives": plan_dict.get("alternatives", []),
         "evidence": {"target": target, "steps": evidence, "kpis": proc.get("kpis")},
+        "candidates": candidates or [],
     }

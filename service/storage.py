@@ -114,6 +114,49 @@ class EventRow(Base):
         return {"seq": self.seq, "kind": self.kind, "data": self.data, "at": _iso(self.at)}
 
 
+class PolicyRow(Base):
+    """A policy trained over a family of scenarios (parameter ranges), kept for reuse.
+
+    ``family`` identifies what the policy is for: knowledge base and version, scenario,
+    manipulated elements with their ranges and rate limits, objective (a JSON key).
+    """
+
+    __tablename__ = "policies"
+
+    id: Mapped[str] = mapped_column(String(36), primary_key=True)
+    family: Mapped[str] = mapped_column(Text, index=True)
+    scenario: Mapped[str] = mapped_column(String(64))
+    fixed: Mapped[dict[str, Any]] = mapped_column(JSON)
+    ranges: Mapped[dict[str, Any]] = mapped_column(JSON)
+    run_dir: Mapped[str] = mapped_column(Text)
+    procedure_id: Mapped[str] = mapped_column(String(36))
+    metrics: Mapped[dict[str, Any]] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+    def covers(self, values: dict[str, float]) -> bool:
+        """Whether scenario parameters ``values`` lie inside this policy's family."""
+        for name, v in values.items():
+            if name in self.ranges:
+                lo, hi = self.ranges[name]
+                if not lo - 1e-9 <= v <= hi + 1e-9:
+                    return False
+            elif name in self.fixed and abs(self.fixed[name] - v) > 1e-9:
+                return False
+        return True
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "scenario": self.scenario,
+            "fixed": self.fixed,
+            "ranges": self.ranges,
+            "run_dir": self.run_dir,
+            "trained_by": self.procedure_id,
+            "metrics": self.metrics,
+            "created_at": _iso(self.created_at),
+        }
+
+
 def make_engine(url: str) -> Engine:
     """An engine for ``url``; SQLite files get their folder created, WAL and a busy timeout."""
     if url.startswith("sqlite:///") and not url.endswith(":memory:"):
@@ -230,6 +273,44 @@ class Store:
         if ids:
             logger.info("requeued %d procedures left running: %s", len(ids), ids)
         return ids
+
+    def add_policy(
+        self,
+        family: str,
+        scenario: str,
+        fixed: dict[str, float],
+        ranges: dict[str, list[float]],
+        run_dir: str,
+        procedure_id: str,
+        metrics: dict[str, Any],
+    ) -> dict[str, Any]:
+        row = PolicyRow(
+            id=str(uuid.uuid4()),
+            family=family,
+            scenario=scenario,
+            fixed=fixed,
+            ranges=ranges,
+            run_dir=run_dir,
+            procedure_id=procedure_id,
+            metrics=metrics,
+        )
+        with self._session() as s:
+            s.add(row)
+        logger.info("policy %s stored for %s %s", row.id, scenario, ranges)
+        return row.to_dict()
+
+    def find_policy(self, family: str, values: dict[str, float]) -> dict[str, Any] | None:
+        """The newest stored policy of ``family`` whose ranges cover ``values``."""
+        with self._session() as s:
+            rows = s.scalars(
+                select(PolicyRow)
+                .where(PolicyRow.family == family)
+                .order_by(PolicyRow.created_at.desc())
+            )
+            for row in rows:
+                if row.covers(values) and Path(row.run_dir).is_dir():
+                    return row.to_dict()
+        return None
 
     def add_event(self, procedure_id: str, kind: str, data: dict[str, Any]) -> None:
         with self._session() as s:

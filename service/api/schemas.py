@@ -45,8 +45,16 @@ class TrainingRequest(BaseModel):
     stop_at: float = Field(
         0.99, ge=0, le=1, description="stop when the policy reaches this fraction of the oracle"
     )
-    candidates: int = Field(1, ge=1, le=4, description="top-k plans trained side by side")
+    candidates: int = Field(
+        1, ge=1, le=4, description="train the planner's top-k plans and keep the best by KPIs"
+    )
     reuse: bool = Field(True, description="answer from a stored policy when one covers this")
+    ranges: dict[str, tuple[float, float]] | None = Field(
+        None,
+        description="train for this family of scenarios (parameters drawn per episode from "
+        "these ranges) and store the policy, so later requests inside the ranges reuse it",
+        examples=[{"magnitude": [0.9, 1.2], "ramp_min": [0, 30], "start_min": [0, 60]}],
+    )
 
 
 class SynthesizeCreate(BaseModel):
@@ -71,6 +79,26 @@ class SynthesizeCreate(BaseModel):
         None, description="plan with this element forced in (what why-not with train asks)"
     )
 
+    @model_validator(mode="after")
+    def _ranges_cover_the_request(self) -> SynthesizeCreate:
+        ranges = self.training.ranges
+        if not ranges:
+            return self
+        scenario = get_scenario(self.scenario.name)
+        values = scenario.resolve(self.scenario.params)
+        for name, (lo, hi) in ranges.items():
+            try:
+                scenario.resolve({name: lo})
+                scenario.resolve({name: hi})
+            except ScenarioError as exc:
+                raise ValueError(f"training.ranges: {exc}") from None
+            if not lo <= values[name] <= hi:
+                raise ValueError(
+                    f"training.ranges: {name} = {values[name]:g} of the request lies outside "
+                    f"the range {lo:g}..{hi:g} the policy is to be trained for"
+                )
+        return self
+
     @field_validator("knowledge_base")
     @classmethod
     def _plain_name(cls, v: str) -> str:
@@ -91,6 +119,12 @@ class ProcedurePublic(BaseModel):
     plan: dict[str, Any] | None = None
     procedure: dict[str, Any] | None = None
     kpis: dict[str, Any] | None = None
+    reused: dict[str, Any] | None = Field(
+        None, description="set when a stored family policy answered: which one, its ranges"
+    )
+    candidates: list[dict[str, Any]] | None = Field(
+        None, description="with training.candidates > 1: each plan trained, its KPIs, the chosen"
+    )
     error: str | None = None
     attempts: int
     created_at: str
@@ -106,6 +140,8 @@ class ProcedurePublic(BaseModel):
             plan=result.get("plan"),
             procedure=result.get("procedure"),
             kpis=result.get("kpis"),
+            reused=result.get("reused"),
+            candidates=result.get("candidates"),
             error=row["error"],
             attempts=row["attempts"],
             created_at=row["created_at"],

@@ -1,4 +1,9 @@
-"""The operator web client: the page, its static files, Chart.js from npm, document pages."""
+"""The operator web client: the page, its static files, Chart.js from npm, document pages.
+
+Everything the page loads comes from this service (no CDN); the Content-Security-Policy below
+makes the browser refuse anything else, so a missing local asset shows up at once instead of
+being fetched from the internet.
+"""
 
 from __future__ import annotations
 
@@ -16,35 +21,57 @@ from simulator.signals import FEED_SECTION_SIGNALS
 
 WEB = Path(__file__).resolve().parents[2] / "web"
 STATIC = WEB / "static"
+CHART_DIST = WEB / "node_modules" / "chart.js" / "dist"
 # Installed by `npm ci --prefix service/web` (the Makefile does it): nothing from a CDN.
-VENDOR = {"chart.umd.min.js": WEB / "node_modules" / "chart.js" / "dist" / "chart.umd.min.js"}
+VENDOR = {
+    "chart.umd.min.js": (CHART_DIST / "chart.umd.min.js", "text/javascript"),
+    "chart.umd.min.js.map": (CHART_DIST / "chart.umd.min.js.map", "application/json"),
+}
+STATIC_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css"}
+
+# Only this origin: scripts, styles, fetch and server-sent events; data: for the empty favicon,
+# blob: for the CSV/JSON downloads.
+CONTENT_SECURITY_POLICY = (
+    "default-src 'self'; img-src 'self' data: blob:; object-src 'none'; base-uri 'none'; "
+    "form-action 'self'; frame-ancestors 'none'"
+)
+# Revalidate on every load (ETag / Last-Modified): an upgraded service never runs an old client.
+PAGE_HEADERS = {
+    "Content-Security-Policy": CONTENT_SECURITY_POLICY,
+    "Cache-Control": "no-cache",
+    "X-Content-Type-Options": "nosniff",
+}
 
 router = APIRouter()
 
 
 @router.get("/", include_in_schema=False)
 def index() -> FileResponse:
-    return FileResponse(STATIC / "index.html", media_type="text/html")
+    return FileResponse(STATIC / "index.html", media_type="text/html", headers=PAGE_HEADERS)
 
 
 @router.get("/static/{name}", include_in_schema=False)
 def static_file(name: str) -> FileResponse:
     path = STATIC / name
-    if "/" in name or not path.is_file():
+    if "/" in name or "\\" in name or name.startswith(".") or not path.is_file():
         raise HTTPException(404, f"no static file {name!r}")
-    return FileResponse(path)
+    media_type = STATIC_TYPES.get(path.suffix, "application/octet-stream")
+    return FileResponse(path, media_type=media_type, headers=PAGE_HEADERS)
 
 
 @router.get("/vendor/{name}", include_in_schema=False)
 def vendor_file(name: str) -> FileResponse:
-    path = VENDOR.get(name)
-    if path is None:
-        raise HTTPException(404, f"no vendor file {name!r}")
+    entry = VENDOR.get(name)
+    if entry is None:
+        raise HTTPException(404, f"no vendor file {name!r}; served: {', '.join(VENDOR)}")
+    path, media_type = entry
     if not path.is_file():
         raise HTTPException(
-            404, f"{name} is not installed: run `make serve` (it runs npm ci in service/web)"
+            404,
+            f"{name} is not installed: run `npm ci --prefix service/web` "
+            "(`make serve` and `make test` do it)",
         )
-    return FileResponse(path, media_type="text/javascript")
+    return FileResponse(path, media_type=media_type, headers=PAGE_HEADERS)
 
 
 @router.get("/signals", tags=["scenarios"], summary="The simulator's signal table")
@@ -86,17 +113,22 @@ def document_page(kb_id: str, doc_id: str, settings: SettingsDep) -> HTMLRespons
         raise HTTPException(
             404, f"knowledge base {kb_id!r} has no document {doc_id!r}; known: {known}"
         )
+    title = html.escape(doc.title)
     parts = [
         "<!doctype html><html lang='en'><head><meta charset='utf-8'>",
-        f"<title>{html.escape(doc.title)}</title>",
-        "<link rel='stylesheet' href='/static/app.css'></head><body><main class='panel'>",
-        f"<h1>{html.escape(doc.title)}</h1>",
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>",
+        f"<title>{title}</title><link rel='icon' href='data:,'>",
+        "<link rel='stylesheet' href='/static/app.css'></head><body>",
+        f"<header class='top'><h1>{title}</h1>",
+        f"<p class='tagline'>Reference document {html.escape(doc.id)} of knowledge base ",
+        f"{html.escape(kb_id)} · <a href='/' class='back'>back to opsynth</a></p></header>",
+        "<main class='panel document'>",
     ]
     for s in doc.sections.values():
         level = min(max(s.level, 2), 4)
         parts.append(
             f"<section id='{html.escape(s.anchor)}'><h{level}>{html.escape(s.title)}</h{level}>"
-            f"<div style='white-space: pre-wrap'>{html.escape(s.text.strip())}</div></section>"
+            f"<div class='section-text'>{html.escape(s.text.strip())}</div></section>"
         )
     parts.append("</main></body></html>")
-    return HTMLResponse("".join(parts))
+    return HTMLResponse("".join(parts), headers=PAGE_HEADERS)
