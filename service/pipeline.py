@@ -20,7 +20,7 @@ from typing import Any, Protocol
 from agent.baselines import oracle
 from agent.episodes import warm_up
 from agent.errors import AgentError
-from agent.procedure import Trajectory, compute_kpis, synthesize_procedure
+from agent.procedure import Procedure, Trajectory, compute_kpis, synthesize_procedure
 from agent.rollout import run_pid
 from agent.spec import Element, EnvSpec, Objective, ScenarioSpace, default_elements
 from agent.training import TrainingSpec, load_run, train
@@ -243,7 +243,7 @@ def _procedure_for(
     stored = ctx.store.find_policy(family, values) if (ctx.store and t.reuse) else None
     if stored is not None:
         policy = load_run(stored["run_dir"])
-        procedure = synthesize_procedure(policy.spec, values, policy.act)
+        procedure = operator_procedure(policy.spec, values, policy.act)
         logger.info("procedure for %s %s from stored policy %s", name, values, stored["id"])
         return {
             "procedure": procedure.to_dict(),
@@ -280,7 +280,7 @@ def _procedure_for(
     if trained.curve:
         report.progress(_jsonable(trained.curve[-1]), force=True)
     policy = load_run(trained.run_dir)
-    procedure = synthesize_procedure(env, values, policy.act, oracle_result=ceiling)
+    procedure = operator_procedure(env, values, policy.act, ceiling)
     if space.randomized and ctx.store is not None:
         ctx.store.add_policy(
             family,
@@ -292,6 +292,37 @@ def _procedure_for(
             {"best_eval_reward": trained.best_eval_reward, "timesteps": trained.timesteps},
         )
     return {"procedure": procedure.to_dict(), "training": trained.to_dict(), "reused": None}
+
+
+# Coarsest first: the fraction of each element's range below which a change is merged into
+# the step before. An operator reads a few deliberate moves better than a drizzle of tiny ones.
+MERGE_FRACTIONS = (0.05, 0.02, 0.01, 0.005)
+# A coarser procedure is taken while it keeps this much of the policy's own reward.
+KEEP_REWARD = 0.99
+
+
+def operator_procedure(
+    env: EnvSpec, values: dict[str, float], act: Any, ceiling: Any = None
+) -> Procedure:
+    """The policy's procedure with the fewest steps that keeps KEEP_REWARD of its reward.
+
+    Each candidate is the policy's value sequence with small changes merged, replayed open
+    loop on the simulator, so its KPIs are those of the steps an operator would follow.
+    """
+    if ceiling is None:
+        ceiling = oracle(
+            replace(env, scenario=ScenarioSpace(env.scenario.name, params=values)),
+            warm_up(env.scenario.name, [values]),
+        )
+    finest = None
+    for frac in MERGE_FRACTIONS:
+        tol = {e.tag: frac * (e.hi - e.lo) for e in env.elements}
+        proc = synthesize_procedure(env, values, act, oracle_result=ceiling, tolerance=tol)
+        finest = proc
+        if proc.kpis["proposed"].reward >= KEEP_REWARD * proc.policy_reward:
+            return proc
+    assert finest is not None
+    return finest
 
 
 def _element(m: Any) -> Element:

@@ -54,6 +54,11 @@ def test_mal03_gives_a_procedure_on_pc130_sv_better_than_pid(mal03):
     assert steps[0]["t_min"] == 0 and steps[0]["value"] < 0.784  # lower the SV against the rise
     k = body["kpis"]
     assert k["proposed"]["reward"] > k["pid"]["reward"] + 5
+    # the coarsest merge of small changes that keeps 99 % of the policy's own reward
+    proc = body["procedure"]
+    frac = proc["tolerance"]["PC130.SV"] / (0.86 - 0.50)
+    assert any(abs(frac - f) < 1e-9 for f in (0.05, 0.02, 0.01, 0.005))
+    assert k["proposed"]["reward"] >= 0.99 * proc["policy_reward"] or abs(frac - 0.005) < 1e-9
     assert k["oracle"]["reward"] >= k["proposed"]["reward"] - 1e-6
     for run in ("proposed", "pid", "oracle"):
         assert {"reward", "iae", "peak_deviation", "settle_min", "limit_margin"} <= set(k[run])
