@@ -131,6 +131,10 @@ def _request(args: argparse.Namespace) -> dict[str, Any]:
     except ValidationError as exc:
         msgs = []
         for e in exc.errors():
+            loc = [str(x) for x in e["loc"]]
+            if "params" in loc and loc.index("params") + 1 < len(loc):
+                msgs.append(f"--param {loc[loc.index('params') + 1]}: {e['msg']}")
+                continue
             field = next(
                 (option[str(x)] for x in reversed(e["loc"]) if str(x) in option),
                 ".".join(map(str, e["loc"])),

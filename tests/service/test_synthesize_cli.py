@@ -52,3 +52,8 @@ def test_bad_input_is_one_line_naming_the_option(capsys, argv, message):
     captured = capsys.readouterr()
     assert message in captured.err and "Traceback" not in captured.err
     assert captured.out == ""
+
+
+def test_a_non_numeric_parameter_is_named(capsys):
+    assert main(["synthesize", "--scenario", "mal03", "--param", "magnitude=abc"]) == 2
+    assert "--param magnitude: Input should be a valid number" in capsys.readouterr().err
