@@ -41,12 +41,15 @@ function el(tag, attrs = {}, ...children) {
     else if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
     else node.setAttribute(k, v === true ? "" : v);
   }
-  return fill(node, ...children);
+  node.append(...flat(children));
+  return node;
 }
+
+const flat = (children) => children.flat(Infinity).filter((c) => c !== null && c !== undefined && c !== false);
 
 // Replace a node's children; arrays (of arrays) are flattened, null/undefined/false skipped.
 function fill(node, ...children) {
-  node.replaceChildren(...children.flat(Infinity).filter((c) => c !== null && c !== undefined && c !== false));
+  node.replaceChildren(...flat(children));
   return node;
 }
 
@@ -178,6 +181,8 @@ function clearErrors() {
 }
 
 function showFieldError(input, message) {
+  const fold = input.closest("details");
+  if (fold) fold.open = true;
   input.setAttribute("aria-invalid", "true");
   const box = document.getElementById(`error-${input.id}`);
   box.textContent = box.textContent ? `${box.textContent} ${message}` : message;
@@ -310,6 +315,8 @@ function markCurrentInHistory() {
 function select(id) {
   if (location.hash === `#${id}`) openProcedure(id);
   else location.hash = id;
+  // one column (tablet): the procedure is below the form and the history; bring it up
+  if (window.matchMedia("(max-width: 960px)").matches) $("#content").scrollIntoView({ block: "start" });
 }
 
 // ----- progress ---------------------------------------------------------------------------
@@ -347,12 +354,13 @@ function newSegment(elements) {
   const prefix = index === 0 && !live.many ? "" : `Plan ${index + 1}${elements ? ` (${elements.join(", ")})` : ""}: `;
   const seg = { index, elements, oracle: null, mean: [], eval: [], oracleLine: [] };
   live.segments.push(seg);
+  live.lastTimesteps = null; // a new plan's training counts from 0 again
   const c = state.curve;
   if (c) {
     c.data.datasets.push(
-      { label: `${prefix}episode reward (mean)`, data: seg.mean, borderColor: color, backgroundColor: color, borderWidth: 3, pointRadius: 0 },
-      { label: `${prefix}evaluation reward`, data: seg.eval, borderColor: color, backgroundColor: color, borderWidth: 1.5, borderDash: [4, 3], pointRadius: 4, pointStyle: "rectRot" },
-      { label: `${prefix}oracle`, data: seg.oracleLine, borderColor: index === 0 ? RUN_STYLE.oracle.color : color, backgroundColor: "transparent", borderWidth: 2.5, borderDash: [10, 5], pointRadius: 0 },
+      { label: `${prefix}episode reward (mean)`, data: seg.mean, borderColor: color, backgroundColor: color, borderWidth: 3, pointRadius: 3 },
+      { label: `${prefix}evaluation reward`, data: seg.eval, borderColor: color, backgroundColor: color, borderWidth: 2, borderDash: [4, 3], pointRadius: 4, pointStyle: "rectRot" },
+      { label: `${prefix}oracle (best possible)`, data: seg.oracleLine, borderColor: index === 0 ? RUN_STYLE.oracle.color : color, backgroundColor: "transparent", borderWidth: 2.5, borderDash: [10, 5], pointRadius: 0 },
     );
   }
   return seg;
@@ -403,6 +411,7 @@ function onProgress(data) {
       if (finite(data.eval_reward)) seg.eval.push({ x, y: Number(data.eval_reward) });
     }
     live.lastTimesteps = x;
+    $("#curve-box").hidden = false;
     drawOracleLine(seg);
     const bar = $("#train-progress");
     if (live.budget) {
@@ -490,9 +499,13 @@ function summarizeTraining(p) {
     progressText(p.reused ? "No training: a stored policy answered." : "No training was needed or recorded.");
     return;
   }
-  const last = segs[segs.length - 1];
+  if (segs.length > 1) {
+    progressText(`Trained ${segs.length} candidate plans one after the other; their scores are under “Candidate plans trained”.`);
+    return;
+  }
+  const last = segs[0];
   const mean = last.mean[last.mean.length - 1];
-  progressText(`Trained ${int.format(live.lastTimesteps || 0)} steps${segs.length > 1 ? ` per plan, ${segs.length} plans` : ""}`
+  progressText(`Trained ${int.format(live.lastTimesteps || 0)} steps`
     + `${mean ? `; final mean episode reward ${fixed(mean.y, 2)}` : ""}${last.oracle !== null ? ` (oracle ${fixed(last.oracle, 2)})` : ""}.`);
 }
 
@@ -536,11 +549,13 @@ async function openProcedure(id, { replayed = false } = {}) {
   $("#cancel").hidden = true;
   $("#train-progress").hidden = true;
   panel.classList.add("after");
-  $("#progress-title").textContent = "How it was trained";
-  if (!replayed) {
+  $("#progress-title").textContent = p.status === "done" ? "How it was trained" : "Where it stopped";
+  if (replayed) {
+    summarizeTraining(p);
+  } else {
     setStage(p.status === "done" ? "done" : "planning", p.status === "done" ? undefined : "failed");
     progressText("");
-    $("#curve-box").hidden = false;
+    $("#curve-box").hidden = true; // shown by the first training point the replay brings
     follow(p, false);
   }
   if (p.status !== "done") {

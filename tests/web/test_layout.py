@@ -1,0 +1,198 @@
+"""Usable at 1280×800 and at a tablet's 768×1024, keyboard reachable with a visible focus, and
+readable in a control room: no small or low-contrast text, chart text as large as the page's."""
+
+import pytest
+
+DESKTOP = {"width": 1280, "height": 800}
+TABLET = {"width": 768, "height": 1024}
+
+# Every visible element that overflows the viewport on the right (the page must not scroll
+# sideways) and every table container that would need its own scroll bar.
+OVERFLOW = """() => {
+  const width = document.documentElement.clientWidth;
+  const out = [];
+  const page = document.documentElement.scrollWidth;
+  if (page > width) out.push(`page ${page} > ${width}`);
+  for (const e of document.querySelectorAll("body *")) {
+    const r = e.getBoundingClientRect();
+    if (r.width === 0 || r.height === 0 || e.closest("[hidden]")) continue;
+    if (r.right > width + 0.5) out.push(`${e.tagName}#${e.id}.${e.className} right ${r.right}`);
+  }
+  for (const w of document.querySelectorAll(".table-wrap")) {
+    if (w.offsetParent && w.scrollWidth > w.clientWidth + 1) {
+      out.push(`table scrolls: ${w.querySelector("table").id}`);
+    }
+  }
+  return out;
+}"""
+
+
+@pytest.mark.parametrize("viewport", [DESKTOP, TABLET], ids=["1280x800", "768x1024"])
+def test_nothing_overflows_sideways(
+    page, open_client, done_mal03, failed_pcv101, artifacts, viewport
+):
+    page.set_viewport_size(viewport)
+    size = f"{viewport['width']}x{viewport['height']}"
+    open_client()
+    assert page.evaluate(OVERFLOW) == []
+    page.screenshot(path=artifacts / f"form-{size}.png")
+    open_client(done_mal03["id"])
+    page.wait_for_function("() => !document.querySelector('#curve-box').hidden")
+    page.screenshot(path=artifacts / f"result-{size}-first-screen.png")
+    page.locator("#alternatives .why-not").first.click()
+    page.locator("#alternatives .why-not-answer strong").first.wait_for()
+    assert page.evaluate(OVERFLOW) == []
+    page.screenshot(path=artifacts / f"result-{size}.png", full_page=True)
+    open_client(failed_pcv101["id"])
+    page.wait_for_selector("#failure-details h3")
+    assert page.evaluate(OVERFLOW) == []
+    page.screenshot(path=artifacts / f"failed-{size}.png", full_page=True)
+    page.watch.check()
+
+
+FOCUS = """() => {
+  const e = document.activeElement;
+  const s = getComputedStyle(e);
+  return {
+    key: e.id || e.dataset.element || e.dataset.id
+      || (e.tagName === "SUMMARY" ? "summary" : e.tagName.toLowerCase()),
+    cls: e.className, tag: e.tagName,
+    outline: s.outlineStyle, width: parseFloat(s.outlineWidth),
+  };
+}"""
+
+
+@pytest.mark.parametrize("viewport", [DESKTOP, TABLET], ids=["1280x800", "768x1024"])
+def test_everything_is_reachable_by_keyboard_with_a_visible_focus(
+    page, open_client, done_mal03, viewport
+):
+    page.set_viewport_size(viewport)
+    open_client(done_mal03["id"])
+    page.wait_for_function("() => !document.querySelector('#curve-box').hidden")
+    page.evaluate("document.activeElement.blur()")
+    stops = []
+    for _ in range(120):
+        page.keyboard.press("Tab")
+        stop = page.evaluate(FOCUS)
+        stops.append(stop)
+        assert stop["outline"] != "none" and stop["width"] >= 3, f"focus not visible on {stop}"
+        if stop["cls"].startswith("secondary why-not") and stop["key"] == "HV130.MV":
+            break
+    keys = [s["key"] for s in stops]
+
+    def at(key):
+        assert key in keys, f"{key} not reached by Tab; stops: {keys}"
+        return keys.index(key)
+
+    order = [
+        "scenario",
+        "param-magnitude",
+        "param-ramp_min",
+        "param-start_min",
+        "knowledge-base",
+        "timesteps",
+        "summary",
+        "submit",
+        done_mal03["id"],
+        "trend-tag",
+        "print",
+        "export-csv",
+        "export-json",
+    ]
+    positions = [at(k) for k in order]
+    assert positions == sorted(positions), list(zip(order, positions, strict=True))
+    why_not = [s["key"] for s in stops if s["cls"].startswith("secondary why-not")]
+    assert why_not == ["PC130.MV", "LC130.SV", "LC130.MV", "HV130.MV"]
+    assert keys.index("export-json") < keys.index("PC130.MV")
+    # the first stop is the skip link, and it moves focus to the procedure
+    assert stops[0]["cls"] == "skip"
+    page.focus(".skip")
+    page.keyboard.press("Enter")
+    assert page.evaluate("document.activeElement.id") == "content"
+    assert page.evaluate("location.hash") == f"#{done_mal03['id']}"
+
+    # keys act: Enter on a why-not button asks the planner
+    page.locator("#alternatives .why-not[data-element='LC130.SV']").focus()
+    page.keyboard.press("Enter")
+    answer = "#alternatives .alternative[data-element='LC130.SV'] .why-not-answer strong"
+    page.locator(answer).wait_for()
+    page.watch.check()
+
+
+# Text smaller than 15 px, or with a contrast under 4.5:1 against what is behind it (WCAG AA;
+# the palette aims at 7:1), on every visible element that holds text.
+READABILITY = """() => {
+  const rgb = (c) => {
+    const m = c.match(/rgba?\\(([^)]+)\\)/);
+    if (!m) return null;
+    const p = m[1].split(/[ ,\\/]+/).filter(Boolean).map(Number);
+    return { c: p.slice(0, 3), a: p.length > 3 ? p[3] : 1 };
+  };
+  const lum = (c) => {
+    const lin = (x) => (x <= 0.03928 ? x / 12.92 : ((x + 0.055) / 1.055) ** 2.4);
+    const v = c.map((x) => lin(x / 255));
+    return 0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2];
+  };
+  const background = (e) => {
+    for (let n = e; n; n = n.parentElement) {
+      const b = rgb(getComputedStyle(n).backgroundColor);
+      if (b && b.a > 0.5) return b.c;
+    }
+    return [255, 255, 255];
+  };
+  const bad = [];
+  let smallest = 99;
+  let lowest = 99;
+  for (const e of document.querySelectorAll("body *")) {
+    if (e.closest("[hidden]") || e.closest(".skip") || e.disabled) continue;
+    if (!e.getClientRects().length) continue;
+    const own = [...e.childNodes].filter((n) => n.nodeType === 3).map((n) => n.textContent);
+    const text = own.join("").trim();
+    if (!text) continue;
+    const s = getComputedStyle(e);
+    if (s.visibility === "hidden" || s.display === "none") continue;
+    const size = parseFloat(s.fontSize);
+    const [hi, lo] = [lum(rgb(s.color).c), lum(background(e))].sort((a, b) => b - a);
+    const ratio = (hi + 0.05) / (lo + 0.05);
+    smallest = Math.min(smallest, size);
+    lowest = Math.min(lowest, ratio);
+    if (size < 15 || ratio < 4.5) {
+      const what = `${e.tagName}.${e.className} "${text.slice(0, 30)}"`;
+      bad.push(`${what} ${size}px ${ratio.toFixed(1)}:1`);
+    }
+  }
+  return { bad, smallest, lowest };
+}"""
+
+# Chart text: the defaults the client sets, no smaller size in a chart's own options, and the
+# size Chart.js resolves for the y ticks.
+CHART_TEXT = """sel => {
+  const c = Chart.getChart(document.querySelector(sel));
+  const sizes = [];
+  const walk = (o) => { for (const [k, v] of Object.entries(o || {})) {
+    if (k === "size" && typeof v === "number") sizes.push(v);
+    else if (v && typeof v === "object") walk(v); } };
+  walk(c.config.options);
+  return {
+    base: Chart.defaults.font.size, color: Chart.defaults.color, own: sizes,
+    tick: c.scales.y._resolveTickFontOptions(0).size, tickColor: c.scales.y.options.ticks.color,
+  };
+}"""
+
+
+def test_text_is_large_and_dark_enough_for_a_control_room(
+    page, open_client, done_mal03, failed_pcv101
+):
+    for pid in (done_mal03["id"], failed_pcv101["id"]):
+        open_client(pid)
+        page.wait_for_function("() => document.querySelector('#progress-text').textContent")
+        page.locator("details").evaluate_all("ds => ds.forEach(d => d.open = true)")
+        found = page.evaluate(READABILITY)
+        assert found["bad"] == [], found
+    open_client(done_mal03["id"])
+    page.wait_for_function("() => !document.querySelector('#curve-box').hidden")
+    for chart in ("#trend-chart", "#curve-chart"):
+        text = page.evaluate(CHART_TEXT, chart)
+        assert min(text["base"], text["tick"], *text["own"]) >= 15, text
+        assert text["tickColor"] == text["color"] == "#111418", text
+    page.watch.check()
