@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 WEB_STAMP := service/web/node_modules/.installed
 
-.PHONY: serve test lint typecheck check bench clean
+.PHONY: serve test lint typecheck check bench clean chromium
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -25,7 +25,14 @@ $(WEB_STAMP): service/web/package.json service/web/package-lock.json
 serve: $(STAMP) $(WEB_STAMP)
 	$(BIN)/opsynth serve --host 127.0.0.1 --port 8000
 
-test: $(STAMP)
+# Browser tests (tests/web) drive Debian's chromium through Playwright: no browser download.
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "browser tests skipped: install chromium (sudo apt-get install chromium)" >&2; fi; }
+
+test: $(STAMP) $(WEB_STAMP) chromium
 	$(BIN)/ruff check .
 	$(BIN)/mypy simulator knowledge planner agent service
 	$(BIN)/python -m pytest -q

@@ -242,6 +242,7 @@ def _procedure_for(
     family = family_key(kb, name, elements, objective)
     stored = ctx.store.find_policy(family, values) if (ctx.store and t.reuse) else None
     if stored is not None:
+        report.progress({"stage": "extracting", "reused": stored["id"]}, force=True)
         policy = load_run(stored["run_dir"])
         procedure = operator_procedure(policy.spec, values, policy.act)
         logger.info("procedure for %s %s from stored policy %s", name, values, stored["id"])
@@ -276,9 +277,16 @@ def _procedure_for(
         reward_threshold=t.stop_at * best if t.stop_at > 0 and not space.randomized else None,
         wall_time_s=t.wall_time_s,
     )
-    trained = train(spec, progress=lambda p: report.progress(_jsonable(p)))
+    first = [True]  # each candidate's first point is always sent (the throttle is shared)
+
+    def progress(point: Any) -> None:
+        report.progress(_jsonable(point), force=first[0])
+        first[0] = False
+
+    trained = train(spec, progress=progress)
     if trained.curve:
         report.progress(_jsonable(trained.curve[-1]), force=True)
+    report.progress({"stage": "extracting"}, force=True)
     policy = load_run(trained.run_dir)
     procedure = operator_procedure(env, values, policy.act, ceiling)
     if space.randomized and ctx.store is not None:

@@ -155,6 +155,7 @@ class ProcedureSummary(BaseModel):
     scenario: dict[str, Any] | None
     error: str | None
     created_at: str
+    reused: bool = False
 
 
 class Health(BaseModel):

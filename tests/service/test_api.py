@@ -163,3 +163,15 @@ def test_scenarios_health_and_openapi(tmp_path):
         spec = client.get("/openapi.json").json()
         assert "/synthesize" in spec["paths"]
         assert client.get("/docs").status_code == 200
+
+
+def test_events_resume_after_the_last_event_id(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        pid = client.post("/synthesize", json=BODY).json()["id"]
+        wait_finished(client, pid)
+        url = f"/procedures/{pid}/events"
+        full = client.get(url, params={"poll_s": 0.05}).text
+        seqs = [int(line[4:]) for line in full.splitlines() if line.startswith("id: ")]
+        resumed = client.get(url, params={"poll_s": 0.05}, headers={"Last-Event-ID": str(seqs[1])})
+        later = [int(line[4:]) for line in resumed.text.splitlines() if line.startswith("id: ")]
+        assert later == seqs[2:]

@@ -5,9 +5,9 @@ from __future__ import annotations
 import asyncio
 import json
 from collections.abc import AsyncIterator
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import APIRouter, HTTPException, Query, Response, status
+from fastapi import APIRouter, Header, HTTPException, Query, Response, status
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field
 from starlette.concurrency import run_in_threadpool
@@ -61,6 +61,7 @@ def list_procedures(
             scenario=r["request"].get("scenario"),
             error=r["error"],
             created_at=r["created_at"],
+            reused=bool((r.get("result") or {}).get("reused")),
         )
         for r in store.recent(limit=limit, offset=offset)
     ]
@@ -95,12 +96,16 @@ def _sse(event: dict[str, Any]) -> str:
     response_class=StreamingResponse,
 )
 async def procedure_events(
-    procedure_id: str, store: StoreDep, poll_s: float = Query(0.5, ge=0.05, le=10.0)
+    procedure_id: str,
+    store: StoreDep,
+    poll_s: float = Query(0.5, ge=0.05, le=10.0),
+    last_event_id: Annotated[str | None, Header()] = None,
 ) -> StreamingResponse:
     await run_in_threadpool(store.get, procedure_id)  # 404 before the stream starts
+    start = int(last_event_id) if last_event_id and last_event_id.isdigit() else 0
 
     async def stream() -> AsyncIterator[str]:
-        seq = 0
+        seq = start  # a reconnecting EventSource resumes after the last event it saw
         while True:
             events = await run_in_threadpool(store.events, procedure_id, seq)
             for e in events:
