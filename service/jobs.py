@@ -14,10 +14,12 @@ server left running, so no request is lost.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import logging
 import multiprocessing
 import multiprocessing.process
 import os
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -94,8 +96,23 @@ Pipeline = Callable[[dict[str, Any], Reporter, JobContext], dict[str, Any]]
 
 
 def resolve_pipeline(path: str) -> Pipeline:
-    module, _, name = path.partition(":")
-    fn: Pipeline = getattr(importlib.import_module(module), name)
+    """``package.module:function``, or ``/path/to/file.py:function`` for a pipeline that is
+    not an installed module (a site's own pipeline, or a test's)."""
+    module, _, name = path.rpartition(":")
+    if module.endswith(".py"):
+        file = Path(module)
+        key = f"opsynth_pipeline_{abs(hash(str(file.resolve())))}"
+        loaded = sys.modules.get(key)
+        if loaded is None:
+            spec = importlib.util.spec_from_file_location(key, file)
+            if spec is None or spec.loader is None:
+                raise ImportError(f"cannot load a pipeline from {file}")
+            loaded = importlib.util.module_from_spec(spec)
+            sys.modules[key] = loaded
+            spec.loader.exec_module(loaded)
+        fn: Pipeline = getattr(loaded, name)
+        return fn
+    fn = getattr(importlib.import_module(module), name)
     return fn
 
 

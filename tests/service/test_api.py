@@ -11,7 +11,7 @@ from service.jobs import PipelineError
 from service.settings import Settings
 from service.storage import Status
 
-HERE = __name__
+HERE = __file__  # spawned workers load the pipelines from this file
 
 
 def quick(request, report, ctx):
@@ -36,7 +36,7 @@ def sleeps(request, report, ctx):
 
 def client_for(tmp_path, fn, token=None):
     settings = Settings(data_dir=tmp_path, workers=2, api_token=token)
-    app = create_app(settings, pipeline=f"{HERE}:{fn}", start_method="fork")
+    app = create_app(settings, pipeline=f"{HERE}:{fn}")
     return TestClient(app)
 
 

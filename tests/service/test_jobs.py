@@ -9,7 +9,7 @@ import pytest
 from service.jobs import Dispatcher, JobSpec, LocalProcessBackend, PipelineError, execute
 from service.storage import Status, Store
 
-HERE = __name__
+HERE = __file__  # spawned workers load the pipelines from this file
 
 
 def quick(request, report, ctx):
@@ -85,7 +85,7 @@ def run_until(store, dispatcher, ids, timeout=60.0):
 
 
 def make_dispatcher(store, tmp_path, fn, capacity=2):
-    backend = LocalProcessBackend(capacity, start_method="fork")
+    backend = LocalProcessBackend(capacity)
     return Dispatcher(store, backend, str(store.engine.url), tmp_path, f"{HERE}:{fn}")
 
 

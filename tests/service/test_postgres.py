@@ -9,7 +9,7 @@ from service.jobs import Dispatcher, LocalProcessBackend
 from service.storage import AlreadyFinishedError, Status, Store
 
 pytestmark = pytest.mark.postgres
-HERE = __name__
+HERE = __file__  # spawned workers load the pipelines from this file
 
 
 def quick(request, report, ctx):
@@ -39,9 +39,7 @@ def test_postgres_store_round_trip_and_finished_rows_stay(store):
 
 def test_postgres_concurrent_jobs_all_finish_once(store, tmp_path):
     url = store.engine.url.render_as_string(hide_password=False)
-    dispatcher = Dispatcher(
-        store, LocalProcessBackend(2, start_method="fork"), url, tmp_path, f"{HERE}:quick"
-    )
+    dispatcher = Dispatcher(store, LocalProcessBackend(2), url, tmp_path, f"{HERE}:quick")
     ids = [store.create({"n": i})["id"] for i in range(4)]
     end = time.monotonic() + 60
     while not all(store.get(i)["status"] == "done" for i in ids):
