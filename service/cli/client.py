@@ -10,7 +10,7 @@ import urllib.error
 import urllib.request
 from typing import Any
 
-from service.cli.common import CliError, parse_key_values, print_json
+from service.cli.common import CliError, parse_key_values, parse_ranges, print_json
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 
@@ -31,6 +31,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--kb", default="vam-feed", help="knowledge base id")
     p.add_argument("--timesteps", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument(
+        "--range",
+        action="append",
+        metavar="NAME=LO:HI",
+        help="train a reusable policy for this parameter range (repeatable)",
+    )
+    p.add_argument("--candidates", type=int, default=None, help="top-k plans to train")
     p.add_argument("--wait", action="store_true", help="wait until the procedure has finished")
     p.add_argument(
         "--token",
@@ -85,7 +92,11 @@ def _floats(params: dict[str, str]) -> dict[str, float]:
 
 
 def submit(args: argparse.Namespace) -> int:
-    training: dict[str, int] = {}
+    training: dict[str, Any] = {}
+    if args.range:
+        training["ranges"] = parse_ranges(args.range)
+    if args.candidates is not None:
+        training["candidates"] = args.candidates
     if args.timesteps is not None:
         training["timesteps"] = args.timesteps
     if args.seed is not None:

@@ -39,3 +39,17 @@ def format_table(headers: Sequence[str], rows: Iterable[Sequence[object]]) -> st
     sep = "  ".join("-" * w for w in widths)
     body = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in text_rows]
     return "\n".join([line, sep, *body])
+
+
+def parse_ranges(items: Sequence[str] | None) -> dict[str, list[float]]:
+    """Repeated ``--range NAME=LO:HI`` options (a family of scenarios to train a policy for)."""
+    out: dict[str, list[float]] = {}
+    for name, value in parse_key_values(items, "--range").items():
+        lo, sep, hi = value.partition(":")
+        try:
+            if not sep:
+                raise ValueError
+            out[name] = [float(lo), float(hi)]
+        except ValueError:
+            raise CliError(f"--range {name}={value}: expected NAME=LO:HI with numbers") from None
+    return out

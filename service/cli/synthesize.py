@@ -14,7 +14,13 @@ from pydantic import ValidationError
 from tqdm import tqdm
 
 from agent.errors import AgentError
-from service.cli.common import CliError, format_table, parse_key_values, print_json
+from service.cli.common import (
+    CliError,
+    format_table,
+    parse_key_values,
+    parse_ranges,
+    print_json,
+)
 from service.jobs import JobContext, PipelineError
 from service.storage import Status
 from simulator import SimulationError
@@ -43,6 +49,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=0.99,
         metavar="FRACTION",
         help="stop training at this fraction of the oracle's reward (0: never)",
+    )
+    p.add_argument(
+        "--range",
+        action="append",
+        metavar="NAME=LO:HI",
+        help="train a reusable policy for this parameter range (repeatable)",
+    )
+    p.add_argument(
+        "--candidates",
+        type=int,
+        default=1,
+        help="train the planner's top-k plans and keep the best (default 1)",
     )
     p.add_argument(
         "--force-element",
@@ -106,12 +124,16 @@ def _request(args: argparse.Namespace) -> dict[str, Any]:
         "scenario": {"name": args.scenario, "params": params},
         "knowledge_base": args.kb,
         "training": {
+            "candidates": args.candidates,
             "timesteps": args.timesteps,
             "seed": args.seed,
             "wall_time_s": args.wall_time,
             "stop_at": args.stop_at,
         },
     }
+    ranges = parse_ranges(args.range)
+    if ranges:
+        body["training"]["ranges"] = ranges
     if args.target:
         body["objective"] = {"target": args.target}
     if args.force_element:
@@ -125,6 +147,8 @@ def _request(args: argparse.Namespace) -> dict[str, Any]:
         "stop_at": "--stop-at",
         "target": "--target",
         "force_element": "--force-element",
+        "ranges": "--range",
+        "candidates": "--candidates",
     }
     try:
         return SynthesizeCreate.model_validate(body).model_dump(mode="json")
@@ -134,6 +158,10 @@ def _request(args: argparse.Namespace) -> dict[str, Any]:
             loc = [str(x) for x in e["loc"]]
             if "params" in loc and loc.index("params") + 1 < len(loc):
                 msgs.append(f"--param {loc[loc.index('params') + 1]}: {e['msg']}")
+                continue
+            if not loc:  # a check across fields: its message says which
+                msg = e["msg"].removeprefix("Value error, ")
+                msgs.append(f"--range: {msg}" if msg.startswith("training.ranges") else msg)
                 continue
             field = next(
                 (option[str(x)] for x in reversed(e["loc"]) if str(x) in option),

@@ -57,3 +57,27 @@ def test_bad_input_is_one_line_naming_the_option(capsys, argv, message):
 def test_a_non_numeric_parameter_is_named(capsys):
     assert main(["synthesize", "--scenario", "mal03", "--param", "magnitude=abc"]) == 2
     assert "--param magnitude: Input should be a valid number" in capsys.readouterr().err
+
+
+def test_range_option_trains_a_family_policy(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("OPSYNTH_DATA_DIR", str(tmp_path))
+    code = main([
+        "synthesize", "--scenario", "mal03", "--param", "magnitude=1.1", "--range",
+        "magnitude=1.0:1.2", "--timesteps", "256", "--no-progress", "--json",
+    ])  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["request"]["training"]["ranges"] == {"magnitude": [1.0, 1.2]}
+    assert out["training"]["timesteps"] >= 256
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--range", "magnitude=1.0"], "--range magnitude=1.0: expected NAME=LO:HI"),
+        (["--range", "magnitude=1.0:1.1"], "--range: training.ranges: magnitude = 1.2"),
+        (["--candidates", "9"], "--candidates: Input should be less than or equal to 4"),
+    ],
+)
+def test_bad_family_options_name_the_option(capsys, argv, message):
+    assert main(["synthesize", "--scenario", "mal03", *argv]) == 2
+    assert message in capsys.readouterr().err
