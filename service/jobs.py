@@ -230,6 +230,83 @@ class LocalProcessBackend:
         self._procs.clear()
 
 
+def _ray_entry(spec: dict[str, Any]) -> None:
+    execute(JobSpec.from_dict(spec))
+
+
+class RayBackend:
+    """Jobs as Ray tasks: the same :func:`execute` of the same spec, on a Ray cluster.
+
+    ``address`` is a cluster's address (``OPSYNTH_RAY_ADDRESS``), or None for a local Ray
+    instance started here. The cluster's workers need opsynth installed, the database URL
+    reachable (PostgreSQL) and the artifacts folder on shared storage. When the server dies,
+    Ray cancels the tasks it owns, and the restarted server runs them again.
+    """
+
+    def __init__(self, capacity: int, address: str | None = None) -> None:
+        import ray
+
+        self._ray = ray
+        self.capacity = capacity
+        self._started_here = False
+        if not ray.is_initialized():
+            os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+            if address:
+                ray.init(address=address, log_to_driver=False)
+            else:
+                ray.init(num_cpus=capacity, include_dashboard=False, log_to_driver=False)
+                self._started_here = True
+        self._task = ray.remote(num_cpus=1, max_retries=0)(_ray_entry)
+        self._refs: dict[str, Any] = {}
+
+    def submit(self, spec: JobSpec) -> None:
+        self._refs[spec.procedure_id] = self._task.remote(spec.to_dict())
+        logger.info("procedure %s: Ray task submitted", spec.procedure_id)
+
+    def cancel(self, procedure_id: str) -> bool:
+        ref = self._refs.get(procedure_id)
+        if ref is None:
+            return False
+        self._ray.cancel(ref, force=True)
+        return True
+
+    def poll(self) -> list[tuple[str, int | None]]:
+        ended: list[tuple[str, int | None]] = []
+        for pid, ref in list(self._refs.items()):
+            ready, _ = self._ray.wait([ref], timeout=0)
+            if not ready:
+                continue
+            try:
+                self._ray.get(ref)
+                code: int | None = 0
+            except Exception:  # a cancelled or crashed task: the dispatcher records it
+                code = None
+            ended.append((pid, code))
+            del self._refs[pid]
+        return ended
+
+    def active(self) -> list[str]:
+        return [pid for pid, ref in self._refs.items() if not self._ray.wait([ref], timeout=0)[0]]
+
+    def shutdown(self) -> None:
+        for pid in list(self._refs):
+            self.cancel(pid)
+        self._refs.clear()
+        if self._started_here:
+            self._ray.shutdown()
+
+
+def make_backend(
+    kind: str, capacity: int, ray_address: str | None = None, start_method: str = "spawn"
+) -> JobBackend:
+    """The backend a setting names: ``local`` (worker processes) or ``ray``."""
+    if kind == "local":
+        return LocalProcessBackend(capacity, start_method=start_method)
+    if kind == "ray":
+        return RayBackend(capacity, ray_address)
+    raise ValueError(f"unknown job backend {kind!r}; valid: local, ray")
+
+
 class Dispatcher:
     """Feeds queued procedures to a backend; a daemon thread of the server."""
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -18,7 +19,13 @@ class Settings(BaseSettings):
     database_url: str | None = Field(
         None, description="any SQLAlchemy URL; default: SQLite file opsynth.db in data_dir"
     )
-    workers: int = Field(1, ge=1, le=64, description="training worker processes")
+    workers: int = Field(1, ge=1, le=64, description="training jobs at once")
+    backend: Literal["local", "ray"] = Field(
+        "local", description="where jobs run: local worker processes, or Ray tasks"
+    )
+    ray_address: str | None = Field(
+        None, description="Ray cluster address for backend=ray; unset starts a local instance"
+    )
     api_token: str | None = Field(None, description="when set, POST and DELETE need it")
 
     @field_validator("api_token")

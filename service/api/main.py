@@ -10,7 +10,7 @@ from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
 from service.api.routes import health, knowledge_bases, procedures, scenarios, web
-from service.jobs import DEFAULT_PIPELINE, Dispatcher, LocalProcessBackend
+from service.jobs import DEFAULT_PIPELINE, Dispatcher, make_backend
 from service.settings import Settings, get_settings
 from service.storage import ProcedureNotFoundError, StorageError, Store
 
@@ -29,7 +29,9 @@ def create_app(
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
         store = Store(settings.resolved_database_url)
-        backend = LocalProcessBackend(settings.workers, start_method=start_method)
+        backend = make_backend(
+            settings.backend, settings.workers, settings.ray_address, start_method=start_method
+        )
         dispatcher = Dispatcher(
             store,
             backend,
