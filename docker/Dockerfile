@@ -1,5 +1,11 @@
 # opsynth service image: multi-stage, CPU-only torch, runs as a non-root user.
 # Build from the repository root:  docker build -f docker/Dockerfile -t opsynth .
+# The web client's chart library, from the npm registry as pinned in package-lock.json.
+FROM node:20-slim AS web
+WORKDIR /web
+COPY service/web/package.json service/web/package-lock.json ./
+RUN npm ci --no-audit --no-fund
+
 FROM python:3.11-slim AS build
 ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
 WORKDIR /src
@@ -16,7 +22,9 @@ COPY planner planner
 COPY agent agent
 COPY service service
 COPY benchmarks benchmarks
-RUN pip install ".[postgres]"
+RUN pip install ".[postgres,ray]"
+# the installed service serves /vendor from service/web/node_modules beside its package
+COPY --from=web /web/node_modules /opt/venv/lib/python3.11/site-packages/service/web/node_modules
 
 FROM python:3.11-slim
 RUN useradd --create-home --uid 10001 opsynth

@@ -48,6 +48,7 @@ from knowledge.model import (
 logger = logging.getLogger(__name__)
 
 BASE_FILE = "base.yaml"
+MAX_DOCUMENT_BYTES = 2_000_000  # a reference document is text, not a data dump
 Path_ = tuple[str | int, ...]
 
 _Loader: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -165,13 +166,28 @@ def _read_documents(
         if texts is not None and doc.id in texts:
             text = texts[doc.id]
         elif base_dir is not None:
+            target = (base_dir / doc.path).resolve()
+            inside = target.is_relative_to(base_dir.resolve()) and not Path(doc.path).is_absolute()
+            if not inside or (target.exists() and not target.is_file()):
+                issues.append(
+                    LintIssue(
+                        "document-outside-base",
+                        f"document {doc.id!r}: {doc.path} must be a file inside the base's folder",
+                        file,
+                        lines.line(("documents", index, "path")),
+                    )
+                )
+                continue
             try:
-                text = (base_dir / doc.path).read_text(encoding="utf-8")
-            except OSError as exc:
+                if target.stat().st_size > MAX_DOCUMENT_BYTES:
+                    raise OSError(f"larger than {MAX_DOCUMENT_BYTES} bytes")
+                text = target.read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError) as exc:
                 issues.append(
                     LintIssue(
                         "document-unreadable",
-                        f"document {doc.id!r}: cannot read {doc.path}: {exc.strerror or exc}",
+                        f"document {doc.id!r}: cannot read {doc.path}: "
+                        f"{getattr(exc, 'strerror', None) or exc}",
                         file,
                         lines.line(("documents", index, "path")),
                     )

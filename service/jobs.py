@@ -378,7 +378,12 @@ class Dispatcher:
                     continue
                 row = self.store.get(pid)
                 spec = JobSpec(
-                    pid, row["request"], self.database_url, str(self.artifacts_dir), self.pipeline
+                    pid,
+                    row["request"],
+                    self.database_url,
+                    str(self.artifacts_dir),
+                    self.pipeline,
+                    str(self.knowledge_dir) if self.knowledge_dir else None,
                 )
                 self.backend.submit(spec)
 

@@ -72,7 +72,11 @@ def base_path(name: str, knowledge_dir: Path | None) -> Path:
 def uploaded_bases(knowledge_dir: Path | None) -> list[str]:
     if knowledge_dir is None or not knowledge_dir.is_dir():
         return []
-    return sorted(p.name for p in knowledge_dir.iterdir() if (p / "base.yaml").is_file())
+    return sorted(
+        p.name
+        for p in knowledge_dir.iterdir()
+        if not p.name.startswith(".") and (p / "base.yaml").is_file()
+    )
 
 
 def load_base(name: str, knowledge_dir: Path | None = None) -> KnowledgeBase:
@@ -100,6 +104,7 @@ def observe(
 
 
 def objective_for(req: SynthesizeCreate) -> Objective:
+    """The agent's objective from the (already validated) request."""
     if req.objective is None:
         return Objective()
     o = req.objective
@@ -107,7 +112,7 @@ def objective_for(req: SynthesizeCreate) -> Objective:
     try:
         return Objective(target=o.target, normal=normal, scale=o.scale)
     except AgentError as exc:
-        raise PipelineError(f"objective: {exc}") from exc
+        raise PipelineError(str(exc)) from exc
 
 
 def run_pipeline(request: dict[str, Any], report: Report, ctx: JobContext) -> dict[str, Any]:
@@ -351,23 +356,26 @@ def _nothing_to_do(
     plan_dict: dict[str, Any],
     seen: dict[str, Any],
 ) -> dict[str, Any]:
-    """The goal already holds: the procedure is to change nothing; PID alone is the evidence."""
+    """The goal already holds: the procedure is to change nothing. PID alone is the evidence;
+    the oracle (on the base's default element, PC130.SV) says how much better any procedure
+    could do."""
     env = EnvSpec(
         scenario=ScenarioSpace(name, params=values),
         elements=default_elements(),
         objective=objective,
     )
-    pid = Trajectory.from_rollout("pid", run_pid(env, warm_up(name, [values])), env.elements)
-    kpis = {
-        "proposed": compute_kpis(objective, pid).to_dict(),
-        "pid": compute_kpis(objective, pid).to_dict(),
-        "oracle": None,
-    }
+    starts = warm_up(name, [values])
+    pid = Trajectory.from_rollout("pid", run_pid(env, starts), env.elements)
+    best = oracle(env, starts)
+    orc = Trajectory.from_rollout("oracle", best.rollout, env.elements)
+    pid_kpis = compute_kpis(objective, pid).to_dict()
+    kpis = {"proposed": pid_kpis, "pid": pid_kpis, "oracle": compute_kpis(objective, orc).to_dict()}
     proc = {
         "scenario": {"name": name, "params": values},
+        "objective": objective.to_dict(),
         "steps": [],
         "note": "no manipulation needed: the goal already holds",
-        "trajectories": {"pid": pid.to_dict(), "proposed": pid.to_dict()},
+        "trajectories": {"pid": pid.to_dict(), "proposed": pid.to_dict(), "oracle": orc.to_dict()},
         "kpis": kpis,
     }
     return {

@@ -34,6 +34,9 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sess
 logger = logging.getLogger(__name__)
 
 
+MAX_ATTEMPTS = 3  # a job that has taken the server down this often is not run again
+
+
 class Status(StrEnum):
     QUEUED = "queued"
     PLANNING = "planning"
@@ -258,6 +261,18 @@ class Store:
         with self._session() as s:
             ids = list(s.scalars(select(ProcedureRow.id).where(ProcedureRow.status.in_(running))))
             for pid in ids:
+                row = s.get(ProcedureRow, pid)
+                if row is not None and row.attempts >= MAX_ATTEMPTS:
+                    reason = f"gave up after {row.attempts} attempts (the server died each time)"
+                    row.status, row.error, row.updated_at = Status.FAILED.value, reason, _now()
+                    s.add(
+                        EventRow(
+                            procedure_id=pid,
+                            kind="status",
+                            data={"status": "failed", "error": reason},
+                        )
+                    )
+                    continue
                 s.execute(
                     update(ProcedureRow)
                     .where(ProcedureRow.id == pid)
@@ -334,26 +349,35 @@ class Store:
         error: str | None = None,
         new_attempt: bool = False,
     ) -> dict[str, Any]:
-        """Move a procedure to ``status``; raises AlreadyFinishedError on a finished one."""
+        """Move a procedure to ``status``; raises AlreadyFinishedError on a finished one.
+
+        The write is conditional on the row not being finished (one UPDATE ... WHERE), so two
+        processes racing (a worker's result and a cancel) cannot both win, on SQLite too.
+        """
+        finished = [st.value for st in Status if st.finished]
+        values: dict[str, Any] = {"status": status.value, "updated_at": _now()}
+        if result is not None:
+            values["result"] = result
+        if error is not None:
+            values["error"] = error
+        if new_attempt:
+            values["attempts"] = ProcedureRow.attempts + 1
         with self._session() as s:
-            row = s.get(ProcedureRow, procedure_id, with_for_update=True)
-            if row is None:
-                raise ProcedureNotFoundError(f"no procedure with id {procedure_id!r}")
-            if Status(row.status).finished:
+            res = s.execute(
+                update(ProcedureRow)
+                .where(ProcedureRow.id == procedure_id, ProcedureRow.status.not_in(finished))
+                .values(**values)
+            )
+            if not getattr(res, "rowcount", 0):
+                row = s.get(ProcedureRow, procedure_id)
+                if row is None:
+                    raise ProcedureNotFoundError(f"no procedure with id {procedure_id!r}")
                 raise AlreadyFinishedError(
                     f"procedure {procedure_id} is {row.status}; a finished procedure is never "
                     "rewritten"
                 )
-            row.status = status.value
-            if result is not None:
-                row.result = result
-            if error is not None:
-                row.error = error
-            if new_attempt:
-                row.attempts += 1
-            row.updated_at = _now()
             data: dict[str, Any] = {"status": status.value}
             if error is not None:
                 data["error"] = error
             s.add(EventRow(procedure_id=procedure_id, kind="status", data=data))
-            return row.to_dict()
+        return self.get(procedure_id)

@@ -44,7 +44,7 @@ def require_token(
     given = x_api_token
     if authorization and authorization.lower().startswith("bearer "):
         given = authorization[7:].strip()
-    if not given or not secrets.compare_digest(given, expected):
+    if not given or not secrets.compare_digest(given.encode(), expected.encode()):
         raise HTTPException(status_code=401, detail="this request needs the API token")
 
 

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
 from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 from service.api.routes import health, knowledge_bases, procedures, scenarios, web
@@ -15,6 +18,19 @@ from service.settings import Settings, get_settings
 from service.storage import ProcedureNotFoundError, StorageError, Store
 
 logger = logging.getLogger(__name__)
+
+
+def _json_safe(obj: Any) -> Any:
+    """JSON-safe copy: non-finite floats and unknown objects as strings."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else str(obj)
+    if isinstance(obj, dict):
+        return {str(k): _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if obj is None or isinstance(obj, str | int | bool):
+        return obj
+    return str(obj)
 
 
 def create_app(
@@ -59,6 +75,11 @@ def create_app(
     )
     for module in (procedures, scenarios, knowledge_bases, health, web):
         app.include_router(module.router)
+
+    @app.exception_handler(RequestValidationError)
+    async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
+        # the errors echo the input, which may hold NaN or infinity: make them JSON-safe
+        return JSONResponse(status_code=422, content={"detail": _json_safe(exc.errors())})
 
     @app.exception_handler(ProcedureNotFoundError)
     async def _not_found(_request: Request, exc: ProcedureNotFoundError) -> JSONResponse:

@@ -7,10 +7,11 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from simulator import ScenarioError, get_scenario
+from simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
 
 
 class ScenarioRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     name: str = Field(description="scenario name, see GET /scenarios", examples=["mal03"])
     params: dict[str, float] = Field(
@@ -29,15 +30,34 @@ class ScenarioRequest(BaseModel):
 
 
 class ObjectiveRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     target: str = Field("PC130.PV", description="tag to hold at its normal value")
     normal: float | None = Field(None, description="target value; default the tag's normal")
-    scale: float = Field(50.0, gt=0, description="a in max(0, 1 - a·|s - σ|), 1/unit")
+    scale: float = Field(50.0, gt=0, le=1e6, description="a in max(0, 1 - a·|s - σ|), 1/unit")
+
+    @field_validator("target")
+    @classmethod
+    def _known_measured_tag(cls, v: str) -> str:
+        sig = SIGNALS_BY_TAG.get(v)
+        if sig is None or sig.kind is not SignalKind.MEASUREMENT:
+            measured = [s.tag for s in FEED_SECTION_SIGNALS if s.kind is SignalKind.MEASUREMENT]
+            raise ValueError(f"unknown measured tag {v!r}; valid: {', '.join(measured)}")
+        return v
+
+    @model_validator(mode="after")
+    def _normal_inside_the_span(self) -> ObjectiveRequest:
+        sig = SIGNALS_BY_TAG[self.target]
+        if self.normal is not None and not sig.lo <= self.normal <= sig.hi:
+            raise ValueError(
+                f"objective.normal {self.normal:g} is outside {self.target}'s span "
+                f"{sig.lo:g}..{sig.hi:g} {sig.unit}"
+            )
+        return self
 
 
 class TrainingRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     timesteps: int = Field(200_000, ge=64, le=5_000_000, description="PPO timestep budget")
     seed: int = Field(0, ge=0, le=2**31 - 1)

@@ -175,3 +175,54 @@ def test_events_resume_after_the_last_event_id(tmp_path):
         resumed = client.get(url, params={"poll_s": 0.05}, headers={"Last-Event-ID": str(seqs[1])})
         later = [int(line[4:]) for line in resumed.text.splitlines() if line.startswith("id: ")]
         assert later == seqs[2:]
+
+
+def test_token_guards_why_not_and_uploads_too(tmp_path):
+    with client_for(tmp_path, "quick", token="s3cret") as client:
+        assert (
+            client.post("/procedures/nope/why-not", json={"element": "PC130.MV"}).status_code == 401
+        )
+        r = client.post(
+            "/procedures/nope/why-not",
+            json={"element": "PC130.MV"},
+            headers={"X-API-Token": "s3cret"},
+        )
+        assert r.status_code == 404
+        assert client.post("/knowledge-bases", json={"id": "x", "files": {}}).status_code == 401
+        odd = client.delete("/procedures/nope", headers={"X-API-Token": b"caf\xe9"})
+        assert odd.status_code == 401  # a non-ASCII token is refused, not a 500
+
+
+def test_bad_last_event_ids_start_from_the_beginning(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        pid = client.post("/synthesize", json=BODY).json()["id"]
+        wait_finished(client, pid)
+        url = f"/procedures/{pid}/events"
+        full = client.get(url, params={"poll_s": 0.05}).text
+        for bad in (b"\xc2\xb2", b"99999999999999999999999", b"-3"):
+            r = client.get(url, params={"poll_s": 0.05}, headers={"Last-Event-ID": bad})
+            assert r.status_code == 200 and r.text == full
+
+
+@pytest.mark.parametrize(
+    ("objective", "loc", "message"),
+    [
+        ({"target": "NOPE.PV"}, ["body", "objective", "target"], "unknown measured tag"),
+        ({"target": "PC130.SV"}, ["body", "objective", "target"], "unknown measured tag"),
+        ({"normal": 7.0}, ["body", "objective"], "outside PC130.PV's span 0..1.5 MPaG"),
+        ({"scale": 0}, ["body", "objective", "scale"], "greater than 0"),
+    ],
+)
+def test_bad_objectives_are_422_at_submission(tmp_path, objective, loc, message):
+    with client_for(tmp_path, "quick") as client:
+        r = client.post("/synthesize", json={**BODY, "objective": objective})
+        assert r.status_code == 422
+        d = r.json()["detail"][0]
+        assert d["loc"][: len(loc)] == loc and message in d["msg"]
+
+
+def test_non_finite_numbers_are_422(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        raw = '{"scenario": {"name": "mal03"}, "objective": {"normal": NaN}}'
+        r = client.post("/synthesize", content=raw, headers={"content-type": "application/json"})
+        assert r.status_code == 422 and r.json()["detail"][0]["loc"][:2] == ["body", "objective"]

@@ -1,5 +1,6 @@
 """The real pipeline behind the real app, in spawned worker processes (tiny PPO budgets)."""
 
+import json
 import time
 from pathlib import Path
 
@@ -112,6 +113,7 @@ def test_instrument_fault_needs_no_manipulation(client):
     body = finished(client, pid)
     assert body["status"] == "done" and body["procedure"]["steps"] == []
     assert body["plan"]["status"] == "satisfied"
+    assert body["kpis"]["oracle"]["reward"] >= body["kpis"]["pid"]["reward"] - 1e-6
 
 
 def test_unknown_knowledge_base_is_422(client):
@@ -141,6 +143,49 @@ def test_knowledge_bases_listed_shown_and_uploaded_with_lint_errors(client):
     problem = bad.json()["detail"][0]
     assert problem["file"] == "base.yaml" and problem["line"] and "FI999.PV" in problem["message"]
     assert "vam-broken" not in {k["id"] for k in client.get("/knowledge-bases").json()}
+    # an uploaded base serves synthesis like a bundled one
+    pid = submit(client, "mal03", {"magnitude": 1.2}, timesteps=256, knowledge_base="vam-copy")
+    body = finished(client, pid)
+    assert body["status"] == "done", body["error"]
+    assert body["plan"]["knowledge_base"] == "vam-feed"  # the copy keeps the base's own name
+
+
+@pytest.mark.parametrize(
+    ("change", "where", "message"),
+    [
+        ("path: docs/operating-manual.md", "path: ../../../../etc/hostname", "inside the base"),
+        ("path: docs/operating-manual.md", "path: /etc/hostname", "inside the base"),
+    ],
+)
+def test_documents_outside_the_uploaded_base_are_refused(client, change, where, message):
+    text = (VAM / "base.yaml").read_text()
+    assert change in text
+    files = {"base.yaml": text.replace(change, where, 1)}
+    for doc in (VAM / "docs").glob("*.md"):
+        files[f"docs/{doc.name}"] = doc.read_text()
+    r = client.post("/knowledge-bases", json={"id": "escape", "files": files})
+    assert r.status_code == 422
+    assert any(
+        p["code"] == "document-outside-base" and message in p["message"] for p in r.json()["detail"]
+    )
+
+
+ODD_UPLOADS = [
+    ("nl\n", {"base.yaml": "x"}, "id", "lower-case"),
+    ("a", {"base.yaml": "x", "a\x00.md": "y"}, "a\x00.md", "relative"),
+    ("a", {"base.yaml": "x", "d.md": "y", "d.md/e.md": "z"}, "d.md", "file and a folder"),
+    ("a", {"base.yaml": "x", "n" * 300 + ".md": "y"}, "n" * 300 + ".md", "relative"),
+    ("a", {"base.yaml": "\ud800"}, "base.yaml", "not valid Unicode"),
+]
+
+
+@pytest.mark.parametrize(("kb_id", "files", "loc_end", "message"), ODD_UPLOADS)
+def test_odd_uploads_are_422_naming_the_file(client, kb_id, files, loc_end, message):
+    body = json.dumps({"id": kb_id, "files": files})  # ASCII-escaped: surrogates survive
+    r = client.post("/knowledge-bases", content=body, headers={"content-type": "application/json"})
+    assert r.status_code == 422, r.text
+    d = r.json()["detail"][0]
+    assert d["loc"][-1] == loc_end and message in d["msg"]
 
 
 def test_candidates_are_trained_and_the_best_kept(client):

@@ -53,3 +53,28 @@ def test_settings_read_the_environment(monkeypatch, tmp_path):
     assert s.resolved_database_url.endswith("opsynth.db")
     monkeypatch.setenv("OPSYNTH_DATABASE_URL", "postgresql+psycopg://u@127.0.0.1/x")
     assert Settings().resolved_database_url == "postgresql+psycopg://u@127.0.0.1/x"
+
+
+def test_a_result_arriving_after_a_cancel_does_not_overwrite_it(url):
+    worker, server = Store(url), Store(url)
+    row = worker.create({})
+    worker.claim(row["id"])
+    worker.update(row["id"], Status.TRAINING)
+    server.update(row["id"], Status.CANCELLED, error="cancelled by request")
+    with pytest.raises(AlreadyFinishedError):
+        worker.update(row["id"], Status.DONE, result={"late": True})
+    got = server.get(row["id"])
+    assert got["status"] == "cancelled" and got["result"] is None
+    statuses = [e["data"]["status"] for e in server.events(row["id"]) if e["kind"] == "status"]
+    assert statuses == ["planning", "training", "cancelled"]
+
+
+def test_a_job_that_killed_the_server_three_times_is_given_up(url):
+    store = Store(url)
+    pid = store.create({})["id"]
+    for _ in range(3):
+        store.claim(pid)
+        store.update(pid, Status.TRAINING)
+        store.requeue_unfinished()
+    got = store.get(pid)
+    assert got["status"] == "failed" and "gave up after 3 attempts" in got["error"]

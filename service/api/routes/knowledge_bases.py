@@ -23,7 +23,9 @@ from simulator.signals import SIGNALS_BY_TAG
 
 router = APIRouter(tags=["knowledge bases"])
 
-ID_PATTERN = re.compile(r"^[a-z0-9][a-z0-9_-]{0,62}$")
+ID_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]{0,62}")  # used with fullmatch
+MAX_FILES = 64
+MAX_FILE_CHARS = 2_000_000
 
 
 def jsonable(obj: Any) -> Any:
@@ -131,9 +133,55 @@ def get_knowledge_base(kb_id: str, settings: SettingsDep) -> dict[str, Any]:
     return kb_public(load_base(kb_id, settings.knowledge_dir))
 
 
+def _bad_file(path: str, msg: str) -> HTTPException:
+    return HTTPException(422, [{"loc": ["body", "files", path], "type": "value_error", "msg": msg}])
+
+
+def _check_files(files: dict[str, str]) -> dict[str, PurePosixPath]:
+    """Relative .yaml/.md paths, sane names, no file standing where a folder must be."""
+    if len(files) > MAX_FILES:
+        raise HTTPException(
+            422,
+            [
+                {
+                    "loc": ["body", "files"],
+                    "type": "value_error",
+                    "msg": f"at most {MAX_FILES} files",
+                }
+            ],
+        )
+    rels = {name: _safe_relative(name) for name in files}
+    folders = {str(parent) for r in rels.values() for parent in r.parents if str(parent) != "."}
+    for name, rel in rels.items():
+        if str(rel) in folders:
+            raise _bad_file(name, "this path is both a file and a folder of another file")
+        text = files[name]
+        if len(text) > MAX_FILE_CHARS:
+            raise _bad_file(name, f"files must be at most {MAX_FILE_CHARS} characters")
+        try:
+            text.encode("utf-8")
+        except UnicodeEncodeError:
+            raise _bad_file(name, "the text is not valid Unicode (lone surrogate)") from None
+    return rels
+
+
 def _safe_relative(path: str) -> PurePosixPath:
     p = PurePosixPath(path)
-    if p.is_absolute() or ".." in p.parts or not p.parts or p.suffix not in (".yaml", ".md"):
+    bad_part = any(
+        not part
+        or len(part.encode("utf-8", "replace")) > 255
+        or "\x00" in part
+        or part.startswith(".")
+        for part in p.parts
+    )
+    if (
+        bad_part
+        or "\x00" in path
+        or p.is_absolute()
+        or ".." in p.parts
+        or not p.parts
+        or p.suffix not in (".yaml", ".md")
+    ):
         raise HTTPException(
             422,
             [
@@ -155,7 +203,7 @@ def _safe_relative(path: str) -> PurePosixPath:
     response_model=None,
 )
 def upload_knowledge_base(body: KnowledgeBaseCreate, settings: SettingsDep) -> JSONResponse:
-    if not ID_PATTERN.match(body.id):
+    if not ID_PATTERN.fullmatch(body.id):
         raise HTTPException(
             422,
             [
@@ -183,14 +231,17 @@ def upload_knowledge_base(body: KnowledgeBaseCreate, settings: SettingsDep) -> J
                 }
             ],
         )
-    rels = {name: _safe_relative(name) for name in body.files}
+    rels = _check_files(body.files)
     settings.knowledge_dir.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{body.id}-", dir=settings.knowledge_dir))
     try:
         for name, text in body.files.items():
             target = staging / rels[name]
-            target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_text(text, encoding="utf-8")
+            try:
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.write_text(text, encoding="utf-8")
+            except OSError as exc:
+                raise _bad_file(name, f"cannot store this file: {exc.strerror or exc}") from None
         issues = lint_knowledge_base(staging, known_tags=set(SIGNALS_BY_TAG))
         if issues:
             root = str(staging) + "/"
@@ -205,7 +256,12 @@ def upload_knowledge_base(body: KnowledgeBaseCreate, settings: SettingsDep) -> J
             ]
             return JSONResponse(status_code=422, content={"detail": problems})
         final = settings.knowledge_dir / body.id
-        staging.rename(final)
+        try:
+            staging.rename(final)
+        except OSError:  # another upload of the same id won the race
+            raise HTTPException(
+                409, f"knowledge base {body.id!r} exists already; choose a new id"
+            ) from None
     except KnowledgeError as exc:  # unreadable upload
         return JSONResponse(
             status_code=422,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 from collections.abc import AsyncIterator
 from typing import Annotated, Any
 
@@ -102,7 +103,8 @@ async def procedure_events(
     last_event_id: Annotated[str | None, Header()] = None,
 ) -> StreamingResponse:
     await run_in_threadpool(store.get, procedure_id)  # 404 before the stream starts
-    start = int(last_event_id) if last_event_id and last_event_id.isdigit() else 0
+    valid = last_event_id is not None and re.fullmatch(r"[0-9]{1,18}", last_event_id)
+    start = int(last_event_id) if valid and last_event_id else 0
 
     async def stream() -> AsyncIterator[str]:
         seq = start  # a reconnecting EventSource resumes after the last event it saw
@@ -158,6 +160,7 @@ class WhyNotCreate(BaseModel):
 
 @router.post(
     "/procedures/{procedure_id}/why-not",
+    dependencies=[TokenDep],
     summary="The contrastive answer for one element: the plan re-solved with it forced",
 )
 def why_not_element(
