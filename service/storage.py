@@ -214,17 +214,6 @@ class Store:
             )
             return [r.to_dict() for r in rows]
 
-    def unfinished(self) -> list[dict[str, Any]]:
-        """Rows that were queued or running: what a restart must run again."""
-        open_states = [s.value for s in Status if not s.finished]
-        with self._session() as s:
-            rows = s.scalars(
-                select(ProcedureRow)
-                .where(ProcedureRow.status.in_(open_states))
-                .order_by(ProcedureRow.created_at)
-            )
-            return [r.to_dict() for r in rows]
-
     def claim(self, procedure_id: str) -> bool:
         """Atomically move a queued procedure to planning; False if someone else took it."""
         with self._session() as s:
@@ -347,7 +336,6 @@ class Store:
         status: Status,
         result: dict[str, Any] | None = None,
         error: str | None = None,
-        new_attempt: bool = False,
     ) -> dict[str, Any]:
         """Move a procedure to ``status``; raises AlreadyFinishedError on a finished one.
 
@@ -360,8 +348,6 @@ class Store:
             values["result"] = result
         if error is not None:
             values["error"] = error
-        if new_attempt:
-            values["attempts"] = ProcedureRow.attempts + 1
         with self._session() as s:
             res = s.execute(
                 update(ProcedureRow)

@@ -14,12 +14,14 @@ def url(tmp_path):
 def test_a_request_survives_a_restart(url):
     first = Store(url)
     row = first.create({"scenario": {"name": "mal03"}})
-    first.update(row["id"], Status.TRAINING, new_attempt=True)
+    first.claim(row["id"])
+    first.update(row["id"], Status.TRAINING)
     again = Store(url)  # a new process would open the same file
     got = again.get(row["id"])
     assert got["status"] == "training" and got["attempts"] == 1
     assert got["request"] == {"scenario": {"name": "mal03"}}
-    assert [r["id"] for r in again.unfinished()] == [row["id"]]
+    assert again.requeue_unfinished() == [row["id"]]
+    assert again.get(row["id"])["status"] == "queued"
 
 
 def test_finished_rows_are_never_rewritten(url):
@@ -29,7 +31,7 @@ def test_finished_rows_are_never_rewritten(url):
     with pytest.raises(AlreadyFinishedError, match="never rewritten"):
         store.update(row["id"], Status.FAILED, error="late")
     assert store.get(row["id"])["result"] == {"kpis": {"proposed": {"reward": 27.0}}}
-    assert store.unfinished() == []
+    assert store.requeue_unfinished() == []
 
 
 def test_unknown_id_is_not_found(url):
