@@ -114,3 +114,20 @@ def test_an_unknown_knowledge_base_is_shown_next_to_its_select(page, open_client
     error.wait_for(state="visible")
     assert "unknown knowledge base 'gone'" in error.inner_text()
     page.watch.check(allow_http_errors=True)
+
+
+def test_the_family_option_asks_for_the_scenarios_whole_ranges(page, service, open_client):
+    open_client()
+    sent = []
+    page.route(
+        "**/synthesize", lambda route: (sent.append(route.request.post_data_json), route.abort())
+    )
+    page.click("#more-options summary")
+    page.check("#family")
+    page.click("#submit")
+    page.wait_for_function("document.querySelector('#error-form').textContent.length > 0")
+    scenario = next(s for s in service.get("/scenarios") if s["name"] == "mal03")
+    assert sent[0]["training"]["ranges"] == {
+        p["name"]: [p["min"], p["max"]] for p in scenario["params"]
+    }
+    assert sent[0]["training"]["timesteps"] == 200000  # the default budget, early-stopped

@@ -188,7 +188,7 @@ function showFieldError(input, message) {
   box.textContent = box.textContent ? `${box.textContent} ${message}` : message;
 }
 
-const TRAINING_FIELDS = { timesteps: "timesteps", seed: "seed", candidates: "candidates", reuse: "reuse" };
+const TRAINING_FIELDS = { timesteps: "timesteps", seed: "seed", candidates: "candidates", reuse: "reuse", ranges: "family" };
 
 function paramInput(name) {
   return name ? document.querySelector(`[data-param="${CSS.escape(String(name))}"]`) : null;
@@ -207,6 +207,7 @@ function fieldFor(loc, msg) {
   }
   if (head === "knowledge_base") return $("#knowledge-base");
   if (head === "training" && TRAINING_FIELDS[sub]) return document.getElementById(TRAINING_FIELDS[sub]);
+  if (head === undefined && msg.startsWith("training.ranges")) return $("#family");
   return null;
 }
 
@@ -244,15 +245,20 @@ function numberOrNull(value) {
 function requestBody() {
   const params = {};
   for (const input of document.querySelectorAll("[data-param]")) params[input.dataset.param] = numberOrNull(input.value);
+  const training = {
+    timesteps: numberOrNull($("#timesteps").value),
+    seed: numberOrNull($("#seed").value),
+    candidates: numberOrNull($("#candidates").value),
+    reuse: $("#reuse").checked,
+  };
+  if ($("#family").checked) {
+    const sc = state.scenarios.find((x) => x.name === $("#scenario").value);
+    training.ranges = Object.fromEntries((sc?.params || []).map((p) => [p.name, [p.min, p.max]]));
+  }
   return {
     scenario: { name: $("#scenario").value, params },
     knowledge_base: $("#knowledge-base").value,
-    training: {
-      timesteps: numberOrNull($("#timesteps").value),
-      seed: numberOrNull($("#seed").value),
-      candidates: numberOrNull($("#candidates").value),
-      reuse: $("#reuse").checked,
-    },
+    training,
   };
 }
 
