@@ -211,6 +211,8 @@ class FeedSectionModel:
         self.a_valve = math.exp(-p.dt / p.tau_valve)
         self.a_tx = math.exp(-p.dt / p.tau_transmitter)
         self.a_tw = math.exp(-p.dt / p.tau_thermowell)
+        # per transmitter column YP, YL, YF, YT, YFL
+        self._a_tx_columns = np.array([self.a_tx, self.a_tx, self.a_tx, self.a_tw, self.a_tx])
 
     # ----- process physics -------------------------------------------------------------
     def _valve_shape(self, p_up: Any, p_down: Any) -> Any:
@@ -388,16 +390,15 @@ class FeedSectionModel:
         new[:, S.OUTL] = out_l
         f101 = self.gas_valve_flow(hooks.p_supply, pr1, up1)
         f_liq = self.liquid_valve_flow(hooks.p_pump, pr1, ul1)
-        a, aw = self.a_tx, self.a_tw
-        new[:, S.YP] = pr1 + (x[:, S.YP] - pr1) * a
-        new[:, S.YL] = self.level(ml1) + (x[:, S.YL] - self.level(ml1)) * a
-        new[:, S.YF] = f101 + (x[:, S.YF] - f101) * a
-        new[:, S.YT] = tl1 + (x[:, S.YT] - tl1) * aw
-        new[:, S.YFL] = f_liq + (x[:, S.YFL] - f_liq) * a
-        new[:, S.N_F101] = x[:, S.N_F101] + h2 * (k1.f101 + k2.f101)
-        new[:, S.N_UPTAKE] = x[:, S.N_UPTAKE] + h2 * (k1.uptake + k2.uptake)
-        new[:, S.N_LIQ] = x[:, S.N_LIQ] + h2 * (k1.f_liquid + k2.f_liquid)
-        new[:, S.N_EVAP] = x[:, S.N_EVAP] + h2 * (k1.evap + k2.evap)
+        # transmitters (YP, YL, YF, YT, YFL are adjacent columns) lag the new values exactly
+        measured = np.stack((pr1, self.level(ml1), f101, tl1, f_liq), axis=1)
+        tx = slice(S.YP, S.YFL + 1)
+        new[:, tx] = measured + (x[:, tx] - measured) * self._a_tx_columns
+        # integrated flows (N_F101 .. N_EVAP adjacent), trapezoid like the states
+        k1f = np.stack((k1.f101, k1.uptake, k1.f_liquid, k1.evap), axis=1)
+        k2f = np.stack((k2.f101, k2.uptake, k2.f_liquid, k2.evap), axis=1)
+        acc = slice(S.N_F101, S.N_EVAP + 1)
+        new[:, acc] = x[:, acc] + h2 * (k1f + k2f)
         return new
 
     # ----- continuous right-hand side --------------------------------------------------

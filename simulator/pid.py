@@ -58,6 +58,8 @@ def pi_scan(
     windup = ((unclamped > p.out_hi) & (e > 0.0)) | ((unclamped < p.out_lo) & (e < 0.0))
     i_auto = np.where(windup, integral, advanced)
     out_auto = np.minimum(np.maximum(p.bias + p.kc * (e + i_auto), p.out_lo), p.out_hi)
+    if auto.all():  # the common case; skips the MAN arithmetic
+        return out_auto, i_auto
     i_man = (manual_out - p.bias) / p.kc - e
     out = np.where(auto, out_auto, manual_out)
     return out, np.where(auto, i_auto, i_man)
