@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from importlib import metadata
 
 from service.cli import bench, client, kb, plan, scenarios, serve, simulate, synthesize
 from service.cli.common import CliError
@@ -12,11 +13,19 @@ from service.cli.common import CliError
 COMMAND_MODULES = (simulate, scenarios, plan, kb, synthesize, serve, client, bench)
 
 
+def _version() -> str:
+    try:
+        return metadata.version("opsynth")
+    except metadata.PackageNotFoundError:  # running from a source tree that is not installed
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="opsynth",
         description="Synthesize chemical-plant operation procedures with explanations.",
     )
+    parser.add_argument("--version", action="version", version=f"opsynth {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMAND_MODULES:
         module.register(sub)

@@ -56,3 +56,10 @@ def test_scenarios_json_lists_parameters_and_ranges(capsys):
     }
     assert main(["scenarios"]) == 0
     assert "pcv101_stuck" in capsys.readouterr().out
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0
+    assert capsys.readouterr().out.startswith("opsynth 0.")
