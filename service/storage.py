@@ -205,14 +205,33 @@ class Store:
             return row.to_dict()
 
     def recent(self, limit: int = 100, offset: int = 0) -> list[dict[str, Any]]:
+        """Newest first, without the results (trajectories are large; a listing needs none):
+        id, status, request, error, created_at and whether a stored policy answered."""
         with self._session() as s:
-            rows = s.scalars(
-                select(ProcedureRow)
+            rows = s.execute(
+                select(
+                    ProcedureRow.id,
+                    ProcedureRow.status,
+                    ProcedureRow.request,
+                    ProcedureRow.error,
+                    ProcedureRow.created_at,
+                    ProcedureRow.result["reused"].label("reused"),
+                )
                 .order_by(ProcedureRow.created_at.desc())
                 .limit(limit)
                 .offset(offset)
             )
-            return [r.to_dict() for r in rows]
+            return [
+                {
+                    "id": r.id,
+                    "status": r.status,
+                    "request": r.request,
+                    "error": r.error,
+                    "created_at": _iso(r.created_at),
+                    "reused": bool(r.reused),
+                }
+                for r in rows
+            ]
 
     def claim(self, procedure_id: str) -> bool:
         """Atomically move a queued procedure to planning; False if someone else took it."""

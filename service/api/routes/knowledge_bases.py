@@ -127,10 +127,11 @@ def list_knowledge_bases(settings: SettingsDep) -> list[KnowledgeBaseSummary]:
 
 @router.get("/knowledge-bases/{kb_id}", summary="Elements, rules (with citations), documents")
 def get_knowledge_base(kb_id: str, settings: SettingsDep) -> dict[str, Any]:
-    known = {s.id for s in _summaries(settings.knowledge_dir)}
-    if kb_id not in known:
-        raise HTTPException(404, f"no knowledge base {kb_id!r}; known: {', '.join(sorted(known))}")
-    return kb_public(load_base(kb_id, settings.knowledge_dir))
+    try:  # one load: an unknown id and a base that no longer loads are both not there
+        kb = load_base(kb_id, settings.knowledge_dir)
+    except PipelineError as exc:
+        raise HTTPException(404, str(exc)) from exc
+    return kb_public(kb)
 
 
 def _bad_file(path: str, msg: str) -> HTTPException:

@@ -62,7 +62,7 @@ def list_procedures(
             scenario=r["request"].get("scenario"),
             error=r["error"],
             created_at=r["created_at"],
-            reused=bool((r.get("result") or {}).get("reused")),
+            reused=r["reused"],
         )
         for r in store.recent(limit=limit, offset=offset)
     ]
