@@ -32,17 +32,26 @@ chromium:
 	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
 	  else echo "browser tests skipped: install chromium (sudo apt-get install chromium)" >&2; fi; }
 
-test: $(STAMP) $(WEB_STAMP) chromium
+# mypy cannot follow the editable install's folder mapping, so it checks a tree of links
+# that lays the folders out as the installed opsynth package.
+TYPECHECK := build/typecheck
+PACKAGES := simulator knowledge planner agent service benchmarks
+$(TYPECHECK)/opsynth/__init__.py: opsynth/__init__.py
+	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)/opsynth
+	ln -s ../../../opsynth/__init__.py ../../../opsynth/py.typed $(TYPECHECK)/opsynth/
+	for p in $(PACKAGES); do ln -s ../../../$$p $(TYPECHECK)/opsynth/$$p; done
+
+test: $(STAMP) $(WEB_STAMP) chromium $(TYPECHECK)/opsynth/__init__.py
 	$(BIN)/ruff check .
-	$(BIN)/mypy simulator knowledge planner agent service
+	$(BIN)/mypy -p opsynth
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-typecheck: $(STAMP)
-	$(BIN)/mypy simulator knowledge planner agent service
+typecheck: $(STAMP) $(TYPECHECK)/opsynth/__init__.py
+	$(BIN)/mypy -p opsynth
 
 bench: $(STAMP)
 	$(BIN)/opsynth bench simulator --json

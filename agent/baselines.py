@@ -30,10 +30,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares, minimize
 
-from agent.episodes import EpisodeBatch, StartStates, warm_up
-from agent.rollout import BatchRollout, run_pid, run_values
-from agent.spec import EnvSpec
-from simulator import FeedSectionModel
+from opsynth.agent.episodes import EpisodeBatch, StartStates, warm_up
+from opsynth.agent.rollout import BatchRollout, run_pid, run_values
+from opsynth.agent.spec import EnvSpec
+from opsynth.simulator import FeedSectionModel
 
 logger = logging.getLogger(__name__)
 

@@ -10,9 +10,9 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from agent.episodes import EpisodeBatch, warm_up
-from agent.spec import EnvSpec
-from simulator import FeedSectionModel, get_scenario
+from opsynth.agent.episodes import EpisodeBatch, warm_up
+from opsynth.agent.spec import EnvSpec
+from opsynth.simulator import FeedSectionModel, get_scenario
 
 
 def spaces_for(spec: EnvSpec) -> tuple[spaces.Box, spaces.Box]:

@@ -20,10 +20,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from agent.spec import EnvSpec
-from simulator import FeedSectionModel, Malfunction, Mode, Plant, get_scenario
-from simulator.feed_section import Inputs
-from simulator.signals import SIGNALS_BY_TAG
+from opsynth.agent.spec import EnvSpec
+from opsynth.simulator import FeedSectionModel, Malfunction, Mode, Plant, get_scenario
+from opsynth.simulator.feed_section import Inputs
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

@@ -10,7 +10,7 @@ from typing import Any
 
 import yaml
 
-from agent.errors import SpecError
+from opsynth.agent.errors import SpecError
 
 DEFAULT_KEY = "default"
 ACTIVATIONS = ("tanh", "relu")
@@ -175,7 +175,9 @@ def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
 def read_hyperparams_file(path: str | Path | None = None) -> dict[str, Any]:
     """All sections of a hyperparameter YAML file (default: the packaged ppo.yml)."""
     if path is None:
-        text = resources.files("agent").joinpath("hyperparams", "ppo.yml").read_text("utf-8")
+        text = (
+            resources.files("opsynth.agent").joinpath("hyperparams", "ppo.yml").read_text("utf-8")
+        )
         where = "agent/hyperparams/ppo.yml"
     else:
         try:

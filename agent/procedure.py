@@ -17,12 +17,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agent.baselines import OracleResult, oracle
-from agent.episodes import StartStates, warm_up
-from agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy, run_values
-from agent.spec import Element, EnvSpec, Objective
-from simulator import get_scenario
-from simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG
+from opsynth.agent.baselines import OracleResult, oracle
+from opsynth.agent.episodes import StartStates, warm_up
+from opsynth.agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy, run_values
+from opsynth.agent.spec import Element, EnvSpec, Objective
+from opsynth.simulator import get_scenario
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG
 
 logger = logging.getLogger(__name__)
 

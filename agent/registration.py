@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from agent.errors import SpecError
-from agent.spec import EnvSpec, ScenarioSpace
+from opsynth.agent.errors import SpecError
+from opsynth.agent.spec import EnvSpec, ScenarioSpace
 
 MAL03_STEP_ID = "opsynth/Mal03Step-v0"
 MAL03_RAMP_ID = "opsynth/Mal03Ramp-v0"
@@ -46,7 +46,7 @@ def register_envs() -> None:
             continue
         gym.register(
             id=env_id,
-            entry_point="agent.env:ProcedureEnv",
+            entry_point="opsynth.agent.env:ProcedureEnv",
             max_episode_steps=EPISODE_MINUTES,
             kwargs={"spec": spec_for(env_id).to_dict()},
         )

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from agent.episodes import EpisodeBatch, StartStates
-from agent.spec import EnvSpec
-from simulator import FeedSectionModel
+from opsynth.agent.episodes import EpisodeBatch, StartStates
+from opsynth.agent.spec import EnvSpec
+from opsynth.simulator import FeedSectionModel
 
 FloatArray = NDArray[np.float64]
 

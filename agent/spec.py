@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agent.errors import SpecError
-from simulator import ScenarioError, SignalKind, get_scenario
-from simulator.run import SEED_NORMAL_MPAG, SEED_SCALE
-from simulator.signals import FEED_SECTION_SIGNALS, SEED_OBSERVATIONS, SIGNALS_BY_TAG
+from opsynth.agent.errors import SpecError
+from opsynth.simulator import ScenarioError, SignalKind, get_scenario
+from opsynth.simulator.run import SEED_NORMAL_MPAG, SEED_SCALE
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SEED_OBSERVATIONS, SIGNALS_BY_TAG
 
 FloatArray = NDArray[np.float64]
 

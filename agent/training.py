@@ -33,13 +33,13 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-from agent.callbacks import CurvePoint, ProgressFn, TrainingMonitor, snapshot
-from agent.episodes import StartStates, warm_up
-from agent.errors import RunError, SpecError
-from agent.hyperparameters import DEFAULT_KEY, PPOHyperparams, load_hyperparams
-from agent.rollout import run_policy
-from agent.spec import EnvSpec
-from agent.vec_env import BatchedProcedureVecEnv
+from opsynth.agent.callbacks import CurvePoint, ProgressFn, TrainingMonitor, snapshot
+from opsynth.agent.episodes import StartStates, warm_up
+from opsynth.agent.errors import RunError, SpecError
+from opsynth.agent.hyperparameters import DEFAULT_KEY, PPOHyperparams, load_hyperparams
+from opsynth.agent.rollout import run_policy
+from opsynth.agent.spec import EnvSpec
+from opsynth.agent.vec_env import BatchedProcedureVecEnv
 
 logger = logging.getLogger(__name__)
 

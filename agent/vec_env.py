@@ -19,10 +19,10 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-from agent.env import spaces_for
-from agent.episodes import EpisodeBatch, StartStates, warm_up
-from agent.spec import EnvSpec
-from simulator import FeedSectionModel
+from opsynth.agent.env import spaces_for
+from opsynth.agent.episodes import EpisodeBatch, StartStates, warm_up
+from opsynth.agent.spec import EnvSpec
+from opsynth.simulator import FeedSectionModel
 
 logger = logging.getLogger(__name__)
 

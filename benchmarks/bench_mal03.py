@@ -34,12 +34,19 @@ from typing import Any
 import numpy as np
 import torch
 
-from agent import MAL03_RAMP_ID, MAL03_STEP_ID, EnvSpec, all_elements, default_elements, spec_for
-from agent.baselines import oracle, pid_baseline
-from agent.episodes import warm_up
-from agent.procedure import synthesize_procedure
-from agent.training import TrainingResult, TrainingSpec, load_run, train
-from agent.vec_env import BatchedProcedureVecEnv
+from opsynth.agent import (
+    MAL03_RAMP_ID,
+    MAL03_STEP_ID,
+    EnvSpec,
+    all_elements,
+    default_elements,
+    spec_for,
+)
+from opsynth.agent.baselines import oracle, pid_baseline
+from opsynth.agent.episodes import warm_up
+from opsynth.agent.procedure import synthesize_procedure
+from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
+from opsynth.agent.vec_env import BatchedProcedureVecEnv
 
 logger = logging.getLogger(__name__)
 
@@ -85,7 +92,7 @@ def bench_step(root: Path, seeds: int, timesteps: int) -> dict[str, Any]:
     reach = {f"{frac:g}": [_reach(r, frac * best) for r in runs] for frac in (0.9, 0.95, 0.99)}
 
     def med(frac: str, key: str) -> float | None:
-        xs = [x[key] for x in reach[frac] if x[key] is not None]
+        xs = [float(v) for x in reach[frac] if (v := x[key]) is not None]
         return statistics.median(xs) if len(xs) == len(runs) else None
 
     return {

@@ -12,9 +12,9 @@ import statistics
 import time
 from typing import Any
 
-from knowledge import KnowledgeBase, load_knowledge_base
-from knowledge.synthetic import generate_knowledge_base
-from planner import PlanRequest, make_request, plan
+from opsynth.knowledge import KnowledgeBase, load_knowledge_base
+from opsynth.knowledge.synthetic import generate_knowledge_base
+from opsynth.planner import PlanRequest, make_request, plan
 
 TARGETS_S = {"vam-feed": 0.2, "generated-1000": 5.0}
 MAL03_OBSERVATIONS = {

@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from simulator import FeedSectionModel, Malfunction, MalfunctionKind, Plant
-from simulator.malfunctions import DisturbanceSet
+from opsynth.simulator import FeedSectionModel, Malfunction, MalfunctionKind, Plant
+from opsynth.simulator.malfunctions import DisturbanceSet
 
 
 def _plant_minutes_per_second(n: int, minutes: int, repeats: int) -> float:

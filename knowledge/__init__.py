@@ -1,7 +1,7 @@
 """Plant knowledge bases: file format, loader, lint, and the bundled bases (``bases/<name>/``)."""
 
-from knowledge.errors import KnowledgeError, LintIssue
-from knowledge.loader import (
+from opsynth.knowledge.errors import KnowledgeError, LintIssue
+from opsynth.knowledge.loader import (
     bundled_bases,
     knowledge_base_from_data,
     lint_knowledge_base,
@@ -9,7 +9,7 @@ from knowledge.loader import (
     paired_simulator,
     resolve_base,
 )
-from knowledge.model import (
+from opsynth.knowledge.model import (
     Citation,
     Controller,
     DelayClass,

@@ -12,9 +12,9 @@ from __future__ import annotations
 from collections.abc import Callable, Collection, Iterable
 from typing import Any
 
-from knowledge.documents import ParsedDocument, find_excerpt
-from knowledge.errors import LintIssue
-from knowledge.files import CitationFile, KnowledgeBaseFile
+from opsynth.knowledge.documents import ParsedDocument, find_excerpt
+from opsynth.knowledge.errors import LintIssue
+from opsynth.knowledge.files import CitationFile, KnowledgeBaseFile
 
 LineOf = Callable[[tuple[str | int, ...]], int | None]
 

@@ -18,11 +18,11 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from knowledge.documents import ParsedDocument, find_excerpt, parse_markdown
-from knowledge.errors import KnowledgeError, LintIssue
-from knowledge.files import CitationFile, KnowledgeBaseFile
-from knowledge.lint import lint_model
-from knowledge.model import (
+from opsynth.knowledge.documents import ParsedDocument, find_excerpt, parse_markdown
+from opsynth.knowledge.errors import KnowledgeError, LintIssue
+from opsynth.knowledge.files import CitationFile, KnowledgeBaseFile
+from opsynth.knowledge.lint import lint_model
+from opsynth.knowledge.model import (
     Citation,
     Controller,
     DelayClass,
@@ -71,14 +71,14 @@ class LineMap:
 
 def bundled_bases() -> tuple[str, ...]:
     """Names of the knowledge bases shipped in ``knowledge/bases/``."""
-    root = resources.files("knowledge") / "bases"
+    root = resources.files("opsynth.knowledge") / "bases"
     return tuple(sorted(p.name for p in root.iterdir() if p.is_dir() and (p / BASE_FILE).is_file()))
 
 
 def resolve_base(name_or_path: str | Path) -> Path:
     """The base file for a bundled base name or a path (a directory or a YAML file)."""
     text = str(name_or_path)
-    bundled = resources.files("knowledge") / "bases" / text / BASE_FILE
+    bundled = resources.files("opsynth.knowledge") / "bases" / text / BASE_FILE
     if "/" not in text and "\\" not in text and bundled.is_file():
         return Path(str(bundled))
     path = Path(text)

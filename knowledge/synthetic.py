@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from knowledge.loader import knowledge_base_from_data
-from knowledge.model import KnowledgeBase
+from opsynth.knowledge.loader import knowledge_base_from_data
+from opsynth.knowledge.model import KnowledgeBase
 
 ELEMENTS_PER_UNIT = 5
 

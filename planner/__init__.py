@@ -1,9 +1,14 @@
 """The ASP planner: diagnosis by abduction, selection and ordering of manipulations, cited
 explanations (clingo, encodings in ``planner/encodings``)."""
 
-from planner.diagnosis import DiagnosisResult, diagnose
-from planner.errors import InvalidRequestError, PlanningError, PlanningTimeoutError, Unsatisfiable
-from planner.explanation import (
+from opsynth.planner.diagnosis import DiagnosisResult, diagnose
+from opsynth.planner.errors import (
+    InvalidRequestError,
+    PlanningError,
+    PlanningTimeoutError,
+    Unsatisfiable,
+)
+from opsynth.planner.explanation import (
     Alternative,
     Cause,
     Diagnosis,
@@ -19,9 +24,9 @@ from planner.explanation import (
     SideEffect,
     WhyNot,
 )
-from planner.qualify import qualify_reading, qualify_readings
-from planner.request import PlanRequest, make_request
-from planner.selection import plan, why_not
+from opsynth.planner.qualify import qualify_reading, qualify_readings
+from opsynth.planner.request import PlanRequest, make_request
+from opsynth.planner.selection import plan, why_not
 
 __all__ = [
     "Alternative",

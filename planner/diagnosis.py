@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 from clingo import Symbol
 
-from knowledge.model import Direction, KnowledgeBase, Observability
-from planner.errors import Unsatisfiable
-from planner.explanation import Cause, Diagnosis, Discriminator, Explanation, RuleStep
-from planner.facts import atom, diagnosis_facts, graph_facts
-from planner.request import PlanRequest
-from planner.solving import GroundProgram, Model, value
+from opsynth.knowledge.model import Direction, KnowledgeBase, Observability
+from opsynth.planner.errors import Unsatisfiable
+from opsynth.planner.explanation import Cause, Diagnosis, Discriminator, Explanation, RuleStep
+from opsynth.planner.facts import atom, diagnosis_facts, graph_facts
+from opsynth.planner.request import PlanRequest
+from opsynth.planner.solving import GroundProgram, Model, value
 
 logger = logging.getLogger(__name__)
 

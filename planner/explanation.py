@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from knowledge.model import Citation, Direction
+from opsynth.knowledge.model import Citation, Direction
 
 
 def citation_dict(c: Citation) -> dict[str, Any]:

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Mapping
 
 from clingo import Function, Number, String, Symbol
 
-from knowledge.model import KnowledgeBase, ManipulableKind
+from opsynth.knowledge.model import KnowledgeBase, ManipulableKind
 
 Term = str | int
 

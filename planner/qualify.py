@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 
-from knowledge.model import Direction, KnowledgeBase, Observability
-from planner.errors import InvalidRequestError
+from opsynth.knowledge.model import Direction, KnowledgeBase, Observability
+from opsynth.planner.errors import InvalidRequestError
 
 
 def qualify_reading(value: float, normal: float, band: float) -> Direction:

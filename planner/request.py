@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
-from knowledge.model import Direction, KnowledgeBase, ManipulableKind, Observability
-from planner.errors import InvalidRequestError
+from opsynth.knowledge.model import Direction, KnowledgeBase, ManipulableKind, Observability
+from opsynth.planner.errors import InvalidRequestError
 
 
 @dataclass(frozen=True)

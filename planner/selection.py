@@ -15,10 +15,10 @@ from dataclasses import dataclass, replace
 
 from clingo import Symbol
 
-from knowledge.model import Direction, KnowledgeBase, ManipulableKind
-from planner.diagnosis import ChainMap, DiagnosisResult, diagnose, fold_chain
-from planner.errors import InvalidRequestError, Unsatisfiable
-from planner.explanation import (
+from opsynth.knowledge.model import Direction, KnowledgeBase, ManipulableKind
+from opsynth.planner.diagnosis import ChainMap, DiagnosisResult, diagnose, fold_chain
+from opsynth.planner.errors import InvalidRequestError, Unsatisfiable
+from opsynth.planner.explanation import (
     Alternative,
     Diagnosis,
     GoalChain,
@@ -31,9 +31,9 @@ from planner.explanation import (
     SideEffect,
     WhyNot,
 )
-from planner.facts import atom, graph_facts, plan_facts
-from planner.request import PlanRequest
-from planner.solving import GroundProgram, Model, value
+from opsynth.planner.facts import atom, graph_facts, plan_facts
+from opsynth.planner.request import PlanRequest
+from opsynth.planner.solving import GroundProgram, Model, value
 
 logger = logging.getLogger(__name__)
 

@@ -16,7 +16,7 @@ from importlib import resources
 import clingo
 from clingo import Symbol
 
-from planner.errors import PlanningTimeoutError
+from opsynth.planner.errors import PlanningTimeoutError
 
 logger = logging.getLogger(__name__)
 
@@ -83,7 +83,7 @@ class GroundProgram:
         self.levels = tuple(levels)
         self.control = clingo.Control(list(options), logger=_clingo_logger, message_limit=0)
         for name in encodings:
-            resource = resources.files("planner") / "encodings" / name
+            resource = resources.files("opsynth.planner") / "encodings" / name
             with resources.as_file(resource) as path:
                 self.control.load(str(path))
         with self.control.backend() as backend:

@@ -27,11 +27,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from service.storage import AlreadyFinishedError, Status, Store
+from opsynth.service.storage import AlreadyFinishedError, Status, Store
 
 logger = logging.getLogger(__name__)
 
-DEFAULT_PIPELINE = "service.pipeline:run_pipeline"
+DEFAULT_PIPELINE = "opsynth.service.pipeline:run_pipeline"
 
 
 class PipelineError(Exception):

@@ -17,28 +17,35 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
-from agent.baselines import oracle
-from agent.episodes import warm_up
-from agent.errors import AgentError
-from agent.procedure import Procedure, Trajectory, compute_kpis, synthesize_procedure
-from agent.rollout import run_pid
-from agent.spec import Element, EnvSpec, Objective, ScenarioSpace, default_elements
-from agent.training import TrainingSpec, load_run, train
-from knowledge import (
+from opsynth.agent.baselines import oracle
+from opsynth.agent.episodes import warm_up
+from opsynth.agent.errors import AgentError
+from opsynth.agent.procedure import Procedure, Trajectory, compute_kpis, synthesize_procedure
+from opsynth.agent.rollout import run_pid
+from opsynth.agent.spec import Element, EnvSpec, Objective, ScenarioSpace, default_elements
+from opsynth.agent.training import TrainingSpec, load_run, train
+from opsynth.knowledge import (
     Direction,
     KnowledgeBase,
     KnowledgeError,
     bundled_bases,
     load_knowledge_base,
 )
-from knowledge.loader import resolve_base
-from planner import PlanningError, Unsatisfiable, make_request, plan, qualify_readings, why_not
-from service.api.schemas import SynthesizeCreate
-from service.jobs import JobContext, PipelineError
-from service.storage import Status
-from simulator import get_scenario
-from simulator.run import prepare
-from simulator.signals import SIGNALS_BY_TAG
+from opsynth.knowledge.loader import resolve_base
+from opsynth.planner import (
+    PlanningError,
+    Unsatisfiable,
+    make_request,
+    plan,
+    qualify_readings,
+    why_not,
+)
+from opsynth.service.api.schemas import SynthesizeCreate
+from opsynth.service.jobs import JobContext, PipelineError
+from opsynth.service.storage import Status
+from opsynth.simulator import get_scenario
+from opsynth.simulator.run import prepare
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 logger = logging.getLogger(__name__)
 

@@ -1,12 +1,12 @@
 """Dynamic simulator of the VAM raw-material feed section (vaporizer V130, PC130, LC130)."""
 
-from simulator.errors import IntegrationError, ScenarioError, SetpointError, SimulationError
-from simulator.feed_section import FeedSectionModel, FeedSectionParams
-from simulator.malfunctions import Malfunction, MalfunctionKind
-from simulator.plant import Mode, Plant
-from simulator.run import SimulationResult, prepare, seed_reward, simulate
-from simulator.scenarios import SCENARIOS, Scenario, get_scenario
-from simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, Signal, SignalKind
+from opsynth.simulator.errors import IntegrationError, ScenarioError, SetpointError, SimulationError
+from opsynth.simulator.feed_section import FeedSectionModel, FeedSectionParams
+from opsynth.simulator.malfunctions import Malfunction, MalfunctionKind
+from opsynth.simulator.plant import Mode, Plant
+from opsynth.simulator.run import SimulationResult, prepare, seed_reward, simulate
+from opsynth.simulator.scenarios import SCENARIOS, Scenario, get_scenario
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, Signal, SignalKind
 
 __all__ = [
     "FEED_SECTION_SIGNALS",

@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from simulator.errors import IntegrationError
-from simulator.malfunctions import DisturbanceSet, MalfunctionKind
-from simulator.pid import PIParams, pi_scan
-from simulator.properties import CondensableTable
+from opsynth.simulator.errors import IntegrationError
+from opsynth.simulator.malfunctions import DisturbanceSet, MalfunctionKind
+from opsynth.simulator.pid import PIParams, pi_scan
+from opsynth.simulator.properties import CondensableTable
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]

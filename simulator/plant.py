@@ -14,10 +14,10 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from simulator.errors import SetpointError
-from simulator.feed_section import FeedSectionModel, S
-from simulator.malfunctions import DisturbanceSet, Malfunction
-from simulator.signals import CONTROLLERS, FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
+from opsynth.simulator.errors import SetpointError
+from opsynth.simulator.feed_section import FeedSectionModel, S
+from opsynth.simulator.malfunctions import DisturbanceSet, Malfunction
+from opsynth.simulator.signals import CONTROLLERS, FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
 
 logger = logging.getLogger(__name__)
 

@@ -11,9 +11,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from simulator.errors import IntegrationError
-from simulator.feed_section import FeedSectionModel, Inputs
-from simulator.malfunctions import DisturbanceSet
+from opsynth.simulator.errors import IntegrationError
+from opsynth.simulator.feed_section import FeedSectionModel, Inputs
+from opsynth.simulator.malfunctions import DisturbanceSet
 
 
 def integrate_continuous(

@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from simulator.feed_section import FeedSectionModel
-from simulator.plant import Plant
-from simulator.scenarios import get_scenario
+from opsynth.simulator.feed_section import FeedSectionModel
+from opsynth.simulator.plant import Plant
+from opsynth.simulator.scenarios import get_scenario
 
 SEED_NORMAL_MPAG = 0.784  # PC130.PV normal value (seed paper)
 SEED_SCALE = 50.0  # the seed's reward scale a, 1/MPa

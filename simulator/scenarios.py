@@ -6,8 +6,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from simulator.errors import ScenarioError
-from simulator.malfunctions import Malfunction, MalfunctionKind
+from opsynth.simulator.errors import ScenarioError
+from opsynth.simulator.malfunctions import Malfunction, MalfunctionKind
 
 
 @dataclass(frozen=True)

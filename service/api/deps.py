@@ -7,9 +7,9 @@ from typing import Annotated
 
 from fastapi import Depends, Header, HTTPException, Request
 
-from service.jobs import Dispatcher
-from service.settings import Settings
-from service.storage import Store
+from opsynth.service.jobs import Dispatcher
+from opsynth.service.settings import Settings
+from opsynth.service.storage import Store
 
 
 def get_store(request: Request) -> Store:

@@ -12,10 +12,10 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
-from service.api.routes import health, knowledge_bases, procedures, scenarios, web
-from service.jobs import DEFAULT_PIPELINE, Dispatcher, make_backend
-from service.settings import Settings, get_settings
-from service.storage import ProcedureNotFoundError, StorageError, Store
+from opsynth.service.api.routes import health, knowledge_bases, procedures, scenarios, web
+from opsynth.service.jobs import DEFAULT_PIPELINE, Dispatcher, make_backend
+from opsynth.service.settings import Settings, get_settings
+from opsynth.service.storage import ProcedureNotFoundError, StorageError, Store
 
 logger = logging.getLogger(__name__)
 

@@ -6,8 +6,8 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from simulator import ScenarioError, get_scenario
-from simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
+from opsynth.simulator import ScenarioError, get_scenario
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
 
 
 class ScenarioRequest(BaseModel):

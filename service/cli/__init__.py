@@ -7,8 +7,8 @@ import sys
 from collections.abc import Sequence
 from importlib import metadata
 
-from service.cli import bench, client, kb, plan, scenarios, serve, simulate, synthesize
-from service.cli.common import CliError
+from opsynth.service.cli import bench, client, kb, plan, scenarios, serve, simulate, synthesize
+from opsynth.service.cli.common import CliError
 
 COMMAND_MODULES = (simulate, scenarios, plan, kb, synthesize, serve, client, bench)
 

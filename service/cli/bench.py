@@ -5,12 +5,12 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from service.cli.common import print_json
+from opsynth.service.cli.common import print_json
 
 BENCHMARKS = {
-    "simulator": "benchmarks.bench_simulator",
-    "planner": "benchmarks.bench_planner",
-    "mal03": "benchmarks.bench_mal03",
+    "simulator": "opsynth.benchmarks.bench_simulator",
+    "planner": "opsynth.benchmarks.bench_planner",
+    "mal03": "opsynth.benchmarks.bench_mal03",
 }
 
 

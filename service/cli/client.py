@@ -10,7 +10,7 @@ import urllib.error
 import urllib.request
 from typing import Any
 
-from service.cli.common import CliError, parse_key_values, parse_ranges, print_json
+from opsynth.service.cli.common import CliError, parse_key_values, parse_ranges, print_json
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from knowledge import (
+from opsynth.knowledge import (
     KnowledgeError,
     bundled_bases,
     lint_knowledge_base,
     load_knowledge_base,
     paired_simulator,
 )
-from knowledge.files import json_schema
-from service.cli.common import CliError, format_table, print_json
+from opsynth.knowledge.files import json_schema
+from opsynth.service.cli.common import CliError, format_table, print_json
 
 PAIRED_SIMULATOR = "vam-feed-section"
 
@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def _known_tags(path: str) -> set[str] | None:
     """The paired simulator's tags if the base declares the pairing, else None."""
     if paired_simulator(path) == PAIRED_SIMULATOR:
-        from simulator.signals import SIGNALS_BY_TAG
+        from opsynth.simulator.signals import SIGNALS_BY_TAG
 
         return set(SIGNALS_BY_TAG)
     return None

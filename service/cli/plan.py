@@ -7,8 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from knowledge import KnowledgeBase, KnowledgeError, load_knowledge_base, paired_simulator
-from planner import (
+from opsynth.knowledge import KnowledgeBase, KnowledgeError, load_knowledge_base, paired_simulator
+from opsynth.planner import (
     InvalidRequestError,
     Plan,
     PlanningError,
@@ -19,7 +19,7 @@ from planner import (
     qualify_readings,
     why_not,
 )
-from service.cli.common import CliError, parse_key_values, print_json
+from opsynth.service.cli.common import CliError, parse_key_values, print_json
 
 PAIRED_SIMULATOR = "vam-feed-section"
 OPTION_OF_FIELD = {
@@ -91,7 +91,7 @@ def load_base(name_or_path: str) -> KnowledgeBase:
     """Load a base; bases paired with the simulator are checked against its signal table."""
     known: set[str] | None = None
     if paired_simulator(name_or_path) == PAIRED_SIMULATOR:
-        from simulator.signals import SIGNALS_BY_TAG
+        from opsynth.simulator.signals import SIGNALS_BY_TAG
 
         known = set(SIGNALS_BY_TAG)
     try:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from service.cli.common import format_table, print_json
-from simulator import SCENARIOS
+from opsynth.service.cli.common import format_table, print_json
+from opsynth.simulator import SCENARIOS
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 
-from service.cli.common import CliError
+from opsynth.service.cli.common import CliError
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -19,8 +19,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> int:
     import uvicorn
 
-    from service.api.main import create_app
-    from service.settings import get_settings
+    from opsynth.service.api.main import create_app
+    from opsynth.service.settings import get_settings
 
     if not 0 < args.port < 65536:
         raise CliError(f"--port {args.port}: must be between 1 and 65535")

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from service.cli.common import CliError, format_table, parse_key_values, print_json
-from simulator import ScenarioError, SimulationError, simulate
-from simulator.signals import SIGNALS_BY_TAG
+from opsynth.service.cli.common import CliError, format_table, parse_key_values, print_json
+from opsynth.simulator import ScenarioError, SimulationError, simulate
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 SHOWN = ("PC130.PV", "PC130.MV", "FI101.PV", "LC130.PV", "LC130.MV", "TI130.PV")
 

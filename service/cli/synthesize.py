@@ -13,17 +13,17 @@ from typing import Any
 from pydantic import ValidationError
 from tqdm import tqdm
 
-from agent.errors import AgentError
-from service.cli.common import (
+from opsynth.agent.errors import AgentError
+from opsynth.service.cli.common import (
     CliError,
     format_table,
     parse_key_values,
     parse_ranges,
     print_json,
 )
-from service.jobs import JobContext, PipelineError
-from service.storage import Status
-from simulator import SimulationError
+from opsynth.service.jobs import JobContext, PipelineError
+from opsynth.service.storage import Status
+from opsynth.simulator import SimulationError
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -117,7 +117,7 @@ class BarReport:
 
 
 def _request(args: argparse.Namespace) -> dict[str, Any]:
-    from service.api.schemas import SynthesizeCreate
+    from opsynth.service.api.schemas import SynthesizeCreate
 
     params = parse_key_values(args.param, "--param")
     body: dict[str, Any] = {
@@ -173,8 +173,8 @@ def _request(args: argparse.Namespace) -> dict[str, Any]:
 
 def synthesize(args: argparse.Namespace) -> dict[str, Any]:
     """The whole result object, in the shape of GET /procedures/{id}."""
-    from service.pipeline import run_pipeline
-    from service.settings import get_settings
+    from opsynth.service.pipeline import run_pipeline
+    from opsynth.service.settings import get_settings
 
     request = _request(args)
     proc_id = uuid.uuid4().hex[:12]

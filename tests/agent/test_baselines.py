@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from agent import MAL03_STEP_ID, EnvSpec, ScenarioSpace, spec_for
-from agent.baselines import oracle, oracle_for, pid_baseline
-from agent.episodes import warm_up
-from simulator import simulate
+from opsynth.agent import MAL03_STEP_ID, EnvSpec, ScenarioSpace, spec_for
+from opsynth.agent.baselines import oracle, oracle_for, pid_baseline
+from opsynth.agent.episodes import warm_up
+from opsynth.simulator import simulate
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from agent import ENV_IDS, MAL03_STEP_ID, Element, EnvSpec, ScenarioSpace
-from agent.env import ProcedureEnv
-from agent.episodes import EpisodeBatch, warm_up
-from simulator import simulate
+from opsynth.agent import ENV_IDS, MAL03_STEP_ID, Element, EnvSpec, ScenarioSpace
+from opsynth.agent.env import ProcedureEnv
+from opsynth.agent.episodes import EpisodeBatch, warm_up
+from opsynth.simulator import simulate
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from agent import MAL03_STEP_ID, Element, Objective, spec_for
-from agent.procedure import (
+from opsynth.agent import MAL03_STEP_ID, Element, Objective, spec_for
+from opsynth.agent.procedure import (
     Trajectory,
     check_limits,
     compute_kpis,

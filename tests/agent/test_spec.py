@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from agent import Element, EnvSpec, Objective, ScenarioSpace, SpecError, all_elements
-from agent.registration import mal03_ramp_spec, mal03_step_spec
+from opsynth.agent import Element, EnvSpec, Objective, ScenarioSpace, SpecError, all_elements
+from opsynth.agent.registration import mal03_ramp_spec, mal03_step_spec
 
 
 def test_default_element_is_the_seeds_set_value():

@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agent import MAL03_STEP_ID, SpecError, spec_for
-from agent.hyperparameters import PPOHyperparams, load_hyperparams
-from agent.training import TrainingSpec, eval_starts, load_run, train
-from agent.vec_env import BatchedProcedureVecEnv
+from opsynth.agent import MAL03_STEP_ID, SpecError, spec_for
+from opsynth.agent.hyperparameters import PPOHyperparams, load_hyperparams
+from opsynth.agent.training import TrainingSpec, eval_starts, load_run, train
+from opsynth.agent.vec_env import BatchedProcedureVecEnv
 
 TINY = {
     "n_envs": 8,
@@ -103,7 +103,7 @@ def test_hyperparameters_come_from_yaml_per_env_id():
 
 
 def test_missing_run_files_are_named(tmp_path):
-    from agent import RunError
+    from opsynth.agent import RunError
 
     with pytest.raises(RunError, match=r"missing model\.zip"):
         load_run(tmp_path)

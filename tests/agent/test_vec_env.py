@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from agent import MAL03_RAMP_ID, MAL03_STEP_ID, Element, EnvSpec, ScenarioSpace, spec_for
-from agent.env import ProcedureEnv
-from agent.vec_env import BatchedProcedureVecEnv
+from opsynth.agent import MAL03_RAMP_ID, MAL03_STEP_ID, Element, EnvSpec, ScenarioSpace, spec_for
+from opsynth.agent.env import ProcedureEnv
+from opsynth.agent.vec_env import BatchedProcedureVecEnv
 
 
 def test_episodes_end_after_30_steps_with_terminal_observations():

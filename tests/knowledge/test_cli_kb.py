@@ -7,9 +7,9 @@ import json
 import shutil
 import sys
 
-from knowledge import resolve_base
-from service.cli import kb as kb_cli
-from service.cli.common import CliError
+from opsynth.knowledge import resolve_base
+from opsynth.service.cli import kb as kb_cli
+from opsynth.service.cli.common import CliError
 
 
 def cli(argv: list[str]) -> int:

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from knowledge.documents import find_excerpt, parse_markdown
-from knowledge.files import SCHEMA_PATH, schema_text
-from knowledge.synthetic import ELEMENTS_PER_UNIT, generate_knowledge_base
+from opsynth.knowledge.documents import find_excerpt, parse_markdown
+from opsynth.knowledge.files import SCHEMA_PATH, schema_text
+from opsynth.knowledge.synthetic import ELEMENTS_PER_UNIT, generate_knowledge_base
 
 
 def test_committed_schema_is_up_to_date() -> None:

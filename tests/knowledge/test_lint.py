@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from knowledge import KnowledgeError, lint_knowledge_base, load_knowledge_base, resolve_base
-from simulator.signals import SIGNALS_BY_TAG
+from opsynth.knowledge import KnowledgeError, lint_knowledge_base, load_knowledge_base, resolve_base
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 SOURCE = resolve_base("vam-feed").parent
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from knowledge import bundled_bases, lint_knowledge_base, load_knowledge_base
-from simulator.signals import SIGNALS_BY_TAG
+from opsynth.knowledge import bundled_bases, lint_knowledge_base, load_knowledge_base
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 SEED_RULES = {  # the three rules of the seed paper's Table 1
     "R01": ("c2h4_supply_pressure", "c2h4_feed_flow", 1),
@@ -62,7 +62,7 @@ def test_manipulable_ranges_match_the_signal_table(kb) -> None:
 
 
 def test_every_simulator_malfunction_is_known(kb) -> None:
-    scenarios = pytest.importorskip("simulator.scenarios").SCENARIOS
+    scenarios = pytest.importorskip("opsynth.simulator.scenarios").SCENARIOS
     assert set(scenarios) <= set(kb.malfunctions_by_id)
     for mal in kb.malfunctions:
         assert mal.symptoms and mal.citations, mal.id

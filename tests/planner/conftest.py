@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from knowledge import KnowledgeBase, load_knowledge_base
+from opsynth.knowledge import KnowledgeBase, load_knowledge_base
 
 DATA = Path(__file__).parent / "data"
 
@@ -26,7 +26,7 @@ DCS_TAGS = (
 
 @pytest.fixture(scope="session")
 def vam() -> KnowledgeBase:
-    from simulator.signals import SIGNALS_BY_TAG
+    from opsynth.simulator.signals import SIGNALS_BY_TAG
 
     return load_knowledge_base("vam-feed", known_tags=SIGNALS_BY_TAG)
 

@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from service.cli import plan as plan_cli
-from service.cli.common import CliError
+from opsynth.service.cli import plan as plan_cli
+from opsynth.service.cli.common import CliError
 
 
 def cli(argv: list[str]) -> int:

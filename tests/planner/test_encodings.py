@@ -12,7 +12,7 @@ def solve(encodings: tuple[str, ...], facts: str, *options: str) -> list[set[str
     """Optimal answer sets (all atoms if the encoding shows none) as sets of strings."""
     ctl = clingo.Control([*options, "--warn=none"])
     for name in encodings:
-        ctl.add("base", [], (resources.files("planner") / "encodings" / name).read_text())
+        ctl.add("base", [], (resources.files("opsynth.planner") / "encodings" / name).read_text())
     ctl.add("base", [], facts)
     ctl.ground([("base", [])])
     externals = [(a.symbol, True) for a in ctl.symbolic_atoms if a.is_external]

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pytest
 
-from knowledge import load_knowledge_base
-from planner import diagnose, make_request, qualify_readings
-from simulator import SCENARIOS
-from simulator.run import prepare
-from simulator.signals import SIGNALS_BY_TAG
+from opsynth.knowledge import load_knowledge_base
+from opsynth.planner import diagnose, make_request, qualify_readings
+from opsynth.simulator import SCENARIOS
+from opsynth.simulator.run import prepare
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from knowledge import Direction
-from planner import Unsatisfiable, make_request, plan
+from opsynth.knowledge import Direction
+from opsynth.planner import Unsatisfiable, make_request, plan
 
 UP, DOWN = Direction.UP, Direction.DOWN
 

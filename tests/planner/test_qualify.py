@@ -8,8 +8,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from knowledge import Direction
-from planner import InvalidRequestError, make_request, plan, qualify_reading, qualify_readings
+from opsynth.knowledge import Direction
+from opsynth.planner import (
+    InvalidRequestError,
+    make_request,
+    plan,
+    qualify_reading,
+    qualify_readings,
+)
 
 # The MAL03 picture two minutes after a 1.2 step of the supply pressure (research note §5.4).
 MAL03_AT_2_MIN = {
@@ -49,7 +55,7 @@ def test_mal03_snapshot_is_qualified_and_planned(vam) -> None:
 
 
 def test_mal03_live_from_the_simulator(vam) -> None:
-    prepare = pytest.importorskip("simulator.run").prepare
+    prepare = pytest.importorskip("opsynth.simulator.run").prepare
     plant, _values, _history = prepare("mal03", {"magnitude": 1.2, "start_min": 2.0})
     readings = {tag: float(values[0]) for tag, values in plant.read().items()}
     obs = qualify_readings(readings, vam)

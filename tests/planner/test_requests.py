@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from knowledge.synthetic import generate_knowledge_base
-from planner import InvalidRequestError, PlanningTimeoutError, make_request, plan, why_not
+from opsynth.knowledge.synthetic import generate_knowledge_base
+from opsynth.planner import InvalidRequestError, PlanningTimeoutError, make_request, plan, why_not
 
 
 @pytest.mark.parametrize(

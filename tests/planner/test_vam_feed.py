@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from knowledge import Direction
-from planner import Plan, Unsatisfiable, make_request, plan
+from opsynth.knowledge import Direction
+from opsynth.planner import Plan, Unsatisfiable, make_request, plan
 
 UP, DOWN = Direction.UP, Direction.DOWN
 

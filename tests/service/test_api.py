@@ -6,10 +6,10 @@ import time
 import pytest
 from fastapi.testclient import TestClient
 
-from service.api.main import create_app
-from service.jobs import PipelineError
-from service.settings import Settings
-from service.storage import Status
+from opsynth.service.api.main import create_app
+from opsynth.service.jobs import PipelineError
+from opsynth.service.settings import Settings
+from opsynth.service.storage import Status
 
 HERE = __file__  # spawned workers load the pipelines from this file
 

@@ -6,8 +6,8 @@ import time
 
 import pytest
 
-from service.jobs import Dispatcher, JobSpec, LocalProcessBackend, PipelineError, execute
-from service.storage import Status, Store
+from opsynth.service.jobs import Dispatcher, JobSpec, LocalProcessBackend, PipelineError, execute
+from opsynth.service.storage import Status, Store
 
 HERE = __file__  # spawned workers load the pipelines from this file
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from service.api.main import create_app
-from service.settings import Settings
+from opsynth.service.api.main import create_app
+from opsynth.service.settings import Settings
 
 VAM = Path(__file__).resolve().parents[2] / "knowledge" / "bases" / "vam-feed"
 

@@ -5,8 +5,8 @@ import time
 import pytest
 from sqlalchemy import text
 
-from service.jobs import Dispatcher, LocalProcessBackend
-from service.storage import AlreadyFinishedError, Status, Store
+from opsynth.service.jobs import Dispatcher, LocalProcessBackend
+from opsynth.service.storage import AlreadyFinishedError, Status, Store
 
 pytestmark = pytest.mark.postgres
 HERE = __file__  # spawned workers load the pipelines from this file

@@ -5,8 +5,8 @@ import time
 
 import pytest
 
-from service.jobs import Dispatcher, RayBackend
-from service.storage import Status, Store
+from opsynth.service.jobs import Dispatcher, RayBackend
+from opsynth.service.storage import Status, Store
 
 ray = pytest.importorskip("ray")
 HERE = __file__  # Ray workers load the pipelines from this file

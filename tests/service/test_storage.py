@@ -2,8 +2,8 @@
 
 import pytest
 
-from service.settings import Settings
-from service.storage import AlreadyFinishedError, ProcedureNotFoundError, Status, Store
+from opsynth.service.settings import Settings
+from opsynth.service.storage import AlreadyFinishedError, ProcedureNotFoundError, Status, Store
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from service.cli import main
+from opsynth.service.cli import main
 
 
 def test_json_output_mirrors_the_procedure_resource(tmp_path, capsys, monkeypatch):

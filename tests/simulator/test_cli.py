@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from service.cli import main
+from opsynth.service.cli import main
 
 
 def test_simulate_json_follows_the_contract(capsys):

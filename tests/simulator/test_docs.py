@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from simulator import FeedSectionParams
+from opsynth.simulator import FeedSectionParams
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "simulator.md"
 

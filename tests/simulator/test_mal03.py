@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from simulator import simulate
+from opsynth.simulator import simulate
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ import itertools
 
 import pytest
 
-from simulator import Malfunction, MalfunctionKind, Plant
-from simulator.feed_section import S
+from opsynth.simulator import Malfunction, MalfunctionKind, Plant
+from opsynth.simulator.feed_section import S
 
 
 @pytest.mark.parametrize(

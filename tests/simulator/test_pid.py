@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from simulator import Plant
-from simulator.pid import PIParams, pi_scan
+from opsynth.simulator import Plant
+from opsynth.simulator.pid import PIParams, pi_scan
 
 P = PIParams(kc=2.0, ti=10.0, span=100.0, bias=0.5)
 ONE = np.ones(1)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from simulator import Malfunction, MalfunctionKind, Plant, SetpointError, simulate
-from simulator.signals import FEED_SECTION_SIGNALS
+from opsynth.simulator import Malfunction, MalfunctionKind, Plant, SetpointError, simulate
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS
 
 
 def test_out_of_range_set_value_names_tag_and_range():

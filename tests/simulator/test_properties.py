@@ -8,8 +8,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from simulator import FeedSectionModel, FeedSectionParams, Malfunction, MalfunctionKind, Plant
-from simulator.properties import (
+from opsynth.simulator import (
+    FeedSectionModel,
+    FeedSectionParams,
+    Malfunction,
+    MalfunctionKind,
+    Plant,
+)
+from opsynth.simulator.properties import (
     COMPONENTS,
     NOMINAL_LIQUID,
     CondensableTable,

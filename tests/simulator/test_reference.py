@@ -5,11 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from simulator import FeedSectionModel, FeedSectionParams, IntegrationError, Malfunction
-from simulator import MalfunctionKind as K
-from simulator.feed_section import S
-from simulator.malfunctions import DisturbanceSet
-from simulator.reference import integrate_continuous
+from opsynth.simulator import FeedSectionModel, FeedSectionParams, IntegrationError, Malfunction
+from opsynth.simulator import MalfunctionKind as K
+from opsynth.simulator.feed_section import S
+from opsynth.simulator.malfunctions import DisturbanceSet
+from opsynth.simulator.reference import integrate_continuous
 
 
 def _fixed_step(dt, dist, minutes=60):
@@ -60,7 +60,7 @@ def test_solver_failure_or_unphysical_result_raises():
 
 
 def test_fixed_step_failure_names_time_and_plant():
-    from simulator import Plant
+    from opsynth.simulator import Plant
 
     plant = Plant(2, [[], [Malfunction(K.RECYCLE_GAS, 1e9)]])
     with pytest.raises(IntegrationError, match=r"t=.* min in plant 1 of 2"):

@@ -2,8 +2,8 @@
 
 import pytest
 
-from simulator import SCENARIOS, ScenarioError, get_scenario, simulate
-from simulator.signals import SIGNALS_BY_TAG
+from opsynth.simulator import SCENARIOS, ScenarioError, get_scenario, simulate
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 
 def test_unknown_scenario_lists_the_valid_names():

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from simulator import FeedSectionModel, Plant
-from simulator.feed_section import S
-from simulator.malfunctions import DisturbanceSet
-from simulator.signals import FEED_SECTION_SIGNALS
+from opsynth.simulator import FeedSectionModel, Plant
+from opsynth.simulator.feed_section import S
+from opsynth.simulator.malfunctions import DisturbanceSet
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS
 
 
 def test_normal_readings_match_the_plant_data():

@@ -5,8 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter
 from sqlalchemy import text
 
-from service.api.deps import DispatcherDep, SettingsDep, StoreDep
-from service.api.schemas import Health
+from opsynth.service.api.deps import DispatcherDep, SettingsDep, StoreDep
+from opsynth.service.api.schemas import Health
 
 router = APIRouter(tags=["health"])
 

@@ -15,11 +15,11 @@ from fastapi import APIRouter, HTTPException, status
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict, Field
 
-from knowledge import KnowledgeBase, KnowledgeError, bundled_bases, lint_knowledge_base
-from service.api.deps import SettingsDep, TokenDep
-from service.jobs import PipelineError
-from service.pipeline import load_base, uploaded_bases
-from simulator.signals import SIGNALS_BY_TAG
+from opsynth.knowledge import KnowledgeBase, KnowledgeError, bundled_bases, lint_knowledge_base
+from opsynth.service.api.deps import SettingsDep, TokenDep
+from opsynth.service.jobs import PipelineError
+from opsynth.service.pipeline import load_base, uploaded_bases
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 router = APIRouter(tags=["knowledge bases"])
 

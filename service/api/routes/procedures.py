@@ -13,12 +13,17 @@ from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field
 from starlette.concurrency import run_in_threadpool
 
-from planner import InvalidRequestError, PlanningError, make_request, why_not
-from service.api.deps import DispatcherDep, SettingsDep, StoreDep, TokenDep
-from service.api.schemas import Accepted, ProcedurePublic, ProcedureSummary, SynthesizeCreate
-from service.jobs import PipelineError
-from service.pipeline import base_path, load_base
-from service.storage import Status
+from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
+from opsynth.service.api.deps import DispatcherDep, SettingsDep, StoreDep, TokenDep
+from opsynth.service.api.schemas import (
+    Accepted,
+    ProcedurePublic,
+    ProcedureSummary,
+    SynthesizeCreate,
+)
+from opsynth.service.jobs import PipelineError
+from opsynth.service.pipeline import base_path, load_base
+from opsynth.service.storage import Status
 
 router = APIRouter(tags=["procedures"])
 

@@ -6,7 +6,7 @@ from typing import Any
 
 from fastapi import APIRouter
 
-from simulator import SCENARIOS
+from opsynth.simulator import SCENARIOS
 
 router = APIRouter(tags=["scenarios"])
 

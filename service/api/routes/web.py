@@ -14,10 +14,10 @@ from typing import Any
 from fastapi import APIRouter, HTTPException
 from fastapi.responses import FileResponse, HTMLResponse
 
-from service.api.deps import SettingsDep
-from service.jobs import PipelineError
-from service.pipeline import load_base
-from simulator.signals import FEED_SECTION_SIGNALS
+from opsynth.service.api.deps import SettingsDep
+from opsynth.service.jobs import PipelineError
+from opsynth.service.pipeline import load_base
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS
 
 WEB = Path(__file__).resolve().parents[2] / "web"
 STATIC = WEB / "static"

@@ -1,0 +1,13 @@
+"""opsynth: operation procedures for chemical-plant malfunctions, with cited explanations.
+
+The packages live in the repository's top-level folders and are installed under this
+namespace: :mod:`opsynth.simulator`, :mod:`opsynth.knowledge`, :mod:`opsynth.planner`,
+:mod:`opsynth.agent`, :mod:`opsynth.service` and :mod:`opsynth.benchmarks`.
+"""
+
+from importlib import metadata
+
+try:
+    __version__ = metadata.version("opsynth")
+except metadata.PackageNotFoundError:  # pragma: no cover - running from an uninstalled tree
+    __version__ = "0+unknown"
