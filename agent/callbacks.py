@@ -6,37 +6,18 @@ import copy
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from opsynth.agent.runs import CurvePoint
+
 logger = logging.getLogger(__name__)
 
 # A progress subscriber receives {"timesteps", "episode_reward_mean", "elapsed_s",
 # "eval_reward", "episodes"} after every rollout.
-ProgressFn = Callable[[dict[str, Any]], None]
-
-
-@dataclass(frozen=True)
-class CurvePoint:
-    """One point of the training curve, after a rollout."""
-
-    timesteps: int
-    elapsed_s: float
-    episode_reward_mean: float | None  # mean return of the training episodes that ended
-    eval_reward: float | None  # deterministic evaluation, if run at this point
-    episodes: int
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "timesteps": self.timesteps,
-            "elapsed_s": self.elapsed_s,
-            "episode_reward_mean": self.episode_reward_mean,
-            "eval_reward": self.eval_reward,
-            "episodes": self.episodes,
-        }
+ProgressFn = Callable[["CurvePoint"], None]
 
 
 class TrainingMonitor(BaseCallback):
@@ -116,7 +97,7 @@ class TrainingMonitor(BaseCallback):
         )
         self.curve.append(point)
         for fn in self.subscribers:
-            fn(point.to_dict())
+            fn(point)
         metric = eval_reward if self.evaluate is not None else mean
         threshold = self.reward_threshold
         if threshold is not None and metric is not None and metric >= threshold:

@@ -10,6 +10,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from opsynth.agent.config import load
 from opsynth.agent.episodes import EpisodeBatch, warm_up
 from opsynth.agent.spec import EnvSpec
 from opsynth.simulator import FeedSectionModel, get_scenario
@@ -88,7 +89,7 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``gym.make("opsynth/Mal03Step-v0")`` (MAL03, step to 1.2, procedure at onset) or
     ``gym.make("opsynth/Mal03Ramp-v0")`` (magnitude 0.9-1.2, ramp 0-30 min, start 0-60 min,
     sampled per episode). ``ProcedureEnv(spec)`` takes any :class:`agent.spec.EnvSpec` (or
-    its ``to_dict()``).
+    its JSON form, :func:`opsynth.agent.config.dump`).
 
     ## Version History
 
@@ -105,7 +106,7 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ) -> None:
         if spec is None:
             spec = EnvSpec()
-        self.task = spec if isinstance(spec, EnvSpec) else EnvSpec.from_dict(spec)
+        self.task = spec if isinstance(spec, EnvSpec) else load(EnvSpec, spec, "env spec")
         self.render_mode = render_mode
         self.model = model or FeedSectionModel()
         obs_space, act_space = spaces_for(self.task)

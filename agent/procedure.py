@@ -5,13 +5,19 @@ become timed steps (a change smaller than the element's tolerance is merged into
 step, measured from the last value actually emitted). The steps are then replayed open loop,
 so the "proposed" trajectory is exactly what an operator following the steps would see. PID
 alone and the oracle run beside it on the same start state.
+
+The objects are frozen dataclasses whose fields are their JSON form: the service serialises
+them once, at its edge. :func:`synthesize_procedure` is the one way from a policy to the
+procedure an operator gets (the coarsest merge of small changes that keeps
+``keep_reward`` of the policy's reward); :func:`hold_procedure` is the procedure "change
+nothing", in the same shape.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -30,6 +36,12 @@ FloatArray = NDArray[np.float64]
 
 RUNS = ("proposed", "pid", "oracle")
 DEFAULT_TOLERANCE_FRACTION = 0.005  # of an element's range
+# Coarsest first: the fraction of each element's range below which a change is merged into
+# the step before. An operator reads a few deliberate moves better than a drizzle of tiny ones.
+MERGE_FRACTIONS = (0.05, 0.02, 0.01, 0.005)
+# A coarser procedure is taken while it keeps this much of the policy's own reward.
+KEEP_REWARD = 0.99
+HOLD_NOTE = "no manipulation needed: the goal already holds"
 
 
 def _f(x: float) -> float | None:
@@ -40,7 +52,7 @@ def _f(x: float) -> float | None:
 @dataclass(frozen=True)
 class ProcedureStep:
     """At ``t_min`` after the procedure start set ``element`` to ``value`` (a change of
-    ``change`` from the value in force before), in ``unit``."""
+    ``change`` from the value in force before), in ``unit`` (values rounded to 1e-6)."""
 
     t_min: int
     element: str
@@ -48,26 +60,26 @@ class ProcedureStep:
     change: float
     unit: str
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "t_min": self.t_min,
-            "element": self.element,
-            "value": round(self.value, 6),
-            "change": round(self.change, 6),
-            "unit": self.unit,
-        }
+
+@dataclass(frozen=True)
+class RewardSeries:
+    """The objective's reward after each minute and its sum."""
+
+    per_step: tuple[float, ...]
+    total: float
 
 
 @dataclass(frozen=True)
 class Trajectory:
-    """One run minute by minute: every sensor (t = 0..T), the element values in force during
-    each minute (T entries; empty for PID alone) and the reward per step."""
+    """One run minute by minute: every sensor (t = 0..T; None where a value is not finite),
+    the element values in force during each minute (T entries; empty for PID alone) and the
+    reward per step."""
 
     label: str
     t_min: tuple[float, ...]
-    signals: Mapping[str, tuple[float, ...]]
-    values: Mapping[str, tuple[float, ...]]
-    reward: tuple[float, ...]
+    signals: dict[str, tuple[float | None, ...]]
+    values: dict[str, tuple[float, ...]]
+    reward: RewardSeries
     tripped: bool
     trip_min: int | None
 
@@ -78,30 +90,24 @@ class Trajectory:
         values: dict[str, tuple[float, ...]] = {}
         if r.values is not None:
             values = {e.tag: tuple(map(float, r.values[row, :, j])) for j, e in enumerate(elements)}
+        reward = tuple(map(float, r.reward[row]))
         return cls(
             label,
             tuple(map(float, r.t_min)),
-            {tag: tuple(map(float, s[row])) for tag, s in r.signals.items()},
+            {tag: tuple(_f(v) for v in s[row]) for tag, s in r.signals.items()},
             values,
-            tuple(map(float, r.reward[row])),
+            RewardSeries(reward, float(sum(reward))),
             bool(r.tripped[row]),
             int(r.trip_step[row]) if r.tripped[row] else None,
         )
 
     @property
     def total_reward(self) -> float:
-        return float(sum(self.reward))
+        return self.reward.total
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "label": self.label,
-            "t_min": list(self.t_min),
-            "signals": {k: [_f(v) for v in s] for k, s in self.signals.items()},
-            "values": {k: list(v) for k, v in self.values.items()},
-            "reward": {"per_step": list(self.reward), "total": self.total_reward},
-            "tripped": self.tripped,
-            "trip_min": self.trip_min,
-        }
+    def series(self, tag: str) -> FloatArray:
+        """The signal ``tag`` as floats (NaN where it was not finite)."""
+        return np.array([np.nan if v is None else v for v in self.signals[tag]], dtype=float)
 
 
 @dataclass(frozen=True)
@@ -113,29 +119,18 @@ class Kpis:
     below the objective's ``settle_band`` to the end (None if it never does);
     ``limit_margin`` the smallest margin to any alarm or trip limit of the signal table over
     the run, as a fraction of the normal-to-limit distance (1 at normal, 0 at the limit,
-    negative beyond), with the tag and limit where it occurs.
+    negative beyond; None if no limited tag is recorded), with the tag and limit where it
+    occurs.
     """
 
     reward: float
     iae: float
     peak_deviation: float
     settle_min: int | None
-    limit_margin: float
+    limit_margin: float | None
     limit_margin_tag: str
     limit_margin_kind: str
     tripped: bool
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "reward": self.reward,
-            "iae": self.iae,
-            "peak_deviation": self.peak_deviation,
-            "settle_min": self.settle_min,
-            "limit_margin": _f(self.limit_margin),
-            "limit_margin_tag": self.limit_margin_tag,
-            "limit_margin_kind": self.limit_margin_kind,
-            "tripped": self.tripped,
-        }
 
 
 @dataclass(frozen=True)
@@ -149,16 +144,6 @@ class LimitViolation:
     t_min: float
     worst: float
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "run": self.run,
-            "tag": self.tag,
-            "kind": self.kind,
-            "limit": self.limit,
-            "t_min": self.t_min,
-            "worst": self.worst,
-        }
-
 
 @dataclass(frozen=True)
 class LimitCheck:
@@ -166,9 +151,6 @@ class LimitCheck:
 
     ok: bool
     violations: tuple[LimitViolation, ...]
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"ok": self.ok, "violations": [v.to_dict() for v in self.violations]}
 
 
 def _limits(tag: str) -> list[tuple[str, float]]:
@@ -186,7 +168,7 @@ LIMITED_TAGS: tuple[str, ...] = tuple(s.tag for s in FEED_SECTION_SIGNALS if _li
 
 def compute_kpis(objective: Objective, traj: Trajectory) -> Kpis:
     """The KPIs of one trajectory (see :class:`Kpis`)."""
-    e = np.abs(np.asarray(traj.signals[objective.target]) - objective.normal)
+    e = np.abs(traj.series(objective.target) - objective.normal)
     outside = np.flatnonzero(e >= objective.settle_band)
     if len(outside) == 0:
         settle: int | None = 0
@@ -198,7 +180,7 @@ def compute_kpis(objective: Objective, traj: Trajectory) -> Kpis:
     for tag in LIMITED_TAGS:
         if tag not in traj.signals:
             continue
-        v = np.asarray(traj.signals[tag])
+        v = traj.series(tag)
         normal = SIGNALS_BY_TAG[tag].normal
         for kind, limit in _limits(tag):
             if limit == normal:
@@ -211,7 +193,7 @@ def compute_kpis(objective: Objective, traj: Trajectory) -> Kpis:
         iae=float(e[1:].sum()),
         peak_deviation=float(e.max()),
         settle_min=settle,
-        limit_margin=float(margin),
+        limit_margin=_f(margin),
         limit_margin_tag=where,
         limit_margin_kind=which,
         tripped=traj.tripped,
@@ -225,7 +207,7 @@ def check_limits(trajectories: Mapping[str, Trajectory]) -> LimitCheck:
         for tag in LIMITED_TAGS:
             if tag not in traj.signals:
                 continue
-            v = np.asarray(traj.signals[tag])
+            v = traj.series(tag)
             for kind, limit in _limits(tag):
                 bad = v > limit if kind.endswith("_hi") else v < limit
                 if bad.any():
@@ -256,44 +238,72 @@ def extract_steps(
         for j, e in enumerate(elements):
             change = values[t, j] - last[j]
             if abs(change) >= tolerance[e.tag]:
-                steps.append(ProcedureStep(t, e.tag, float(values[t, j]), float(change), e.unit))
+                steps.append(
+                    ProcedureStep(
+                        t, e.tag, round(float(values[t, j]), 6), round(float(change), 6), e.unit
+                    )
+                )
                 last[j] = values[t, j]
         in_force[t] = last
     return tuple(steps), in_force
 
 
 @dataclass(frozen=True)
-class Procedure:
-    """The synthesized procedure for one scenario, with its evidence."""
+class ScenarioRef:
+    """The scenario a procedure is for, with its resolved parameters."""
 
-    scenario: str
-    params: Mapping[str, float]
-    elements: tuple[Element, ...]
+    name: str
+    params: dict[str, float]
+
+
+@dataclass(frozen=True)
+class Procedure:
+    """The synthesized procedure for one scenario, with its evidence.
+
+    ``kpis`` has the runs "proposed" (the steps replayed open loop), "pid" and "oracle";
+    ``policy_reward`` is the closed-loop policy's reward before small changes were merged
+    (None for :func:`hold_procedure`); ``note`` says why there are no steps, if there are none.
+    """
+
+    scenario: ScenarioRef
     objective: Objective
     steps: tuple[ProcedureStep, ...]
-    tolerance: Mapping[str, float]
-    trajectories: Mapping[str, Trajectory]
-    kpis: Mapping[str, Kpis]
-    limit_check: LimitCheck
-    policy_reward: float  # the closed-loop policy before merging small changes
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "scenario": {"name": self.scenario, "params": dict(self.params)},
-            "elements": [e.to_dict() for e in self.elements],
-            "objective": self.objective.to_dict(),
-            "steps": [s.to_dict() for s in self.steps],
-            "tolerance": dict(self.tolerance),
-            "trajectories": {k: t.to_dict() for k, t in self.trajectories.items()},
-            "kpis": {k: v.to_dict() for k, v in self.kpis.items()},
-            "limit_check": self.limit_check.to_dict(),
-            "policy_reward": self.policy_reward,
-        }
+    trajectories: dict[str, Trajectory]
+    kpis: dict[str, Kpis]
+    elements: tuple[Element, ...] = ()
+    tolerance: dict[str, float] = field(default_factory=dict)
+    limit_check: LimitCheck = field(default_factory=lambda: LimitCheck(True, ()))
+    policy_reward: float | None = None
+    note: str = ""
 
 
 def default_tolerance(elements: Sequence[Element]) -> dict[str, float]:
     """Half a percent of each element's range."""
     return {e.tag: DEFAULT_TOLERANCE_FRACTION * (e.hi - e.lo) for e in elements}
+
+
+def _procedure(
+    spec: EnvSpec,
+    values: Mapping[str, float],
+    steps: tuple[ProcedureStep, ...],
+    tolerance: Mapping[str, float],
+    trajectories: dict[str, Trajectory],
+    policy_reward: float | None,
+    note: str = "",
+) -> Procedure:
+    kpis = {k: compute_kpis(spec.objective, t) for k, t in trajectories.items()}
+    return Procedure(
+        scenario=ScenarioRef(spec.scenario.name, dict(values)),
+        elements=spec.elements,
+        objective=spec.objective,
+        steps=steps,
+        tolerance=dict(tolerance),
+        trajectories=trajectories,
+        kpis=kpis,
+        limit_check=check_limits(trajectories),
+        policy_reward=policy_reward,
+        note=note,
+    )
 
 
 def synthesize_procedure(
@@ -303,45 +313,76 @@ def synthesize_procedure(
     oracle_result: OracleResult | None = None,
     tolerance: Mapping[str, float] | None = None,
     oracle_iterations: int = 40,
+    merge_fractions: Sequence[float] = MERGE_FRACTIONS,
+    keep_reward: float = KEEP_REWARD,
 ) -> Procedure:
-    """Roll ``policy`` out on scenario ``params`` and build the :class:`Procedure`.
+    """Roll ``policy`` out on scenario ``params`` and build the operator's :class:`Procedure`.
 
-    ``oracle_result`` (computed for the same spec and parameters) is reused if given.
+    The policy, PID alone and the oracle (``oracle_result`` if given, computed for the same
+    spec and parameters) run once. Then, coarsest first, each of ``merge_fractions`` (of each
+    element's range) merges smaller changes into the step before; the steps are replayed open
+    loop, and the first whose reward keeps ``keep_reward`` of the policy's is taken (else the
+    finest). ``tolerance`` (per tag, in the element's unit) replaces the search with one
+    fixed tolerance.
     """
     values = get_scenario(spec.scenario.name).resolve(params)
     starts: StartStates = warm_up(spec.scenario.name, [values])
-    tol = {**default_tolerance(spec.elements), **(tolerance or {})}
     closed = run_policy(spec, starts, policy)
     assert closed.values is not None
+    policy_reward = float(closed.total_reward[0])
     initial = np.array([closed.signals[e.tag][0, 0] for e in spec.elements])
-    steps, in_force = extract_steps(closed.values[0], initial, spec.elements, tol)
-    proposed = run_values(spec, starts, in_force[None])
-    pid = run_pid(spec, starts)
     orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations)
-    trajectories = {
-        "proposed": Trajectory.from_rollout("proposed", proposed, spec.elements),
-        "pid": Trajectory.from_rollout("pid", pid, spec.elements),
+    fixed = {
+        "pid": Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements),
         "oracle": Trajectory.from_rollout("oracle", orc.rollout, spec.elements),
     }
-    kpis = {k: compute_kpis(spec.objective, t) for k, t in trajectories.items()}
+    if tolerance is not None:
+        tolerances = [{**default_tolerance(spec.elements), **tolerance}]
+    else:
+        tolerances = [
+            {e.tag: frac * (e.hi - e.lo) for e in spec.elements} for frac in merge_fractions
+        ]
+    best: tuple[tuple[ProcedureStep, ...], dict[str, float], Trajectory] | None = None
+    for tol in tolerances:
+        steps, in_force = extract_steps(closed.values[0], initial, spec.elements, tol)
+        proposed = run_values(spec, starts, in_force[None])
+        best = (steps, tol, Trajectory.from_rollout("proposed", proposed, spec.elements))
+        if best[2].total_reward >= keep_reward * policy_reward:
+            break
+    assert best is not None, "merge_fractions must not be empty"
+    steps, tol, proposed_traj = best
+    procedure = _procedure(
+        spec, values, steps, tol, {"proposed": proposed_traj, **fixed}, policy_reward
+    )
     logger.info(
-        "procedure for %s %s: %d steps, reward %.3f (PID %.3f, oracle %.3f)",
+        "procedure for %s %s: %d steps, reward %.3f (policy %.3f, PID %.3f, oracle %.3f)",
         spec.scenario.name,
         values,
         len(steps),
-        kpis["proposed"].reward,
-        kpis["pid"].reward,
-        kpis["oracle"].reward,
+        procedure.kpis["proposed"].reward,
+        policy_reward,
+        procedure.kpis["pid"].reward,
+        procedure.kpis["oracle"].reward,
     )
-    return Procedure(
-        scenario=spec.scenario.name,
-        params=values,
-        elements=spec.elements,
-        objective=spec.objective,
-        steps=steps,
-        tolerance=tol,
-        trajectories=trajectories,
-        kpis=kpis,
-        limit_check=check_limits(trajectories),
-        policy_reward=float(closed.total_reward[0]),
-    )
+    return procedure
+
+
+def hold_procedure(
+    spec: EnvSpec,
+    params: Mapping[str, Any] | None,
+    oracle_result: OracleResult | None = None,
+    oracle_iterations: int = 40,
+    note: str = HOLD_NOTE,
+) -> Procedure:
+    """The procedure "change nothing": no steps, the plant under PID alone as "proposed",
+    with the oracle on ``spec``'s elements beside it (how much better any procedure could do)."""
+    values = get_scenario(spec.scenario.name).resolve(params)
+    starts = warm_up(spec.scenario.name, [values])
+    pid = Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements)
+    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations)
+    trajectories = {
+        "proposed": replace(pid, label="proposed"),
+        "pid": pid,
+        "oracle": Trajectory.from_rollout("oracle", orc.rollout, spec.elements),
+    }
+    return _procedure(spec, values, (), default_tolerance(spec.elements), trajectories, None, note)

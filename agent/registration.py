@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+from opsynth.agent.config import dump
 from opsynth.agent.errors import SpecError
 from opsynth.agent.spec import EnvSpec, ScenarioSpace
 
@@ -48,5 +49,5 @@ def register_envs() -> None:
             id=env_id,
             entry_point="opsynth.agent.env:ProcedureEnv",
             max_episode_steps=EPISODE_MINUTES,
-            kwargs={"spec": spec_for(env_id).to_dict()},
+            kwargs={"spec": dump(spec_for(env_id))},
         )

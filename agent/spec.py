@@ -1,7 +1,8 @@
 """What a task is, as plain data: manipulated elements, objective, scenario space, env spec.
 
-Everything here is a frozen dataclass with ``to_dict()`` / ``from_dict()`` producing and
-reading JSON-safe dicts, so a spec can cross a process boundary or be stored with a run.
+Everything here is a frozen dataclass; :mod:`opsynth.agent.config` turns them into JSON-safe
+data and back (unknown fields are refused), so a spec can cross a process boundary or be
+stored with a run.
 The manipulated elements are the planner's choice, passed in as data (tag, range, maximum
 change per step); this package never imports ``planner``.
 """
@@ -12,7 +13,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -47,6 +48,9 @@ class Element:
     step). A controller output (``PC130.MV``, ``LC130.MV``) is manipulated with its controller
     in MAN; the env switches it (bumplessly) at the procedure start.
     """
+
+    # read by opsynth.agent.config's validation: a stored spec with an unknown field is refused
+    __pydantic_config__: ClassVar[dict[str, str]] = {"extra": "forbid"}
 
     tag: str
     lo: float
@@ -107,16 +111,6 @@ class Element:
         sig = SIGNALS_BY_TAG[self.tag]
         return sig.controller if sig.kind is SignalKind.OUTPUT else None
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"tag": self.tag, "lo": self.lo, "hi": self.hi, "max_step": self.max_step}
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> Element:
-        try:
-            return cls(str(d["tag"]), float(d["lo"]), float(d["hi"]), float(d["max_step"]))
-        except KeyError as exc:
-            raise SpecError(f"element {dict(d)}: missing field {exc.args[0]!r}") from None
-
 
 def default_elements() -> tuple[Element, ...]:
     """The seed's single element: PC130.SV over 0.50-0.86 MPaG, at most 0.1 MPa per step."""
@@ -143,6 +137,9 @@ class Objective:
     counting. A trip ends the episode (``terminated``) and costs ``trip_penalty`` once.
     ``settle_band`` (target's unit) is the band the KPI ``settle_min`` uses.
     """
+
+    # read by opsynth.agent.config's validation: a stored spec with an unknown field is refused
+    __pydantic_config__: ClassVar[dict[str, str]] = {"extra": "forbid"}
 
     target: str = "PC130.PV"
     normal: float = SEED_NORMAL_MPAG
@@ -204,36 +201,6 @@ class Objective:
         """Every tag the reward reads."""
         return tuple(dict.fromkeys((self.target, *self.alarm_tags)))
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "target": self.target,
-            "normal": self.normal,
-            "scale": self.scale,
-            "alarm_weight": self.alarm_weight,
-            "alarm_tags": list(self.alarm_tags),
-            "alarm_onset": self.alarm_onset,
-            "trip_penalty": self.trip_penalty,
-            "settle_band": self.settle_band,
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> Objective:
-        known = cls().to_dict()
-        unknown = sorted(set(d) - set(known))
-        if unknown:
-            raise SpecError(f"objective: unknown fields {unknown}; valid: {', '.join(known)}")
-        merged = {**known, **d}
-        return cls(
-            target=str(merged["target"]),
-            normal=float(merged["normal"]),
-            scale=float(merged["scale"]),
-            alarm_weight=float(merged["alarm_weight"]),
-            alarm_tags=tuple(str(t) for t in merged["alarm_tags"]),
-            alarm_onset=float(merged["alarm_onset"]),
-            trip_penalty=float(merged["trip_penalty"]),
-            settle_band=float(merged["settle_band"]),
-        )
-
 
 @dataclass(frozen=True)
 class ScenarioSpace:
@@ -242,6 +209,9 @@ class ScenarioSpace:
     ``params`` fixes values; ``ranges`` maps a parameter to ``(lo, hi)`` drawn uniformly
     (from the caller's RNG) for each episode; parameters in neither take the scenario default.
     """
+
+    # read by opsynth.agent.config's validation: a stored spec with an unknown field is refused
+    __pydantic_config__: ClassVar[dict[str, str]] = {"extra": "forbid"}
 
     name: str = "mal03"
     params: Mapping[str, float] = field(default_factory=dict)
@@ -290,19 +260,6 @@ class ScenarioSpace:
             for row in draws
         ]
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "params": dict(self.params),
-            "ranges": {k: [lo, hi] for k, (lo, hi) in self.ranges.items()},
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> ScenarioSpace:
-        ranges = {str(k): (float(v[0]), float(v[1])) for k, v in dict(d.get("ranges", {})).items()}
-        params = {str(k): float(v) for k, v in dict(d.get("params", {})).items()}
-        return cls(str(d.get("name", "mal03")), params, ranges)
-
 
 @dataclass(frozen=True)
 class EnvSpec:
@@ -312,6 +269,9 @@ class EnvSpec:
     ``episode_minutes`` is the number of one-minute steps after the procedure start;
     ``time_feature`` appends the fraction of the episode elapsed to the observation.
     """
+
+    # read by opsynth.agent.config's validation: a stored spec with an unknown field is refused
+    __pydantic_config__: ClassVar[dict[str, str]] = {"extra": "forbid"}
 
     scenario: ScenarioSpace = field(default_factory=ScenarioSpace)
     elements: tuple[Element, ...] = field(default_factory=default_elements)
@@ -361,26 +321,4 @@ class EnvSpec:
             self.observations,
             self.episode_minutes,
             self.time_feature,
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "scenario": self.scenario.to_dict(),
-            "elements": [e.to_dict() for e in self.elements],
-            "objective": self.objective.to_dict(),
-            "observations": list(self.observations),
-            "episode_minutes": self.episode_minutes,
-            "time_feature": self.time_feature,
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> EnvSpec:
-        return cls(
-            scenario=ScenarioSpace.from_dict(d.get("scenario", {})),
-            elements=tuple(Element.from_dict(e) for e in d.get("elements", []))
-            or default_elements(),
-            objective=Objective.from_dict(d.get("objective", {})),
-            observations=tuple(d.get("observations", SEED_OBSERVATIONS)),
-            episode_minutes=int(d.get("episode_minutes", 30)),
-            time_feature=bool(d.get("time_feature", False)),
         )

@@ -1,6 +1,6 @@
 """PPO training jobs: a plain function of a serialisable spec, writing a self-contained run folder.
 
-``train(spec)`` needs nothing but the spec (a frozen dataclass with ``to_dict``/``from_dict``),
+``train(spec)`` needs nothing but the spec (a frozen dataclass, JSON through agent.config),
 so a process pool or Ray can run it unchanged and gets a JSON-safe :class:`TrainingResult`
 back. The run folder holds:
 
@@ -33,11 +33,13 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-from opsynth.agent.callbacks import CurvePoint, ProgressFn, TrainingMonitor, snapshot
+from opsynth.agent.callbacks import ProgressFn, TrainingMonitor, snapshot
+from opsynth.agent.config import dump, load
 from opsynth.agent.episodes import StartStates, warm_up
 from opsynth.agent.errors import RunError, SpecError
 from opsynth.agent.hyperparameters import DEFAULT_KEY, PPOHyperparams, load_hyperparams
 from opsynth.agent.rollout import run_policy
+from opsynth.agent.runs import CurvePoint, TrainingResult
 from opsynth.agent.spec import EnvSpec
 from opsynth.agent.vec_env import BatchedProcedureVecEnv
 
@@ -81,76 +83,6 @@ class TrainingSpec:
             raise SpecError(f"training: wall_time_s must be > 0, got {self.wall_time_s}")
         if self.eval_episodes < 1 or self.eval_every < 1 or self.torch_threads < 1:
             raise SpecError("training: eval_episodes, eval_every and torch_threads must be >= 1")
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "env": self.env.to_dict(),
-            "run_dir": self.run_dir,
-            "timesteps": self.timesteps,
-            "seed": self.seed,
-            "hyperparams": self.hyperparams,
-            "hyperparams_file": self.hyperparams_file,
-            "overrides": dict(self.overrides),
-            "reward_threshold": self.reward_threshold,
-            "wall_time_s": self.wall_time_s,
-            "eval_every": self.eval_every,
-            "eval_episodes": self.eval_episodes,
-            "eval_seed": self.eval_seed,
-            "torch_threads": self.torch_threads,
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> TrainingSpec:
-        known = {
-            "env", "run_dir", "timesteps", "seed", "hyperparams", "hyperparams_file",
-            "overrides", "reward_threshold", "wall_time_s", "eval_every", "eval_episodes",
-            "eval_seed", "torch_threads",
-        }  # fmt: skip
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise SpecError(f"training spec: unknown fields {unknown}")
-        if "run_dir" not in d:
-            raise SpecError("training spec: run_dir is required")
-        rest = {k: v for k, v in d.items() if k not in ("env", "overrides")}
-        return cls(
-            env=EnvSpec.from_dict(d.get("env", {})),
-            overrides=dict(d.get("overrides", {})),
-            **rest,
-        )
-
-
-@dataclass(frozen=True)
-class TrainingResult:
-    """What a training job returns: where the run is and how it went (JSON-safe)."""
-
-    run_dir: str
-    model_path: str
-    vecnormalize_path: str
-    config_path: str
-    curve_path: str
-    timesteps: int
-    elapsed_s: float
-    stopped: str  # "timesteps" | "wall_time" | "reward_threshold"
-    best_eval_reward: float | None
-    best_timesteps: int | None
-    steps_per_second: float
-    curve: tuple[CurvePoint, ...]
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "run_dir": self.run_dir,
-            "model_path": self.model_path,
-            "vecnormalize_path": self.vecnormalize_path,
-            "config_path": self.config_path,
-            "curve_path": self.curve_path,
-            "timesteps": self.timesteps,
-            "elapsed_s": self.elapsed_s,
-            "stopped": self.stopped,
-            "best_eval_reward": self.best_eval_reward,
-            "best_timesteps": self.best_timesteps,
-            "steps_per_second": self.steps_per_second,
-            "curve": [p.to_dict() for p in self.curve],
-        }
 
 
 class TrainedPolicy:
@@ -281,9 +213,9 @@ def train(spec: TrainingSpec, progress: ProgressFn | None = None) -> TrainingRes
             curve=tuple(monitor.curve),
         )
         config = {
-            "training": spec.to_dict(),
+            "training": dump(spec),
             "hyperparams": hp.to_dict(),
-            "result": {k: v for k, v in result.to_dict().items() if k != "curve"},
+            "result": {k: v for k, v in dump(result).items() if k != "curve"},
         }
         (run_dir / CONFIG_FILE).write_text(json.dumps(config, indent=2, allow_nan=False))
         vecnorm.close()
@@ -308,7 +240,7 @@ def load_run(run_dir: str | Path) -> TrainedPolicy:
         if not (root / name).is_file():
             raise RunError(f"run folder {root}: missing {name}")
     config = json.loads((root / CONFIG_FILE).read_text())
-    spec = TrainingSpec.from_dict(config["training"])
+    spec = load(TrainingSpec, config["training"], f"run folder {root}: training spec")
     venv = BatchedProcedureVecEnv(spec.env, 1)
     vecnorm = VecNormalize.load(str(root / VECNORM_FILE), VecMonitor(venv))
     vecnorm.training = False

@@ -58,7 +58,7 @@ def _measure(request: PlanRequest, repeats: int) -> dict[str, Any]:
         "repeats": repeats,
         "median_s": round(statistics.median(times), 4),
         "min_s": round(min(times), 4),
-        "stages_s": {k: round(v, 4) for k, v in last.timings.items()},
+        "stages_s": {k: round(v, 4) for k, v in last.timings_s.items()},
         "diagnosis": [list(d.malfunctions) for d in last.diagnosis],
         "plan": [m.element for m in last.manipulations],
     }

@@ -15,7 +15,15 @@ from clingo import Symbol
 
 from opsynth.knowledge.model import Direction, KnowledgeBase, Observability
 from opsynth.planner.errors import Unsatisfiable
-from opsynth.planner.explanation import Cause, Diagnosis, Discriminator, Explanation, RuleStep
+from opsynth.planner.explanation import (
+    Cause,
+    Diagnosis,
+    DiagnosisCost,
+    Discriminator,
+    Explanation,
+    Prediction,
+    RuleStep,
+)
 from opsynth.planner.facts import atom, diagnosis_facts, graph_facts
 from opsynth.planner.request import PlanRequest
 from opsynth.planner.solving import GroundProgram, Model, value
@@ -146,9 +154,9 @@ def _discriminators(
         if tag.observability is Observability.HIDDEN or tag.tag in observed_tags:
             continue
         preds = tuple(
-            (d.rank, dict(d.predictions).get(tag.tag, Direction.NORMAL)) for d in diagnoses
+            Prediction(d.rank, d.predictions.get(tag.tag, Direction.NORMAL)) for d in diagnoses
         )
-        if len({p for _, p in preds}) > 1:
+        if len({p.direction for p in preds}) > 1:
             out.append(Discriminator(tag.tag, tag.observability.value, preds))
     return tuple(out)
 
@@ -195,9 +203,10 @@ def diagnose(request: PlanRequest) -> DiagnosisResult:
         diagnoses.append(
             Diagnosis(
                 rank=rank,
+                malfunctions=tuple(m for m, _ in sorted(causes)),
                 causes=tuple(_cause(kb, model, m, d, observed) for m, d in sorted(causes)),
-                cost=tuple(model.cost),
-                predictions=_predictions(kb, model),
+                cost=DiagnosisCost.of(model.cost),
+                predictions=dict(_predictions(kb, model)),
             )
         )
     observed_tags = {tag for tag, _ in request.observations}

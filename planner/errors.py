@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from opsynth.planner.explanation import Alternative, Diagnosis, GoalState
+
 
 class PlanningError(Exception):
     """Planning failed; the message says why in plant terms."""
@@ -36,9 +41,9 @@ class Unsatisfiable(PlanningError):  # noqa: N818 - the name the design gives it
     """No diagnosis or no plan exists; ``reason`` states why in plant terms.
 
     ``core`` lists the conflicting conditions (one plant-terms sentence each, from a minimal
-    unsat core over the solver's assumptions); ``stage`` is "diagnosis" or "selection";
-    ``details`` carries what the reasoning found before it failed (the diagnosis, and why each
-    candidate element cannot help) as JSON-ready data.
+    unsat core over the solver's assumptions); ``stage`` is "diagnosis" or "selection". What
+    the reasoning found before it failed comes along: the ``diagnosis``, the ``goals`` and
+    the ``alternatives`` (why each candidate element cannot help).
     """
 
     def __init__(
@@ -46,10 +51,14 @@ class Unsatisfiable(PlanningError):  # noqa: N818 - the name the design gives it
         stage: str,
         reason: str,
         core: tuple[str, ...] = (),
-        details: dict[str, object] | None = None,
+        diagnosis: tuple[Diagnosis, ...] = (),
+        goals: tuple[GoalState, ...] = (),
+        alternatives: tuple[Alternative, ...] = (),
     ) -> None:
         self.stage = stage
         self.reason = reason
         self.core = core
-        self.details = details or {}
+        self.diagnosis = diagnosis
+        self.goals = goals
+        self.alternatives = alternatives
         super().__init__(reason)

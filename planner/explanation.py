@@ -1,26 +1,18 @@
-"""Plan and explanation objects (frozen dataclasses) with their JSON form (``to_dict``).
+"""Plan and explanation objects: frozen dataclasses whose fields are their JSON form.
 
-Every object here is built by folding the atoms the encodings show; nothing is written after
-the fact. A ``RuleStep`` is one rule of a chain with its citations; chains run from the root
+The service serialises them once, at its edge (pydantic ``TypeAdapter``); the field names
+here are the API's names, so nothing is renamed on the way out. Every object is built by
+folding the atoms the encodings show; nothing is written after the fact. A ``RuleStep`` is
+one rule of a chain with its citations; chains run from the root
 (a malfunction or a manipulated element) to the quantity being explained.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import astuple, dataclass, field
 
 from opsynth.knowledge.model import Citation, Direction
-
-
-def citation_dict(c: Citation) -> dict[str, Any]:
-    return {
-        "document": c.document,
-        "section": c.section,
-        "section_title": c.section_title,
-        "excerpt": c.excerpt,
-        "line": c.line,
-    }
 
 
 @dataclass(frozen=True)
@@ -40,18 +32,6 @@ class RuleStep:
     depth: int
     citations: tuple[Citation, ...]
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "rule": self.rule,
-            "text": self.text,
-            "cause": self.cause,
-            "cause_direction": self.cause_direction.value,
-            "effect": self.effect,
-            "effect_direction": self.effect_direction.value,
-            "depth": self.depth,
-            "citations": [citation_dict(c) for c in self.citations],
-        }
-
 
 @dataclass(frozen=True)
 class Explanation:
@@ -59,18 +39,8 @@ class Explanation:
 
     tag: str
     direction: Direction
-    chain: tuple[RuleStep, ...]
+    rules: tuple[RuleStep, ...]
     note: str = ""
-
-    def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {
-            "tag": self.tag,
-            "direction": self.direction.value,
-            "rules": [r.to_dict() for r in self.chain],
-        }
-        if self.note:
-            out["note"] = self.note
-        return out
 
 
 @dataclass(frozen=True)
@@ -88,19 +58,13 @@ class Cause:
     contradictions: tuple[Explanation, ...] = ()
     citations: tuple[Citation, ...] = ()
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "malfunction": self.malfunction,
-            "title": self.title,
-            "root": self.root,
-            "direction": self.direction.value,
-            "prior": self.prior,
-            "explains": [e.to_dict() for e in self.explains],
-            "weakly_explains": [e.to_dict() for e in self.weakly_explains],
-            "masked": [e.to_dict() for e in self.masked],
-            "contradictions": [e.to_dict() for e in self.contradictions],
-            "citations": [citation_dict(c) for c in self.citations],
-        }
+
+@dataclass(frozen=True)
+class Prediction:
+    """Diagnosis ``rank`` predicts ``direction`` for a discriminating tag."""
+
+    rank: int
+    direction: Direction
 
 
 @dataclass(frozen=True)
@@ -109,45 +73,35 @@ class Discriminator:
 
     tag: str
     observability: str
-    predictions: tuple[tuple[int, Direction], ...]  # (diagnosis rank, predicted direction)
+    predictions: tuple[Prediction, ...]
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "tag": self.tag,
-            "observability": self.observability,
-            "predictions": [{"rank": r, "direction": d.value} for r, d in self.predictions],
-        }
+
+@dataclass(frozen=True, order=True)
+class DiagnosisCost:
+    """The diagnosis optimisation's cost, by priority: causes, contradictions, observations
+    masked or weakly explained (lower is better; compared in that order)."""
+
+    causes: int = 0
+    contradictions: int = 0
+    masked_or_weak: int = 0
+
+    @classmethod
+    def of(cls, cost: Sequence[int]) -> DiagnosisCost:
+        """From clingo's cost vector (highest priority first; missing levels are 0)."""
+        return cls(*[*cost, 0, 0, 0][:3])
 
 
 @dataclass(frozen=True)
 class Diagnosis:
-    """One minimal set of causes, with its rank (1 = best) and optimisation cost.
-
-    ``cost`` is (number of causes, contradictions, masked or weakly explained observations);
-    diagnoses with equal cost are ordered by the malfunctions' priors.
-    """
+    """One minimal set of causes (``malfunctions``), with its rank (1 = best) and cost;
+    diagnoses with equal cost are ordered by the malfunctions' priors. ``predictions`` is the
+    combined prediction per tag (tags on which the causes disagree are left out)."""
 
     rank: int
+    malfunctions: tuple[str, ...]
     causes: tuple[Cause, ...]
-    cost: tuple[int, ...]
-    predictions: tuple[tuple[str, Direction], ...] = ()
-
-    @property
-    def malfunctions(self) -> tuple[str, ...]:
-        return tuple(c.malfunction for c in self.causes)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "rank": self.rank,
-            "malfunctions": list(self.malfunctions),
-            "causes": [c.to_dict() for c in self.causes],
-            "cost": {
-                "causes": self.cost[0] if len(self.cost) > 0 else 0,
-                "contradictions": self.cost[1] if len(self.cost) > 1 else 0,
-                "masked_or_weak": self.cost[2] if len(self.cost) > 2 else 0,
-            },
-            "predictions": {tag: d.value for tag, d in self.predictions},
-        }
+    cost: DiagnosisCost
+    predictions: dict[str, Direction] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -155,15 +109,8 @@ class GoalChain:
     """How a manipulation reaches one goal."""
 
     goal: str
-    goal_direction: Direction  # the direction the manipulation moves the goal
-    chain: tuple[RuleStep, ...]
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "goal": self.goal,
-            "moves_goal": self.goal_direction.value,
-            "rules": [r.to_dict() for r in self.chain],
-        }
+    moves_goal: Direction  # the direction the manipulation moves the goal
+    rules: tuple[RuleStep, ...]
 
 
 @dataclass(frozen=True)
@@ -174,16 +121,7 @@ class SideEffect:
     direction: Direction
     delay: str
     adverse: bool
-    chain: tuple[RuleStep, ...]
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "tag": self.tag,
-            "direction": self.direction.value,
-            "delay": self.delay,
-            "adverse": self.adverse,
-            "rules": [r.to_dict() for r in self.chain],
-        }
+    rules: tuple[RuleStep, ...]
 
 
 @dataclass(frozen=True)
@@ -208,22 +146,6 @@ class Manipulation:
     unit: str | None = None
     controller: str | None = None
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "step": self.step,
-            "element": self.element,
-            "action": self.action,
-            "direction": self.direction.value if self.direction else None,
-            "mode": self.mode,
-            "controller": self.controller,
-            "range": list(self.range) if self.range else None,
-            "max_step": self.max_step,
-            "unit": self.unit,
-            "because": [r.to_dict() for r in self.because],
-            "serves": [g.to_dict() for g in self.serves],
-            "side_effects": [s.to_dict() for s in self.side_effects],
-        }
-
 
 @dataclass(frozen=True)
 class Reason:
@@ -233,9 +155,6 @@ class Reason:
     text: str
     rules: tuple[RuleStep, ...] = ()
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"code": self.code, "text": self.text, "rules": [r.to_dict() for r in self.rules]}
-
 
 @dataclass(frozen=True)
 class Alternative:
@@ -243,12 +162,6 @@ class Alternative:
 
     element: str
     rejected_because: tuple[Reason, ...]
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "element": self.element,
-            "rejected_because": [r.to_dict() for r in self.rejected_because],
-        }
 
 
 @dataclass(frozen=True)
@@ -259,19 +172,31 @@ class GoalState:
     current: Direction
     source: str  # "observed", "predicted" (by the top diagnosis) or "assumed normal"
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"tag": self.tag, "current": self.current.value, "source": self.source}
-
 
 @dataclass(frozen=True)
 class ReasoningStep:
     """One of the four reasoning steps, summarised (the details are in the plan's fields)."""
 
-    name: str
+    step: str  # diagnosis | selection | ordering | explanation
     summary: str
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"step": self.name, "summary": self.summary}
+
+@dataclass(frozen=True, order=True)
+class PlanCost:
+    """The selection optimisation's cost, by priority (lower is better; compared in order)."""
+
+    adverse_effects: int = 0
+    manipulations: int = 0
+    preference: int = 0
+    path_length: int = 0
+
+    @classmethod
+    def of(cls, cost: Sequence[int]) -> PlanCost:
+        """From clingo's cost vector (highest priority first; missing levels are 0)."""
+        return cls(*[*cost, 0, 0, 0, 0][:4])
+
+    def levels(self) -> tuple[int, ...]:
+        return astuple(self)
 
 
 @dataclass(frozen=True)
@@ -279,47 +204,26 @@ class Plan:
     """The planner's answer: diagnosis, ordered manipulations, rejected alternatives.
 
     ``status`` is "planned" (manipulations restore the goals) or "satisfied" (no goal
-    deviates: nothing to do). ``timings`` are wall-clock seconds per stage.
+    deviates: nothing to do). ``timings_s`` are wall-clock seconds per stage.
     """
 
     knowledge_base: str
     knowledge_base_version: str
     status: str
-    observations: tuple[tuple[str, Direction], ...]
+    observations: dict[str, Direction]
     goals: tuple[GoalState, ...]
     diagnosis: tuple[Diagnosis, ...]
     discriminators: tuple[Discriminator, ...]
     manipulations: tuple[Manipulation, ...]
     alternatives: tuple[Alternative, ...]
     reasoning: tuple[ReasoningStep, ...]
-    cost: tuple[int, ...] = ()
-    timings: dict[str, float] = field(default_factory=dict, compare=False)
+    cost: PlanCost = field(default_factory=PlanCost)
+    timings_s: dict[str, float] = field(default_factory=dict, compare=False)
 
     @property
     def elements(self) -> tuple[str, ...]:
         """The manipulated elements in step order (mode switches excluded)."""
         return tuple(m.element for m in self.manipulations if m.action == "move")
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "knowledge_base": self.knowledge_base,
-            "knowledge_base_version": self.knowledge_base_version,
-            "status": self.status,
-            "observations": {tag: d.value for tag, d in self.observations},
-            "goals": [g.to_dict() for g in self.goals],
-            "diagnosis": [d.to_dict() for d in self.diagnosis],
-            "discriminators": [d.to_dict() for d in self.discriminators],
-            "manipulations": [m.to_dict() for m in self.manipulations],
-            "alternatives": [a.to_dict() for a in self.alternatives],
-            "reasoning": [r.to_dict() for r in self.reasoning],
-            "cost": {
-                "adverse_effects": self.cost[0] if len(self.cost) > 0 else 0,
-                "manipulations": self.cost[1] if len(self.cost) > 1 else 0,
-                "preference": self.cost[2] if len(self.cost) > 2 else 0,
-                "path_length": self.cost[3] if len(self.cost) > 3 else 0,
-            },
-            "timings_s": dict(self.timings),
-        }
 
 
 @dataclass(frozen=True)
@@ -336,13 +240,3 @@ class WhyNot:
     reasons: tuple[str, ...]
     forced_plan: Plan | None = None
     cost_difference: dict[str, int] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "element": self.element,
-            "feasible": self.feasible,
-            "summary": self.summary,
-            "reasons": list(self.reasons),
-            "cost_difference": dict(self.cost_difference),
-            "forced_plan": self.forced_plan.to_dict() if self.forced_plan else None,
-        }

@@ -25,6 +25,7 @@ from opsynth.planner.explanation import (
     GoalState,
     Manipulation,
     Plan,
+    PlanCost,
     Reason,
     ReasoningStep,
     RuleStep,
@@ -116,7 +117,9 @@ def why_not(request: PlanRequest, element: str, baseline: Plan | None = None) ->
         )
     difference: dict[str, int] = {}
     if baseline is not None:
-        for name, new, old in zip(COST_NAMES, forced_plan.cost, baseline.cost, strict=False):
+        for name, new, old in zip(
+            COST_NAMES, forced_plan.cost.levels(), baseline.cost.levels(), strict=True
+        ):
             if new != old:
                 difference[name] = new - old
     worse = ", ".join(f"{k.replace('_', ' ')} {v:+d}" for k, v in difference.items())
@@ -277,7 +280,7 @@ def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Pl
             chains.append(GoalChain(kb.label(goal), Direction.from_sign(goal_sign), chain))
         because: list[RuleStep] = []
         for goal_chain in chains:
-            because.extend(s for s in goal_chain.chain if s.rule not in {b.rule for b in because})
+            because.extend(s for s in goal_chain.rules if s.rule not in {b.rule for b in because})
         effects = []
         for quantity, sign, delay in sorted(side.get(element, [])):
             chain = _oriented(
@@ -359,15 +362,15 @@ def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Pl
         knowledge_base=kb.name,
         knowledge_base_version=kb.version,
         status=status,
-        observations=context.request.observations,
+        observations=dict(context.request.observations),
         goals=context.goals,
         diagnosis=context.diagnosis.diagnoses,
         discriminators=context.diagnosis.discriminators,
         manipulations=manipulations,
         alternatives=alternatives,
         reasoning=_reasoning(context, manipulations, alternatives),
-        cost=tuple(model.cost),
-        timings=timings,
+        cost=PlanCost.of(model.cost),
+        timings_s=timings,
     )
 
 
@@ -563,12 +566,14 @@ def _no_plan(
     if relaxed_outcome.satisfiable:
         model = relaxed_outcome.models[-1]
         alternatives = _alternatives(context, model, _chains(model))
-    details: dict[str, object] = {
-        "diagnosis": [d.to_dict() for d in context.diagnosis.diagnoses],
-        "goals": [g.to_dict() for g in context.goals],
-        "alternatives": [a.to_dict() for a in alternatives],
-    }
-    return Unsatisfiable("selection", reason, tuple(_core_text(context, s) for s in core), details)
+    return Unsatisfiable(
+        "selection",
+        reason,
+        tuple(_core_text(context, s) for s in core),
+        diagnosis=context.diagnosis.diagnoses,
+        goals=context.goals,
+        alternatives=alternatives,
+    )
 
 
 # --- reasoning summary ---------------------------------------------------------------------------
@@ -594,7 +599,7 @@ def _reasoning(
     if diagnoses:
         best = diagnoses[0]
         names = " + ".join(f"{c.malfunction} ({c.direction.value})" for c in best.causes) or "none"
-        used = _rules(s for c in best.causes for e in c.explains for s in e.chain)
+        used = _rules(s for c in best.causes for e in c.explains for s in e.rules)
         diag = f"{len(diagnoses)} optimal diagnosis(es); best: {names}"
         if used:
             diag += f", explaining the deviations through rules {used}"

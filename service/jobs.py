@@ -27,6 +27,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
+from opsynth.service.serialization import dump
 from opsynth.service.storage import AlreadyFinishedError, Status, Store
 
 logger = logging.getLogger(__name__)
@@ -37,9 +38,10 @@ DEFAULT_PIPELINE = "opsynth.service.pipeline:run_pipeline"
 class PipelineError(Exception):
     """A request that cannot be served (bad scenario, no plan, ...): the job fails with this
     message, in plant terms, and the procedure is stored as failed, with ``partial`` (what the
-    reasoning found before it failed, JSON-safe) as its result."""
+    reasoning found before it failed: a :class:`~opsynth.service.results.Partial`) as its
+    result."""
 
-    def __init__(self, message: str, partial: dict[str, Any] | None = None) -> None:
+    def __init__(self, message: str, partial: object = None) -> None:
         super().__init__(message)
         self.partial = partial
 
@@ -55,13 +57,6 @@ class JobSpec:
     pipeline: str = DEFAULT_PIPELINE
     knowledge_dir: str | None = None  # uploaded knowledge bases, beside the bundled ones
 
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> JobSpec:
-        return cls(**d)
-
 
 class Reporter:
     """What a pipeline tells the world while it runs: stage changes and throttled progress."""
@@ -75,11 +70,13 @@ class Reporter:
     def stage(self, status: Status) -> None:
         self.store.update(self.procedure_id, status)
 
-    def progress(self, data: dict[str, Any], force: bool = False) -> None:
+    def progress(self, data: object, force: bool = False) -> None:
+        """Record ``data`` (a typed progress object, or JSON data) as a progress event, at
+        most every ``min_interval_s`` unless ``force``."""
         now = time.monotonic()
         if force or now - self._last >= self.min_interval_s:
             self._last = now
-            self.store.add_event(self.procedure_id, "progress", data)
+            self.store.add_event(self.procedure_id, "progress", _json(data))
 
 
 @dataclass(frozen=True)
@@ -92,7 +89,13 @@ class JobContext:
     procedure_id: str = ""
 
 
-Pipeline = Callable[[dict[str, Any], Reporter, JobContext], dict[str, Any]]
+# A pipeline serves one request; it returns its typed result (or JSON data, as test fakes do).
+Pipeline = Callable[[dict[str, Any], Reporter, JobContext], object]
+
+
+def _json(obj: object) -> Any:
+    """JSON data as it is; a typed object serialised (the worker's edge: the database)."""
+    return obj if obj is None or isinstance(obj, dict) else dump(obj)
 
 
 def resolve_pipeline(path: str) -> Pipeline:
@@ -132,13 +135,13 @@ def execute(spec: JobSpec) -> None:
         logger.info("procedure %s: finished elsewhere (cancelled?) while running", pid)
         return
     except PipelineError as exc:
-        _finish(store, pid, Status.FAILED, error=str(exc), result=exc.partial)
+        _finish(store, pid, Status.FAILED, error=str(exc), result=_json(exc.partial))
         return
     except Exception as exc:  # the worker boundary: record the failure, never lose the row
         logger.exception("procedure %s: pipeline raised", pid)
         _finish(store, pid, Status.FAILED, error=f"internal error: {type(exc).__name__}: {exc}")
         return
-    _finish(store, pid, Status.DONE, result=result)
+    _finish(store, pid, Status.DONE, result=_json(result))
 
 
 def _finish(store: Store, pid: str, status: Status, **kw: Any) -> None:
@@ -165,7 +168,7 @@ def _exit_with_parent(parent: int, interval_s: float = 0.5) -> None:
 def _process_entry(spec: dict[str, Any], parent: int) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     _exit_with_parent(parent)
-    execute(JobSpec.from_dict(spec))
+    execute(JobSpec(**spec))
 
 
 class JobBackend(Protocol):
@@ -197,7 +200,7 @@ class LocalProcessBackend:
     def submit(self, spec: JobSpec) -> None:
         proc = self._ctx.Process(  # type: ignore[attr-defined]
             target=_process_entry,
-            args=(spec.to_dict(), os.getpid()),
+            args=(asdict(spec), os.getpid()),
             name=f"opsynth-{spec.procedure_id}",
         )
         proc.start()
@@ -231,7 +234,7 @@ class LocalProcessBackend:
 
 
 def _ray_entry(spec: dict[str, Any]) -> None:
-    execute(JobSpec.from_dict(spec))
+    execute(JobSpec(**spec))
 
 
 class RayBackend:
@@ -260,7 +263,7 @@ class RayBackend:
         self._refs: dict[str, Any] = {}
 
     def submit(self, spec: JobSpec) -> None:
-        self._refs[spec.procedure_id] = self._task.remote(spec.to_dict())
+        self._refs[spec.procedure_id] = self._task.remote(asdict(spec))
         logger.info("procedure %s: Ray task submitted", spec.procedure_id)
 
     def cancel(self, procedure_id: str) -> bool:

@@ -4,9 +4,10 @@ simulate the scenario up to the procedure start → qualify the readings → pla
 selection, ordering, with the planner's own explanation) → build the env from the plan →
 train PPO → extract the procedure (with PID alone and the oracle beside it) → result.
 
-The result is JSON-safe: ``plan``, ``procedure``, ``kpis``, ``explanation``, ``training``,
-``observations`` (what the planner was given). A request the knowledge cannot serve ends in
-:class:`~service.jobs.PipelineError` with the planner's reason in plant terms.
+The result is a typed :class:`~opsynth.service.results.SynthesisResult` (plan, procedure with
+its KPIs, explanation, training, observations); the worker and the CLI serialise it. A
+request the knowledge cannot serve ends in :class:`~opsynth.service.jobs.PipelineError` with
+the planner's reason in plant terms and a :class:`~opsynth.service.results.Partial`.
 """
 
 from __future__ import annotations
@@ -17,13 +18,14 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
-from opsynth.agent.baselines import oracle
+from opsynth.agent.baselines import OracleResult, oracle
+from opsynth.agent.config import dump
 from opsynth.agent.episodes import warm_up
 from opsynth.agent.errors import AgentError
-from opsynth.agent.procedure import Procedure, Trajectory, compute_kpis, synthesize_procedure
-from opsynth.agent.rollout import run_pid
-from opsynth.agent.spec import Element, EnvSpec, Objective, ScenarioSpace, default_elements
-from opsynth.agent.training import TrainingSpec, load_run, train
+from opsynth.agent.procedure import Procedure, hold_procedure, synthesize_procedure
+from opsynth.agent.runs import CurvePoint
+from opsynth.agent.spec import Element, EnvSpec, Objective, ScenarioSpace
+from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
 from opsynth.knowledge import (
     Direction,
     KnowledgeBase,
@@ -33,6 +35,7 @@ from opsynth.knowledge import (
 )
 from opsynth.knowledge.loader import resolve_base
 from opsynth.planner import (
+    Plan,
     PlanningError,
     Unsatisfiable,
     make_request,
@@ -40,8 +43,24 @@ from opsynth.planner import (
     qualify_readings,
     why_not,
 )
-from opsynth.service.api.schemas import SynthesizeCreate
+from opsynth.planner.explanation import Manipulation
+from opsynth.planner.request import PlanRequest
 from opsynth.service.jobs import JobContext, PipelineError
+from opsynth.service.models import SynthesizeCreate
+from opsynth.service.results import (
+    Candidate,
+    Evidence,
+    Observed,
+    OracleProgress,
+    Partial,
+    PlanningFailure,
+    ProcedureExplanation,
+    Progress,
+    Reused,
+    StageProgress,
+    StepEvidence,
+    SynthesisResult,
+)
 from opsynth.service.storage import Status
 from opsynth.simulator import get_scenario
 from opsynth.simulator.run import prepare
@@ -63,7 +82,7 @@ class Report(Protocol):
 
     def stage(self, status: Status) -> None: ...
 
-    def progress(self, data: dict[str, Any], force: bool = False) -> None: ...
+    def progress(self, data: Progress, force: bool = False) -> None: ...
 
 
 def base_path(name: str, knowledge_dir: Path | None) -> Path:
@@ -94,18 +113,16 @@ def load_base(name: str, knowledge_dir: Path | None = None) -> KnowledgeBase:
         raise PipelineError(f"knowledge base {name!r}: {exc}") from exc
 
 
-def observe(
-    scenario: str, values: dict[str, float], kb: KnowledgeBase, target: str
-) -> tuple[float, dict[str, float], dict[str, Direction]]:
-    """When the planner reads the plant (minutes after onset), the readings and their
-    qualification against ``kb`` (see OBSERVE_AFTER_MIN)."""
+def observe(scenario: str, values: dict[str, float], kb: KnowledgeBase, target: str) -> Observed:
+    """When the planner reads the plant (minutes after onset), the readings of the tags
+    ``kb`` qualifies and their qualification (see OBSERVE_AFTER_MIN)."""
     at = max(values.get("start_min", 0.0), OBSERVE_AFTER_MIN)
     plant, _, _ = prepare(scenario, {**values, "start_min": at})
     for k in range(WATCH_MIN + 1):
         readings = {tag: float(v[0]) for tag, v in plant.read().items()}
         qualified = qualify_readings(readings, kb)
         if k == WATCH_MIN or qualified.get(target, Direction.NORMAL) is not Direction.NORMAL:
-            return at + k, readings, qualified
+            return Observed(at + k, {t: readings[t] for t in qualified}, dict(qualified))
         plant.advance(1.0)
     raise AssertionError("unreachable")  # pragma: no cover
 
@@ -122,52 +139,56 @@ def objective_for(req: SynthesizeCreate) -> Objective:
         raise PipelineError(str(exc)) from exc
 
 
-def run_pipeline(request: dict[str, Any], report: Report, ctx: JobContext) -> dict[str, Any]:
+def run_pipeline(
+    request: dict[str, Any] | SynthesizeCreate, report: Report, ctx: JobContext
+) -> SynthesisResult:
     """Serve one synthesis request; see the module docstring."""
-    req = SynthesizeCreate.model_validate(request)
+    req = (
+        request
+        if isinstance(request, SynthesizeCreate)
+        else SynthesizeCreate.model_validate(request)
+    )
     name = req.scenario.name
     values = get_scenario(name).resolve(req.scenario.params)
     objective = objective_for(req)
 
     # 1-2. the plant as the planner sees it, qualified against the knowledge base
     kb = load_base(req.knowledge_base, ctx.knowledge_dir)
-    observed_at, readings, observations = observe(name, values, kb, objective.target)
-    seen = {
-        "at_min": observed_at,
-        "readings": {t: readings[t] for t in observations},
-        "qualified": {t: d.value for t, d in observations.items()},
-    }
+    seen = observe(name, values, kb, objective.target)
 
     # 3. plan (or, for a why-not training, the plan re-solved with the element forced)
     try:
-        plan_request = make_request(kb, observations, [objective.target])
+        plan_request = make_request(kb, seen.qualified, [objective.target])
         if req.force_element:
             forced = why_not(plan_request, req.force_element)
             if forced.forced_plan is None:
                 raise PipelineError(
-                    f"no plan uses {req.force_element}: {forced.summary}", {"observations": seen}
+                    f"no plan uses {req.force_element}: {forced.summary}", Partial(seen)
                 )
             the_plan = forced.forced_plan
         else:
             the_plan = plan(plan_request)
     except Unsatisfiable as exc:
-        partial = {
-            "observations": seen,
-            "planning": {
-                "stage": exc.stage,
-                "reason": exc.reason,
-                "core": list(exc.core),
-                "details": exc.details,
-            },
-        }
-        raise PipelineError(f"no plan: {exc.reason}", partial) from exc
+        failure = PlanningFailure(
+            exc.stage,
+            exc.reason,
+            tuple(exc.core),
+            exc.diagnosis,
+            exc.alternatives,
+        )
+        raise PipelineError(f"no plan: {exc.reason}", Partial(seen, failure)) from exc
     except PlanningError as exc:
-        raise PipelineError(f"planning failed: {exc}", {"observations": seen}) from exc
-    plan_dict = the_plan.to_dict()
+        raise PipelineError(f"planning failed: {exc}", Partial(seen)) from exc
     logger.info("plan for %s %s: %s (%s)", name, values, the_plan.elements, the_plan.status)
 
     if not the_plan.elements:
-        return _nothing_to_do(name, values, objective, plan_dict, seen)
+        # the goal already holds: the procedure is to change nothing; the oracle (on the
+        # base's default element) says how much better any procedure could do
+        env = EnvSpec(scenario=ScenarioSpace(name, params=values), objective=objective)
+        held = hold_procedure(env, values)
+        return SynthesisResult(
+            the_plan, held, explanation(the_plan, held, seen), seen, training=None, reused=None
+        )
 
     # 4-5. for each candidate plan: env from the plan, PPO (or a stored policy), procedure
     plans = [the_plan]
@@ -178,34 +199,26 @@ def run_pipeline(request: dict[str, Any], report: Report, ctx: JobContext) -> di
     for rank, candidate in enumerate(plans, start=1):
         sub = ctx.workdir if len(plans) == 1 else ctx.workdir / f"candidate-{rank}"
         runs.append(_procedure_for(candidate, req, name, values, objective, kb, ctx, sub, report))
-    best = max(range(len(runs)), key=lambda i: runs[i]["procedure"]["kpis"]["proposed"]["reward"])
-    chosen_plan, chosen = plans[best], runs[best]
-    plan_dict = chosen_plan.to_dict()
-    proc = chosen["procedure"]
-    result: dict[str, Any] = {
-        "plan": plan_dict,
-        "procedure": proc,
-        "kpis": proc["kpis"],
-        "training": chosen["training"],
-        "reused": chosen["reused"],
-        "observations": seen,
-    }
+    best = max(range(len(runs)), key=lambda i: runs[i][0].kpis["proposed"].reward)
+    chosen_plan, (procedure, training, reused) = plans[best], runs[best]
+    candidates = None
     if len(plans) > 1:
-        result["candidates"] = [
-            {
-                "rank": i + 1,
-                "elements": list(p.elements),
-                "plan_cost": p.to_dict()["cost"],
-                "kpis": runs[i]["procedure"]["kpis"]["proposed"],
-                "chosen": i == best,
-            }
+        candidates = tuple(
+            Candidate(i + 1, p.elements, p.cost, runs[i][0].kpis["proposed"], i == best)
             for i, p in enumerate(plans)
-        ]
-    result["explanation"] = explanation(plan_dict, proc, seen, result.get("candidates"))
-    return result
+        )
+    return SynthesisResult(
+        plan=chosen_plan,
+        procedure=procedure,
+        explanation=explanation(chosen_plan, procedure, seen, candidates or ()),
+        observations=seen,
+        training=training,
+        reused=reused,
+        candidates=candidates,
+    )
 
 
-def _runner_up_plans(plan_request: Any, best: Any, k: int) -> list[Any]:
+def _runner_up_plans(plan_request: PlanRequest, best: Plan, k: int) -> list[Plan]:
     """The next ``k`` plans by the planner's cost: each rejected element forced in turn."""
     forced = []
     for alt in best.alternatives:
@@ -215,8 +228,8 @@ def _runner_up_plans(plan_request: Any, best: Any, k: int) -> list[Any]:
             continue
         if answer.forced_plan is not None and answer.forced_plan.elements != best.elements:
             forced.append(answer.forced_plan)
-    forced.sort(key=lambda p: tuple(p.cost))
-    unique: list[Any] = []
+    forced.sort(key=lambda p: p.cost)
+    unique: list[Plan] = []
     for p in forced:
         if all(p.elements != q.elements for q in unique):
             unique.append(p)
@@ -231,15 +244,15 @@ def family_key(
         {
             "knowledge_base": [kb.name, kb.version],
             "scenario": scenario,
-            "elements": [e.to_dict() for e in elements],
-            "objective": objective.to_dict(),
+            "elements": [dump(e) for e in elements],
+            "objective": dump(objective),
         },
         sort_keys=True,
     )
 
 
 def _procedure_for(
-    the_plan: Any,
+    the_plan: Plan,
     req: SynthesizeCreate,
     name: str,
     values: dict[str, float],
@@ -248,25 +261,22 @@ def _procedure_for(
     ctx: JobContext,
     workdir: Path,
     report: Report,
-) -> dict[str, Any]:
-    elements = tuple(_element(m) for m in the_plan.manipulations if m.action == "move")
+) -> tuple[Procedure, TrainingResult | None, Reused | None]:
+    elements = tuple(element_for(m) for m in the_plan.manipulations if m.action == "move")
     t = req.training
     family = family_key(kb, name, elements, objective)
     stored = ctx.store.find_policy(family, values) if (ctx.store and t.reuse) else None
     if stored is not None:
-        report.progress({"stage": "extracting", "reused": stored["id"]}, force=True)
+        report.progress(StageProgress("extracting", reused=stored["id"]), force=True)
         policy = load_run(stored["run_dir"])
-        procedure = operator_procedure(policy.spec, values, policy.act)
+        procedure = synthesize_procedure(policy.spec, values, policy.act)
         logger.info("procedure for %s %s from stored policy %s", name, values, stored["id"])
-        return {
-            "procedure": procedure.to_dict(),
-            "training": None,
-            "reused": {
-                "policy_id": stored["id"],
-                "ranges": stored["ranges"],
-                "trained_by": stored["trained_by"],
-            },
-        }
+        reused = Reused(
+            stored["id"],
+            {k: (float(lo), float(hi)) for k, (lo, hi) in stored["ranges"].items()},
+            stored["trained_by"],
+        )
+        return procedure, None, reused
 
     ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in (t.ranges or {}).items()}
     fixed = {k: v for k, v in values.items() if k not in ranges}
@@ -275,11 +285,11 @@ def _procedure_for(
         scenario=space, elements=elements, objective=objective, time_feature=space.randomized
     )
     # the oracle first: the ceiling the training curve is drawn against and stops near
-    ceiling = oracle(
+    ceiling: OracleResult = oracle(
         replace(env, scenario=ScenarioSpace(name, params=values)), warm_up(name, [values])
     )
     best = float(ceiling.total_reward[0])
-    report.progress({"oracle_reward": best, "elements": [e.tag for e in elements]}, force=True)
+    report.progress(OracleProgress(best, tuple(e.tag for e in elements)), force=True)
     spec = TrainingSpec(
         env=env,
         run_dir=str(workdir / "run"),
@@ -291,16 +301,16 @@ def _procedure_for(
     )
     first = [True]  # each candidate's first point is always sent (the throttle is shared)
 
-    def progress(point: Any) -> None:
-        report.progress(_jsonable(point), force=first[0])
+    def progress(point: CurvePoint) -> None:
+        report.progress(point, force=first[0])
         first[0] = False
 
     trained = train(spec, progress=progress)
     if trained.curve:
-        report.progress(_jsonable(trained.curve[-1]), force=True)
-    report.progress({"stage": "extracting"}, force=True)
+        report.progress(trained.curve[-1], force=True)
+    report.progress(StageProgress("extracting"), force=True)
     policy = load_run(trained.run_dir)
-    procedure = operator_procedure(env, values, policy.act, ceiling)
+    procedure = synthesize_procedure(env, values, policy.act, oracle_result=ceiling)
     if space.randomized and ctx.store is not None:
         ctx.store.add_policy(
             family,
@@ -311,118 +321,55 @@ def _procedure_for(
             ctx.procedure_id,
             {"best_eval_reward": trained.best_eval_reward, "timesteps": trained.timesteps},
         )
-    return {"procedure": procedure.to_dict(), "training": trained.to_dict(), "reused": None}
+    return procedure, trained, None
 
 
-# Coarsest first: the fraction of each element's range below which a change is merged into
-# the step before. An operator reads a few deliberate moves better than a drizzle of tiny ones.
-MERGE_FRACTIONS = (0.05, 0.02, 0.01, 0.005)
-# A coarser procedure is taken while it keeps this much of the policy's own reward.
-KEEP_REWARD = 0.99
-
-
-def operator_procedure(
-    env: EnvSpec, values: dict[str, float], act: Any, ceiling: Any = None
-) -> Procedure:
-    """The policy's procedure with the fewest steps that keeps KEEP_REWARD of its reward.
-
-    Each candidate is the policy's value sequence with small changes merged, replayed open
-    loop on the simulator, so its KPIs are those of the steps an operator would follow.
-    """
-    if ceiling is None:
-        ceiling = oracle(
-            replace(env, scenario=ScenarioSpace(env.scenario.name, params=values)),
-            warm_up(env.scenario.name, [values]),
-        )
-    finest = None
-    for frac in MERGE_FRACTIONS:
-        tol = {e.tag: frac * (e.hi - e.lo) for e in env.elements}
-        proc = synthesize_procedure(env, values, act, oracle_result=ceiling, tolerance=tol)
-        finest = proc
-        if proc.kpis["proposed"].reward >= KEEP_REWARD * proc.policy_reward:
-            return proc
-    assert finest is not None
-    return finest
-
-
-def _element(m: Any) -> Element:
-    if m.range is None or m.max_step is None:
-        return next(e for e in default_elements() if e.tag == m.element)
-    return Element(m.element, float(m.range[0]), float(m.range[1]), float(m.max_step))
-
-
-def _jsonable(p: Any) -> dict[str, Any]:
-    d = p.to_dict() if hasattr(p, "to_dict") else dict(p)
-    return {k: v for k, v in d.items() if v is None or isinstance(v, (int, float, str, bool))}
-
-
-def _nothing_to_do(
-    name: str,
-    values: dict[str, float],
-    objective: Objective,
-    plan_dict: dict[str, Any],
-    seen: dict[str, Any],
-) -> dict[str, Any]:
-    """The goal already holds: the procedure is to change nothing. PID alone is the evidence;
-    the oracle (on the base's default element, PC130.SV) says how much better any procedure
-    could do."""
-    env = EnvSpec(
-        scenario=ScenarioSpace(name, params=values),
-        elements=default_elements(),
-        objective=objective,
-    )
-    starts = warm_up(name, [values])
-    pid = Trajectory.from_rollout("pid", run_pid(env, starts), env.elements)
-    best = oracle(env, starts)
-    orc = Trajectory.from_rollout("oracle", best.rollout, env.elements)
-    pid_kpis = compute_kpis(objective, pid).to_dict()
-    kpis = {"proposed": pid_kpis, "pid": pid_kpis, "oracle": compute_kpis(objective, orc).to_dict()}
-    proc = {
-        "scenario": {"name": name, "params": values},
-        "objective": objective.to_dict(),
-        "steps": [],
-        "note": "no manipulation needed: the goal already holds",
-        "trajectories": {"pid": pid.to_dict(), "proposed": pid.to_dict(), "oracle": orc.to_dict()},
-        "kpis": kpis,
-    }
-    return {
-        "plan": plan_dict,
-        "procedure": proc,
-        "kpis": kpis,
-        "explanation": explanation(plan_dict, proc, seen),
-        "training": None,
-        "reused": None,
-        "observations": seen,
-    }
+def element_for(m: Manipulation) -> Element:
+    """The agent's element for a planned move: the range and rate limit the knowledge base
+    gives, else the simulator's signal table (settable range, default rate limit)."""
+    try:
+        if m.range is None or m.max_step is None:
+            return Element.for_tag(m.element)
+        return Element(m.element, float(m.range[0]), float(m.range[1]), float(m.max_step))
+    except AgentError as exc:
+        raise PipelineError(
+            f"the plan moves {m.element}, which the simulator cannot: {exc}"
+        ) from exc
 
 
 def explanation(
-    plan_dict: dict[str, Any],
-    proc: dict[str, Any],
-    seen: dict[str, Any],
-    candidates: list[dict[str, Any]] | None = None,
-) -> dict[str, Any]:
+    the_plan: Plan,
+    procedure: Procedure,
+    seen: Observed,
+    candidates: tuple[Candidate, ...] = (),
+) -> ProcedureExplanation:
     """The planner's reasoning with, per procedure step, the simulated evidence."""
-    traj = proc.get("trajectories", {})
-    target = (proc.get("objective") or {}).get("target", "PC130.PV")
-    evidence = []
-    for step in proc.get("steps", []):
-        t = int(step["t_min"])
-        row: dict[str, Any] = {"t_min": t, "element": step["element"], "value": step["value"]}
-        for run in ("proposed", "pid"):
-            series = traj.get(run, {}).get("signals", {}).get(target)
-            if series:
-                later = min(len(series) - 1, t + 5)
-                row[f"{run}_{target}_at_step"] = series[t]
-                row[f"{run}_{target}_5_min_later"] = series[later]
-        evidence.append(row)
-    return {
-        "observations": seen,
-        "diagnosis": plan_dict.get("diagnosis", []),
-        "discriminators": plan_dict.get("discriminators", []),
-        "reasoning": plan_dict.get("reasoning", []),
-        "manipulations": plan_dict.get("manipulations", []),
-        "alternatives": plan_dict.get("alternatives", []),
-        "evidence": {"target": target, "steps": evidence, "kpis": proc.get("kpis")},
-        "candidates": candidates or [],
-    }
+    target = procedure.objective.target
+    proposed = procedure.trajectories["proposed"].signals.get(target, ())
+    pid = procedure.trajectories["pid"].signals.get(target, ())
+
+    def at(series: tuple[float | None, ...], t: int) -> float | None:
+        return series[min(t, len(series) - 1)] if series else None
+
+    steps = tuple(
+        StepEvidence(
+            s.t_min,
+            s.element,
+            s.value,
+            at(proposed, s.t_min),
+            at(proposed, s.t_min + 5),
+            at(pid, s.t_min),
+            at(pid, s.t_min + 5),
+        )
+        for s in procedure.steps
+    )
+    return ProcedureExplanation(
+        observations=seen,
+        diagnosis=the_plan.diagnosis,
+        discriminators=the_plan.discriminators,
+        reasoning=the_plan.reasoning,
+        manipulations=the_plan.manipulations,
+        alternatives=the_plan.alternatives,
+        evidence=Evidence(target, steps, procedure.kpis),
+        candidates=candidates,
+    )

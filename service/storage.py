@@ -58,6 +58,10 @@ class ProcedureNotFoundError(StorageError):
     """No procedure with that id."""
 
 
+class UnreadableResultError(StorageError):
+    """A stored result this version cannot read (kept as stored; the message says why)."""
+
+
 class AlreadyFinishedError(StorageError):
     """A finished procedure is never rewritten."""
 

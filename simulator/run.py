@@ -26,6 +26,22 @@ def seed_reward(pv_mpag: Any, normal: float = SEED_NORMAL_MPAG, scale: float = S
 
 
 @dataclass(frozen=True)
+class ScenarioValues:
+    """A scenario by name with its resolved parameters."""
+
+    name: str
+    params: dict[str, float]
+
+
+@dataclass(frozen=True)
+class RewardSeries:
+    """The seed reward after each minute and its sum."""
+
+    per_step: list[float]
+    total: float
+
+
+@dataclass(frozen=True)
 class SimulationResult:
     """Per-minute readings of one run, t = 0 at the procedure start.
 
@@ -33,28 +49,17 @@ class SimulationResult:
     the end of minute k + 1 (after the k-th action), so a perfect run totals ``minutes``.
     """
 
-    scenario: str
-    params: dict[str, float]
+    scenario: ScenarioValues
     t_min: list[float]
     signals: dict[str, list[float]]
-    reward: list[float]
+    reward: RewardSeries
     tripped: bool
     trip_min: float | None
     history: dict[str, list[float]] = field(default_factory=dict)  # onset .. start, t < 0
 
     @property
     def total_reward(self) -> float:
-        return float(sum(self.reward))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "scenario": {"name": self.scenario, "params": self.params},
-            "t_min": self.t_min,
-            "signals": self.signals,
-            "reward": {"per_step": self.reward, "total": self.total_reward},
-            "tripped": self.tripped,
-            "trip_min": self.trip_min,
-        }
+        return self.reward.total
 
 
 def prepare(
@@ -119,11 +124,10 @@ def simulate(
         plant.advance(1.0)
     trip = plant.trip_time[0]
     return SimulationResult(
-        scenario=name,
-        params=values,
+        scenario=ScenarioValues(name, values),
         t_min=t_min,
         signals=series,
-        reward=reward,
+        reward=RewardSeries(reward, float(sum(reward))),
         tripped=bool(plant.tripped[0]),
         trip_min=None if np.isnan(trip) else float(trip - values["start_min"]),
         history=history,

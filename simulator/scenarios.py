@@ -21,16 +21,6 @@ class ParamSpec:
     unit: str
     description: str
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "min": self.lo,
-            "max": self.hi,
-            "default": self.default,
-            "unit": self.unit,
-            "description": self.description,
-        }
-
 
 START = ParamSpec(
     "start_min",
@@ -89,14 +79,6 @@ class Scenario:
 
     def malfunctions(self, values: Mapping[str, Any] | None = None) -> tuple[Malfunction, ...]:
         return self.build(self.resolve(values))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "title": self.title,
-            "description": self.description,
-            "params": [p.to_dict() for p in self.params],
-        }
 
 
 def _ramp(name: str, default: float = 0.0) -> ParamSpec:

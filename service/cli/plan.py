@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-from typing import Any
 
 from opsynth.knowledge import KnowledgeBase, KnowledgeError, load_knowledge_base, paired_simulator
 from opsynth.planner import (
@@ -20,6 +19,7 @@ from opsynth.planner import (
     why_not,
 )
 from opsynth.service.cli.common import CliError, parse_key_values, print_json
+from opsynth.service.serialization import dump
 
 PAIRED_SIMULATOR = "vam-feed-section"
 OPTION_OF_FIELD = {
@@ -161,9 +161,9 @@ def run(args: argparse.Namespace) -> int:
         except PlanningError as exc:
             raise CliError(str(exc)) from None
     if args.json:
-        data = result.to_dict()
+        data = dump(result)
         if answers:
-            data["why_not"] = [a.to_dict() for a in answers]
+            data["why_not"] = [dump(a) for a in answers]
         print_json(data)
         return 0
     print(format_plan(result))
@@ -182,22 +182,23 @@ def _report_unsatisfiable(args: argparse.Namespace, exc: Unsatisfiable) -> int:
                 "stage": exc.stage,
                 "reason": exc.reason,
                 "core": list(exc.core),
-                **exc.details,
+                "diagnosis": dump(exc.diagnosis),
+                "goals": dump(exc.goals),
+                "alternatives": dump(exc.alternatives),
             }
         )
         return 1
     print(f"No plan ({exc.stage}): {exc.reason}")
     for item in exc.core:
         print(f"  - {item}")
-    diagnosis: Any = exc.details.get("diagnosis") or []
-    if diagnosis:
+    if exc.diagnosis:
         print(
             "Diagnosis: "
-            + "; ".join(f"#{d['rank']} " + " + ".join(d["malfunctions"]) for d in diagnosis)
+            + "; ".join(f"#{d.rank} " + " + ".join(d.malfunctions) for d in exc.diagnosis)
         )
-    for alt in exc.details.get("alternatives") or []:  # type: ignore[attr-defined]
-        reasons = "; ".join(r["text"] for r in alt["rejected_because"])
-        print(f"  {alt['element']}: {reasons}")
+    for alt in exc.alternatives:
+        reasons = "; ".join(r.text for r in alt.rejected_because)
+        print(f"  {alt.element}: {reasons}")
     return 1
 
 
@@ -219,7 +220,7 @@ def _chain_lines(chain: tuple[RuleStep, ...], indent: str) -> list[str]:
 
 def format_plan(p: Plan) -> str:
     """The plan as a readable explanation, in the order of the reasoning steps."""
-    obs = ", ".join(f"{t} {d.value}" for t, d in p.observations)
+    obs = ", ".join(f"{t} {d.value}" for t, d in p.observations.items())
     lines = [f"Knowledge base {p.knowledge_base} {p.knowledge_base_version}", f"Observed: {obs}"]
     for g in p.goals:
         lines.append(f"Goal: {g.tag} normal (now {g.current.value}, {g.source})")
@@ -232,12 +233,12 @@ def format_plan(p: Plan) -> str:
         for c in d.causes:
             lines.append(f"      {c.title}; root {c.root} {c.direction.value}")
             for e in c.explains:
-                rules = ", ".join(s.rule for s in e.chain) or "(read directly)"
+                rules = ", ".join(s.rule for s in e.rules) or "(read directly)"
                 lines.append(f"      explains {e.tag} {e.direction.value} via {rules}")
             for e in c.masked:
                 lines.append(f"      {e.tag} held at its set point by its controller")
     for disc in p.discriminators:
-        preds = ", ".join(f"#{r} {d.value}" for r, d in disc.predictions)
+        preds = ", ".join(f"#{p.rank} {p.direction.value}" for p in disc.predictions)
         lines.append(f"   to tell them apart check {disc.tag} ({disc.observability}): {preds}")
     lines += ["", "2.-3. Selected manipulations, in order"]
     if not p.manipulations:
@@ -252,8 +253,8 @@ def format_plan(p: Plan) -> str:
         direction = m.direction.value if m.direction else ""
         lines.append(f"   step {m.step}: move {m.element} {direction}   ({span}{limit})")
         for served in m.serves:
-            lines.append(f"      brings {served.goal} {served.goal_direction.value}, because:")
-            lines += _chain_lines(served.chain, "        ")
+            lines.append(f"      brings {served.goal} {served.moves_goal.value}, because:")
+            lines += _chain_lines(served.rules, "        ")
         for s in m.side_effects:
             kind = "ADVERSE" if s.adverse else "side effect"
             lines.append(f"      {kind}: {s.tag} {s.direction.value} ({s.delay})")

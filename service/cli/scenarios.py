@@ -16,7 +16,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     if args.json:
-        print_json([s.to_dict() for s in SCENARIOS.values()])
+        from opsynth.service.models import ScenarioPublic
+
+        print_json([ScenarioPublic.model_validate(s).model_dump() for s in SCENARIOS.values()])
         return 0
     for s in SCENARIOS.values():
         print(f"{s.name}: {s.title}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from opsynth.service.cli.common import CliError, format_table, parse_key_values, print_json
+from opsynth.service.serialization import dump
 from opsynth.simulator import ScenarioError, SimulationError, simulate
 from opsynth.simulator.signals import SIGNALS_BY_TAG
 
@@ -29,17 +30,17 @@ def run(args: argparse.Namespace) -> int:
     except (ScenarioError, SimulationError) as exc:
         raise CliError(str(exc)) from exc
     if args.json:
-        print_json(result.to_dict())
+        print_json(dump(result, exclude={"history"}))
         return 0
-    values = ", ".join(f"{k}={v:g}" for k, v in result.params.items())
-    print(f"scenario {result.scenario} ({values}); PID alone, set points at normal")
+    values = ", ".join(f"{k}={v:g}" for k, v in result.scenario.params.items())
+    print(f"scenario {result.scenario.name} ({values}); PID alone, set points at normal")
     headers = ["t_min"] + [f"{t} [{SIGNALS_BY_TAG[t].unit}]" for t in SHOWN] + ["reward"]
     rows = []
     for k, t in enumerate(result.t_min):
-        r = f"{result.reward[k - 1]:.3f}" if k > 0 else ""
+        r = f"{result.reward.per_step[k - 1]:.3f}" if k > 0 else ""
         rows.append([f"{t:g}"] + [f"{result.signals[tag][k]:.4g}" for tag in SHOWN] + [r])
     print(format_table(headers, rows))
-    print(f"cumulative seed reward: {result.total_reward:.2f} of {len(result.reward)}")
+    print(f"cumulative seed reward: {result.total_reward:.2f} of {len(result.reward.per_step)}")
     if result.tripped:
         print(f"TRIP at t = {result.trip_min:.2f} min")
     return 0

@@ -14,6 +14,7 @@ from pydantic import ValidationError
 from tqdm import tqdm
 
 from opsynth.agent.errors import AgentError
+from opsynth.agent.runs import CurvePoint
 from opsynth.service.cli.common import (
     CliError,
     format_table,
@@ -22,6 +23,8 @@ from opsynth.service.cli.common import (
     print_json,
 )
 from opsynth.service.jobs import JobContext, PipelineError
+from opsynth.service.results import OracleProgress, Progress
+from opsynth.service.serialization import dump
 from opsynth.service.storage import Status
 from opsynth.simulator import SimulationError
 
@@ -99,14 +102,14 @@ class BarReport:
                 dynamic_ncols=True,
             )
 
-    def progress(self, data: dict[str, Any], force: bool = False) -> None:
-        if "oracle_reward" in data:
-            self.oracle = float(data["oracle_reward"])
-        if self.bar is None or "timesteps" not in data:
+    def progress(self, data: Progress, force: bool = False) -> None:
+        if isinstance(data, OracleProgress):
+            self.oracle = data.oracle_reward
+        if self.bar is None or not isinstance(data, CurvePoint):
             return
-        self.bar.update(max(0, min(int(data["timesteps"]), self.total) - self.bar.n))
-        if data.get("eval_reward") is not None:
-            post = {"reward": f"{data['eval_reward']:.2f}"}
+        self.bar.update(max(0, min(data.timesteps, self.total) - self.bar.n))
+        if data.eval_reward is not None:
+            post = {"reward": f"{data.eval_reward:.2f}"}
             if self.oracle is not None:
                 post["oracle"] = f"{self.oracle:.2f}"
             self.bar.set_postfix(post)
@@ -117,7 +120,7 @@ class BarReport:
 
 
 def _request(args: argparse.Namespace) -> dict[str, Any]:
-    from opsynth.service.api.schemas import SynthesizeCreate
+    from opsynth.service.models import SynthesizeCreate
 
     params = parse_key_values(args.param, "--param")
     body: dict[str, Any] = {
@@ -185,7 +188,7 @@ def synthesize(args: argparse.Namespace) -> dict[str, Any]:
     try:
         result = run_pipeline(request, report, JobContext(workdir, get_settings().knowledge_dir))
     except PipelineError as exc:
-        partial = exc.partial or {}
+        partial = dump(exc.partial) if exc.partial is not None else {}
         return {
             "id": proc_id,
             "status": "failed",
@@ -200,7 +203,14 @@ def synthesize(args: argparse.Namespace) -> dict[str, Any]:
         raise CliError(str(exc)) from exc
     finally:
         report.close()
-    return {"id": proc_id, "status": "done", "request": request, **result, "error": None}
+    return {
+        "id": proc_id,
+        "status": "done",
+        "request": request,
+        **dump(result),
+        "kpis": dump(result.procedure)["kpis"],
+        "error": None,
+    }
 
 
 def run(args: argparse.Namespace) -> int:

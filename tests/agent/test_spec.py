@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 
 from opsynth.agent import Element, EnvSpec, Objective, ScenarioSpace, SpecError, all_elements
+from opsynth.agent.config import dump, load
 from opsynth.agent.registration import mal03_ramp_spec, mal03_step_spec
 
 
 def test_default_element_is_the_seeds_set_value():
     e = EnvSpec().elements
-    assert [x.to_dict() for x in e] == [{"tag": "PC130.SV", "lo": 0.5, "hi": 0.86, "max_step": 0.1}]
+    assert [dump(x) for x in e] == [{"tag": "PC130.SV", "lo": 0.5, "hi": 0.86, "max_step": 0.1}]
 
 
 @pytest.mark.parametrize(
@@ -62,8 +63,8 @@ def test_sampling_is_uniform_within_the_ranges_and_seeded():
     ],
 )
 def test_env_spec_round_trips_through_json(spec):
-    d = json.loads(json.dumps(spec.to_dict(), allow_nan=False))
-    assert EnvSpec.from_dict(d) == spec
+    d = json.loads(json.dumps(dump(spec), allow_nan=False))
+    assert load(EnvSpec, d) == spec
 
 
 def test_objective_is_the_seed_reward_by_default():
@@ -83,5 +84,9 @@ def test_alarm_approach_starts_at_the_onset_fraction_and_saturates_at_the_alarm(
 
 
 def test_unknown_objective_fields_are_named():
-    with pytest.raises(SpecError, match="unknown fields"):
-        Objective.from_dict({"scale": 50, "weight": 1})
+    with pytest.raises(SpecError, match="field 'weight'"):
+        load(Objective, {"scale": 50, "weight": 1})
+    with pytest.raises(SpecError, match=r"field 'elements\.0\.lo'.*valid number"):
+        load(EnvSpec, {"elements": [{"tag": "PC130.SV", "lo": "low", "hi": 0.8, "max_step": 0.1}]})
+    with pytest.raises(SpecError, match="scale must be > 0"):
+        load(Objective, {"scale": -1})

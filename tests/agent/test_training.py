@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from opsynth.agent import MAL03_STEP_ID, SpecError, spec_for
+from opsynth.agent.config import dump, load
 from opsynth.agent.hyperparameters import PPOHyperparams, load_hyperparams
+from opsynth.agent.runs import CurvePoint
 from opsynth.agent.training import TrainingSpec, eval_starts, load_run, train
 from opsynth.agent.vec_env import BatchedProcedureVecEnv
 
@@ -47,17 +49,15 @@ def test_run_folder_holds_model_statistics_config_and_curve(tiny_run):
     assert config["hyperparams"]["policy_kwargs"]["net_arch"] == [16]
     assert config["result"]["timesteps"] == result.timesteps == 480
     assert result.stopped == "timesteps"
-    json.dumps(result.to_dict(), allow_nan=False)
+    json.dumps(dump(result), allow_nan=False)
 
 
 @pytest.mark.slow
 def test_progress_reaches_the_subscriber_every_rollout(tiny_run):
     _, points, _ = tiny_run
-    assert [p["timesteps"] for p in points] == [240, 480]
-    assert set(points[0]) == {
-        "timesteps", "episode_reward_mean", "elapsed_s", "eval_reward", "episodes"
-    }  # fmt: skip
-    assert points[-1]["episodes"] == 16 and points[-1]["eval_reward"] is not None
+    assert [p.timesteps for p in points] == [240, 480]
+    assert all(isinstance(p, CurvePoint) for p in points)
+    assert points[-1].episodes == 16 and points[-1].eval_reward is not None
 
 
 @pytest.mark.slow
@@ -89,7 +89,7 @@ def test_reward_threshold_and_wall_time_stop_early(tmp_path):
 
 def test_training_spec_round_trips(tmp_path):
     spec = _spec(tmp_path, reward_threshold=28.0, wall_time_s=30.0)
-    assert TrainingSpec.from_dict(json.loads(json.dumps(spec.to_dict()))) == spec
+    assert load(TrainingSpec, json.loads(json.dumps(dump(spec)))) == spec
 
 
 def test_hyperparameters_come_from_yaml_per_env_id():

@@ -14,7 +14,7 @@ def test_tank_outlet_blockage_moves_the_level_setpoint(tank) -> None:
     obs = {"FI1.PV": "normal", "FC1.MV": "normal", "FI2.PV": "down", "LC1.PV": "up", "LC1.MV": "up"}
     result = plan(make_request(tank, obs, ["LC1.PV"]))
     assert result.diagnosis[0].malfunctions == ("outlet_blockage",)
-    chains = {e.tag: [s.rule for s in e.chain] for e in result.diagnosis[0].causes[0].explains}
+    chains = {e.tag: [s.rule for s in e.rules] for e in result.diagnosis[0].causes[0].explains}
     assert chains["LC1.MV"] == ["T12", "T07", "T08"]  # blocked outlet -> level up -> LC1 opens
     assert [(m.element, m.direction) for m in result.manipulations] == [("LC1.SV", DOWN)]
     assert [s.rule for s in result.manipulations[0].because] == ["T09", "T10", "T11", "T07"]
@@ -73,7 +73,7 @@ def test_exchanger_no_plan_with_stuck_valve_and_no_process_valve(exchanger) -> N
     with pytest.raises(Unsatisfiable) as info:
         plan(request)
     exc = info.value
-    assert exc.details["diagnosis"][0]["malfunctions"] == ["tv1_stuck"]
+    assert exc.diagnosis[0].malfunctions == ("tv1_stuck",)
     assert "H03" in exc.reason and "FV1.MV is excluded" in exc.reason
     assert len(exc.core) == 3
     # without the exclusion the process valve is the way out (accepting the throughput change)

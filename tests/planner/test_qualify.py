@@ -48,7 +48,7 @@ def test_mal03_snapshot_is_qualified_and_planned(vam) -> None:
     cited = {
         (c.document, c.section)
         for e in result.diagnosis[0].causes[0].explains
-        for s in e.chain
+        for s in e.rules
         for c in s.citations
     }
     assert ("seed", "table-1") in cited and ("manual", "fresh-ethylene-feed") in cited

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import pytest
+from pydantic import TypeAdapter
 
 from opsynth.knowledge import Direction
 from opsynth.planner import Plan, Unsatisfiable, make_request, plan
@@ -152,24 +153,24 @@ def test_malfunction_table(vam, snapshot, row: Row) -> None:
     assert top.malfunctions == (row.malfunction,)
     cause = top.causes[0]
     assert cause.direction is row.direction
-    chains = {e.tag: _rules(e.chain) for e in cause.explains}
+    chains = {e.tag: _rules(e.rules) for e in cause.explains}
     for tag, expected in row.explains.items():
         assert chains[tag] == expected, tag
     # every explanation chain starts at the malfunction's root and ends at the observed tag
     for e in cause.explains:
-        if not e.chain:  # the tag reads the root itself (a field check of a stuck valve)
+        if not e.rules:  # the tag reads the root itself (a field check of a stuck valve)
             assert e.tag == cause.root
             continue
-        assert e.chain[-1].effect == e.tag
-        assert e.chain[-1].effect_direction is e.direction
-        assert all(step.citations for step in e.chain)
+        assert e.rules[-1].effect == e.tag
+        assert e.rules[-1].effect_direction is e.direction
+        assert all(step.citations for step in e.rules)
     assert tuple((m.element, m.direction) for m in result.manipulations) == row.steps
     for m in result.manipulations:
         assert _rules(m.because) == row.because[m.element]
         assert all(step.citations for step in m.because)
         goal = m.serves[0]
-        assert goal.chain[0].cause == m.element
-        assert goal.chain[-1].effect == goal.goal
+        assert goal.rules[0].cause == m.element
+        assert goal.rules[-1].effect == goal.goal
     reasons = {a.element: {r.code for r in a.rejected_because} for a in result.alternatives}
     for element, codes in row.rejected.items():
         assert codes <= reasons[element], element
@@ -179,7 +180,7 @@ def test_malfunction_table(vam, snapshot, row: Row) -> None:
 def test_mal03_cites_the_seed_rules_through_the_manual(vam, snapshot) -> None:
     result = _run(vam, snapshot, ROWS[0])
     cause = result.diagnosis[0].causes[0]
-    used = {step.rule: step for e in cause.explains for step in e.chain}
+    used = {step.rule: step for e in cause.explains for step in e.rules}
     for rule_id in ("R01", "R11"):  # the seed's first two rules explain the MAL03 symptoms
         documents = {c.document for c in used[rule_id].citations}
         assert documents == {"seed", "manual"}
@@ -199,11 +200,10 @@ def test_pcv101_stuck_has_no_plan_for_the_pressure(vam, snapshot) -> None:
     assert exc.stage == "selection"
     assert "PC130.PV (up)" in exc.reason and "R05" in exc.reason and "pcv101_stuck" in exc.reason
     assert len(exc.core) == 2
-    diagnosis = exc.details["diagnosis"]
-    assert diagnosis[0]["malfunctions"] == ["pcv101_stuck"]
-    alternatives = {a["element"]: a for a in exc.details["alternatives"]}
-    blocked = alternatives["PC130.SV"]["rejected_because"][0]
-    assert blocked["code"] == "blocked" and blocked["rules"][0]["rule"] == "R05"
+    assert exc.diagnosis[0].malfunctions == ("pcv101_stuck",)
+    alternatives = {a.element: a for a in exc.alternatives}
+    blocked = alternatives["PC130.SV"].rejected_because[0]
+    assert blocked.code == "blocked" and blocked.rules[0].rule == "R05"
 
 
 def test_pcv101_stuck_still_protects_the_level(vam, snapshot) -> None:
@@ -229,14 +229,16 @@ def test_fi101_bias_needs_no_manipulation(vam, snapshot) -> None:
     assert all(r.code == "not_needed" for a in result.alternatives for r in a.rejected_because)
     # a supply-pressure rise would have moved PC130: its prediction is held (masked) or absent
     explains = result.diagnosis[0].causes[0].explains
-    assert [(_rules(e.chain)) for e in explains] == [("R03",)]
+    assert [(_rules(e.rules)) for e in explains] == [("R03",)]
 
 
 def test_mal03_and_stuck_valve_tie_without_a_field_check(vam, snapshot) -> None:
     result = _run(vam, snapshot, ROWS[0])
     assert [d.malfunctions for d in result.diagnosis] == [("mal03",), ("pcv101_stuck",)]
     assert result.diagnosis[0].cost == result.diagnosis[1].cost  # ranked by prior only
-    discriminators = {d.tag: dict(d.predictions) for d in result.discriminators}
+    discriminators = {
+        d.tag: {p.rank: p.direction for p in d.predictions} for d in result.discriminators
+    }
     assert discriminators["PCV101.POS"] == {1: DOWN, 2: UP}
 
 
@@ -306,7 +308,8 @@ def test_held_mode_and_excluded_setpoint_explain_the_core(vam, snapshot) -> None
 
 def test_plan_json_contract(vam) -> None:
     request = make_request(vam, {"FI101.PV": "up", "PC130.PV": "up"}, {"PC130.PV": "normal"})
-    data = plan(request).to_dict()
+    # the JSON the service serves: the dataclass fields as they are
+    data = TypeAdapter(Plan).dump_python(plan(request), mode="json")
     assert data["diagnosis"][0]["malfunctions"] == ["mal03"]
     explains = data["diagnosis"][0]["causes"][0]["explains"]
     assert {e["tag"] for e in explains} == {"FI101.PV", "PC130.PV"}

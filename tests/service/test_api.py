@@ -14,14 +14,48 @@ from opsynth.service.storage import Status
 HERE = __file__  # spawned workers load the pipelines from this file
 
 
+def quick_result():
+    """A small but real result: the planner's plan for MAL03 and a hand-made procedure."""
+    from opsynth.agent.procedure import (
+        Kpis,
+        Procedure,
+        ProcedureStep,
+        RewardSeries,
+        ScenarioRef,
+        Trajectory,
+    )
+    from opsynth.agent.spec import Element, Objective
+    from opsynth.planner import make_request, plan
+    from opsynth.service.pipeline import explanation, load_base
+    from opsynth.service.results import Observed, SynthesisResult
+
+    qualified = {"FI101.PV": "up", "PC130.PV": "up"}
+    the_plan = plan(make_request(load_base("vam-feed"), qualified, ["PC130.PV"]))
+    seen = Observed(2.0, {"FI101.PV": 110.0, "PC130.PV": 0.80}, qualified)
+
+    def run(label, reward):
+        series = RewardSeries((reward,), reward)
+        return Trajectory(label, (0.0, 1.0), {"PC130.PV": (0.784, 0.79)}, {}, series, False, None)
+
+    def kpis(reward):
+        return Kpis(reward, 0.006, 0.006, None, 0.88, "PC130.PV", "alarm_hi", False)
+
+    rewards = {"proposed": 27.0, "pid": 0.9, "oracle": 28.0}
+    procedure = Procedure(
+        scenario=ScenarioRef("mal03", {"magnitude": 1.2, "ramp_min": 0.0, "start_min": 0.0}),
+        objective=Objective(),
+        steps=(ProcedureStep(0, "PC130.SV", 0.70, -0.084, "MPaG"),),
+        trajectories={k: run(k, r) for k, r in rewards.items()},
+        kpis={k: kpis(r) for k, r in rewards.items()},
+        elements=(Element.for_tag("PC130.SV"),),
+    )
+    return SynthesisResult(the_plan, procedure, explanation(the_plan, procedure, seen), seen)
+
+
 def quick(request, report, ctx):
     report.stage(Status.TRAINING)
     report.progress({"timesteps": 128, "episode_reward_mean": 12.5}, force=True)
-    return {
-        "plan": {"manipulations": [{"element": "PC130.SV", "direction": "down"}]},
-        "procedure": {"steps": [{"t_min": 0, "element": "PC130.SV", "value": 0.70}]},
-        "kpis": {"proposed": {"reward": 27.0}, "pid": {"reward": 0.9}, "oracle": None},
-    }
+    return quick_result()
 
 
 def refuses(request, report, ctx):

@@ -24,7 +24,7 @@ def test_fi101_jumps_at_once_and_pcv101_closes(pid_only):
 def test_pid_alone_has_not_settled_after_30_minutes(pid_only):
     pv = np.array(pid_only.signals["PC130.PV"])
     assert abs(pv[30] - 0.784) > 0.02
-    assert sum(pid_only.reward[:30]) <= 5.0
+    assert sum(pid_only.reward.per_step[:30]) <= 5.0
     # the research note's prototype: peak ~0.849 MPaG near 22 min, 0.846 at 30 min
     assert pv.max() == pytest.approx(0.849, abs=0.003)
     assert 18 <= int(pv.argmax()) <= 26

@@ -31,12 +31,10 @@ def test_non_numeric_parameter_is_rejected():
 def test_registry_has_mal03_and_seven_more_all_described():
     assert "mal03" in SCENARIOS and len(SCENARIOS) >= 8
     for s in SCENARIOS.values():
-        d = s.to_dict()
-        assert d["description"] and d["title"]
-        names = [p["name"] for p in d["params"]]
-        assert "start_min" in names
-        for p in d["params"]:
-            assert p["min"] <= p["default"] <= p["max"]
+        assert s.description and s.title
+        assert "start_min" in [p.name for p in s.params]
+        for p in s.params:
+            assert p.lo <= p.default <= p.hi
     mal03 = {p.name: (p.lo, p.hi) for p in get_scenario("mal03").params}
     assert mal03 == {"magnitude": (0.9, 1.2), "ramp_min": (0.0, 30.0), "start_min": (0.0, 60.0)}
 

@@ -6,7 +6,7 @@ from fastapi import APIRouter
 from sqlalchemy import text
 
 from opsynth.service.api.deps import DispatcherDep, SettingsDep, StoreDep
-from opsynth.service.api.schemas import Health
+from opsynth.service.models import Health
 
 router = APIRouter(tags=["health"])
 

@@ -10,19 +10,24 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, HTTPException, Query, Response, status
 from fastapi.responses import StreamingResponse
-from pydantic import BaseModel, ConfigDict, Field
 from starlette.concurrency import run_in_threadpool
 
 from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
 from opsynth.service.api.deps import DispatcherDep, SettingsDep, StoreDep, TokenDep
-from opsynth.service.api.schemas import (
+from opsynth.service.jobs import PipelineError
+from opsynth.service.models import (
     Accepted,
+    ExplanationPublic,
     ProcedurePublic,
     ProcedureSummary,
     SynthesizeCreate,
+    WhyNotCreate,
+    WhyNotPublic,
+    WhyNotTraining,
+    stored_result,
 )
-from opsynth.service.jobs import PipelineError
 from opsynth.service.pipeline import base_path, load_base
+from opsynth.service.results import Partial, SynthesisResult
 from opsynth.service.storage import Status
 
 router = APIRouter(tags=["procedures"])
@@ -51,7 +56,7 @@ def synthesize(
     row = store.create(body.model_dump(mode="json"))
     dispatcher.wake()
     response.headers["Location"] = f"/procedures/{row['id']}"
-    return Accepted(id=row["id"], status=row["status"])
+    return Accepted(id=row["id"], status=Status(row["status"]))
 
 
 @router.get("/procedures", response_model=list[ProcedureSummary])
@@ -63,7 +68,7 @@ def list_procedures(
     return [
         ProcedureSummary(
             id=r["id"],
-            status=r["status"],
+            status=Status(r["status"]),
             scenario=r["request"].get("scenario"),
             error=r["error"],
             created_at=r["created_at"],
@@ -129,42 +134,33 @@ async def procedure_events(
 
 @router.get(
     "/procedures/{procedure_id}/explanation",
+    response_model=ExplanationPublic,
     summary="Diagnosis, selection and ordering, rule chains with citations, alternatives, "
     "and the simulated evidence per step",
 )
-def get_explanation(procedure_id: str, store: StoreDep) -> dict[str, Any]:
+def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
     row = store.get(procedure_id)
-    result = row.get("result") or {}
+    result = stored_result(row)
     st = Status(row["status"])
-    if st is Status.DONE:
-        return {"id": procedure_id, "status": st.value, **result["explanation"]}
+    if isinstance(result, SynthesisResult):
+        return ExplanationPublic(id=procedure_id, status=st, **vars(result.explanation))
     if st in (Status.FAILED, Status.CANCELLED):
-        return {
-            "id": procedure_id,
-            "status": st.value,
-            "error": row["error"],
-            "observations": result.get("observations"),
-            "planning": result.get("planning"),
-        }
+        partial = result if isinstance(result, Partial) else Partial()
+        return ExplanationPublic(
+            id=procedure_id,
+            status=st,
+            error=row["error"],
+            observations=partial.observations,
+            planning=partial.planning,
+        )
     raise HTTPException(
         409, f"procedure {procedure_id} is {st.value}; its explanation is ready when it is done"
     )
 
 
-class WhyNotCreate(BaseModel):
-    model_config = ConfigDict(
-        extra="forbid",
-        json_schema_extra={
-            "examples": [{"element": "LC130.SV"}, {"element": "PC130.MV", "train": True}]
-        },
-    )
-
-    element: str = Field(description="a manipulable element the plan did not choose")
-    train: bool = Field(False, description="also train and simulate the plan forced to use it")
-
-
 @router.post(
     "/procedures/{procedure_id}/why-not",
+    response_model=WhyNotPublic,
     dependencies=[TokenDep],
     summary="The contrastive answer for one element: the plan re-solved with it forced",
 )
@@ -174,11 +170,11 @@ def why_not_element(
     store: StoreDep,
     dispatcher: DispatcherDep,
     settings: SettingsDep,
-) -> dict[str, Any]:
+) -> WhyNotPublic:
     row = store.get(procedure_id)
-    result = row.get("result") or {}
-    observations = (result.get("observations") or {}).get("qualified")
-    if observations is None:
+    result = stored_result(row)
+    seen = result.observations if result is not None else None
+    if seen is None:
         raise HTTPException(
             409,
             f"procedure {procedure_id} has no observations yet "
@@ -186,28 +182,25 @@ def why_not_element(
         )
     request = row["request"]
     kb_id = request.get("knowledge_base", "vam-feed")
-    goals = [g["tag"] for g in (result.get("plan") or {}).get("goals", [])] or [
-        (request.get("objective") or {}).get("target", "PC130.PV")
-    ]
+    goals = [g.tag for g in result.plan.goals] if isinstance(result, SynthesisResult) else []
+    goals = goals or [(request.get("objective") or {}).get("target", "PC130.PV")]
     try:
         kb = load_base(kb_id, settings.knowledge_dir)
-        answer = why_not(make_request(kb, observations, goals), body.element)
+        answer = why_not(make_request(kb, seen.qualified, goals), body.element)
     except InvalidRequestError as exc:
         raise HTTPException(
             422, [{"loc": ["body", "element"], "type": "value_error", "msg": str(exc)}]
         ) from exc
     except (PipelineError, PlanningError) as exc:
         raise HTTPException(409, str(exc)) from exc
-    out: dict[str, Any] = {"id": procedure_id, **answer.to_dict()}
+    training = None
     if body.train:
         if not answer.feasible:
-            out["training"] = {"started": False, "reason": "no plan uses this element"}
+            training = WhyNotTraining(started=False, reason="no plan uses this element")
         else:
             forced = store.create({**request, "force_element": body.element})
             dispatcher.wake()
-            out["training"] = {
-                "started": True,
-                "procedure_id": forced["id"],
-                "location": f"/procedures/{forced['id']}",
-            }
-    return out
+            training = WhyNotTraining(
+                started=True, procedure_id=forced["id"], location=f"/procedures/{forced['id']}"
+            )
+    return WhyNotPublic(id=procedure_id, **vars(answer), training=training)

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from fastapi import APIRouter
 
+from opsynth.service.models import ScenarioPublic
 from opsynth.simulator import SCENARIOS
 
 router = APIRouter(tags=["scenarios"])
 
 
 @router.get("/scenarios", summary="Every scenario with its parameters and their ranges")
-def list_scenarios() -> list[dict[str, Any]]:
-    return [s.to_dict() for s in SCENARIOS.values()]
+def list_scenarios() -> list[ScenarioPublic]:
+    return [ScenarioPublic.model_validate(s) for s in SCENARIOS.values()]

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import html
 from pathlib import Path
-from typing import Any
 
 from fastapi import APIRouter, HTTPException
 from fastapi.responses import FileResponse, HTMLResponse
@@ -17,7 +16,7 @@ from fastapi.responses import FileResponse, HTMLResponse
 from opsynth.service.api.deps import SettingsDep
 from opsynth.service.jobs import PipelineError
 from opsynth.service.pipeline import load_base
-from opsynth.simulator.signals import FEED_SECTION_SIGNALS
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS, Signal
 
 WEB = Path(__file__).resolve().parents[2] / "web"
 STATIC = WEB / "static"
@@ -75,25 +74,8 @@ def vendor_file(name: str) -> FileResponse:
 
 
 @router.get("/signals", tags=["scenarios"], summary="The simulator's signal table")
-def signals() -> list[dict[str, Any]]:
-    return [
-        {
-            "tag": s.tag,
-            "description": s.description,
-            "unit": s.unit,
-            "kind": s.kind.value,
-            "lo": s.lo,
-            "hi": s.hi,
-            "normal": s.normal,
-            "alarm_lo": s.alarm_lo,
-            "alarm_hi": s.alarm_hi,
-            "trip_lo": s.trip_lo,
-            "trip_hi": s.trip_hi,
-            "set_lo": s.set_lo,
-            "set_hi": s.set_hi,
-        }
-        for s in FEED_SECTION_SIGNALS
-    ]
+def signals() -> list[Signal]:
+    return list(FEED_SECTION_SIGNALS)
 
 
 @router.get(

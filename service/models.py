@@ -1,13 +1,41 @@
-"""Request and response schemas of the REST API (input ``XCreate``, output ``XPublic``)."""
+"""Request and response models of the service (input ``XCreate``, output ``XPublic``).
+
+Shared by the routes, the pipeline and the CLI; the response models hold the planner's, the
+agent's and the pipeline's typed objects as they are (pydantic validates and serialises the
+dataclasses), so ``/docs`` shows the whole contract.
+"""
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from opsynth.agent.procedure import Kpis, Procedure
+from opsynth.planner import Plan
+from opsynth.planner.explanation import (
+    Alternative,
+    Diagnosis,
+    Discriminator,
+    Manipulation,
+    ReasoningStep,
+)
+from opsynth.service.results import (
+    Candidate,
+    Evidence,
+    Observed,
+    Partial,
+    PlanningFailure,
+    Reused,
+    SynthesisResult,
+)
+from opsynth.service.serialization import load
+from opsynth.service.storage import Status, UnreadableResultError
 from opsynth.simulator import ScenarioError, get_scenario
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
+
+logger = logging.getLogger(__name__)
 
 
 class ScenarioRequest(BaseModel):
@@ -129,20 +157,24 @@ class SynthesizeCreate(BaseModel):
 
 class Accepted(BaseModel):
     id: str
-    status: str
+    status: Status
 
 
 class ProcedurePublic(BaseModel):
+    """A procedure request and, once done, its plan, procedure, KPIs and candidates."""
+
     id: str
-    status: str = Field(description="queued | planning | training | done | failed | cancelled")
+    status: Status
     request: dict[str, Any]
-    plan: dict[str, Any] | None = None
-    procedure: dict[str, Any] | None = None
-    kpis: dict[str, Any] | None = None
-    reused: dict[str, Any] | None = Field(
+    plan: Plan | None = None
+    procedure: Procedure | None = None
+    kpis: dict[str, Kpis] | None = Field(
+        None, description="proposed, pid and oracle: reward, iae, peak_deviation, settle_min, ..."
+    )
+    reused: Reused | None = Field(
         None, description="set when a stored family policy answered: which one, its ranges"
     )
-    candidates: list[dict[str, Any]] | None = Field(
+    candidates: list[Candidate] | None = Field(
         None, description="with training.candidates > 1: each plan trained, its KPIs, the chosen"
     )
     error: str | None = None
@@ -152,16 +184,25 @@ class ProcedurePublic(BaseModel):
 
     @classmethod
     def from_row(cls, row: dict[str, Any]) -> ProcedurePublic:
-        result = row.get("result") or {}
+        try:
+            result = stored_result(row)
+        except UnreadableResultError as exc:  # kept as stored; this version cannot read it
+            return cls(
+                **{k: row[k] for k in ("id", "status", "request", "attempts")},
+                error=str(exc),
+                created_at=row["created_at"],
+                updated_at=row["updated_at"],
+            )
+        done = result if isinstance(result, SynthesisResult) else None
         return cls(
             id=row["id"],
             status=row["status"],
             request=row["request"],
-            plan=result.get("plan"),
-            procedure=result.get("procedure"),
-            kpis=result.get("kpis"),
-            reused=result.get("reused"),
-            candidates=result.get("candidates"),
+            plan=done.plan if done else None,
+            procedure=done.procedure if done else None,
+            kpis=done.kpis if done else None,
+            reused=done.reused if done else None,
+            candidates=list(done.candidates) if done and done.candidates else None,
             error=row["error"],
             attempts=row["attempts"],
             created_at=row["created_at"],
@@ -169,9 +210,27 @@ class ProcedurePublic(BaseModel):
         )
 
 
+def stored_result(row: dict[str, Any]) -> SynthesisResult | Partial | None:
+    """A row's stored result as the typed object it was made from: the whole result of a
+    done procedure, what a failed one had found, or None."""
+    data = row.get("result")
+    if not data:
+        return None
+    try:
+        if row["status"] == Status.DONE.value:
+            return load(SynthesisResult, data)
+        return load(Partial, data)
+    except ValidationError as exc:
+        logger.warning("procedure %s: stored result unreadable: %s", row["id"], exc)
+        raise UnreadableResultError(
+            f"procedure {row['id']}: the stored result cannot be read by this version of "
+            f"opsynth ({exc.error_count()} validation error(s)); it is kept as stored"
+        ) from None
+
+
 class ProcedureSummary(BaseModel):
     id: str
-    status: str
+    status: Status
     scenario: dict[str, Any] | None
     error: str | None
     created_at: str
@@ -183,3 +242,81 @@ class Health(BaseModel):
     database: str
     workers: int
     active_jobs: int
+
+
+class ScenarioParamPublic(BaseModel):
+    """One scenario parameter: its range, default, unit and meaning."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    name: str
+    min: float = Field(validation_alias="lo")
+    max: float = Field(validation_alias="hi")
+    default: float
+    unit: str
+    description: str
+
+
+class ScenarioPublic(BaseModel):
+    """A malfunction scenario with its parameters (read from the simulator's registry)."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    name: str
+    title: str
+    description: str
+    params: list[ScenarioParamPublic]
+
+
+class ExplanationPublic(BaseModel):
+    """Why the procedure is what it is: the observations, the diagnosis, the reasoning steps,
+    the manipulations with their rule chains and citations, the rejected alternatives and the
+    simulated evidence per step; for a failed request, what was found and why it failed."""
+
+    id: str
+    status: Status
+    error: str | None = None
+    observations: Observed | None = None
+    diagnosis: list[Diagnosis] = Field(default_factory=list)
+    discriminators: list[Discriminator] = Field(default_factory=list)
+    reasoning: list[ReasoningStep] = Field(default_factory=list)
+    manipulations: list[Manipulation] = Field(default_factory=list)
+    alternatives: list[Alternative] = Field(default_factory=list)
+    evidence: Evidence | None = None
+    candidates: list[Candidate] = Field(default_factory=list)
+    planning: PlanningFailure | None = None
+
+
+class WhyNotCreate(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [{"element": "LC130.SV"}, {"element": "PC130.MV", "train": True}]
+        },
+    )
+
+    element: str = Field(description="a manipulable element the plan did not choose")
+    train: bool = Field(False, description="also train and simulate the plan forced to use it")
+
+
+class WhyNotTraining(BaseModel):
+    """Whether a why-not asked to train started a new procedure, and where it is."""
+
+    started: bool
+    reason: str | None = None
+    procedure_id: str | None = None
+    location: str | None = None
+
+
+class WhyNotPublic(BaseModel):
+    """The contrastive answer for one element: feasible or not, why, and the plan forced to
+    use it compared with the chosen one."""
+
+    id: str
+    element: str
+    feasible: bool
+    summary: str
+    reasons: list[str]
+    cost_difference: dict[str, int]
+    forced_plan: Plan | None = None
+    training: WhyNotTraining | None = None

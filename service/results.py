@@ -1,0 +1,167 @@
+"""What the pipeline returns, as typed objects: the result of one synthesis and its parts.
+
+Frozen dataclasses built from the planner's :class:`~opsynth.planner.Plan` and the agent's
+:class:`~opsynth.agent.procedure.Procedure`; they travel typed through the pipeline, the
+worker and the CLI and are serialised once (:mod:`opsynth.service.serialization`) where they
+leave the process: the database, the API, ``--json``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from opsynth.agent.procedure import Kpis, Procedure
+from opsynth.agent.runs import CurvePoint, TrainingResult
+from opsynth.knowledge.model import Direction
+from opsynth.planner import Plan
+from opsynth.planner.explanation import (
+    Alternative,
+    Diagnosis,
+    Discriminator,
+    Manipulation,
+    PlanCost,
+    ReasoningStep,
+)
+
+
+@dataclass(frozen=True)
+class Observed:
+    """What the planner was given: the readings at ``at_min`` after the onset (display
+    units) of the tags the knowledge base qualifies, and their qualification."""
+
+    at_min: float
+    readings: dict[str, float]
+    qualified: dict[str, Direction]
+
+
+@dataclass(frozen=True)
+class PlanningFailure:
+    """Why no plan exists: the stage, the reason and the unsat core in plant terms, with what
+    the reasoning found before it failed."""
+
+    stage: str
+    reason: str
+    core: tuple[str, ...]
+    diagnosis: tuple[Diagnosis, ...] = ()
+    alternatives: tuple[Alternative, ...] = ()
+
+
+@dataclass(frozen=True)
+class Partial:
+    """What a failed request had found when it failed (stored as the failed row's result)."""
+
+    observations: Observed | None = None
+    planning: PlanningFailure | None = None
+
+
+@dataclass(frozen=True)
+class Reused:
+    """The stored family policy that answered a request: which one, its ranges, who trained
+    it."""
+
+    policy_id: str
+    ranges: dict[str, tuple[float, float]]
+    trained_by: str
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One candidate plan trained for a request, its KPIs and whether it was chosen."""
+
+    rank: int
+    elements: tuple[str, ...]
+    plan_cost: PlanCost
+    kpis: Kpis
+    chosen: bool
+
+
+@dataclass(frozen=True)
+class StepEvidence:
+    """The simulated target around one step: at the step and five minutes later, under the
+    procedure and under PID alone (None past the end of a run)."""
+
+    t_min: int
+    element: str
+    value: float
+    proposed_at_step: float | None
+    proposed_5_min_later: float | None
+    pid_at_step: float | None
+    pid_5_min_later: float | None
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """The simulated evidence of a procedure on the objective's ``target``."""
+
+    target: str
+    steps: tuple[StepEvidence, ...]
+    kpis: dict[str, Kpis]
+
+
+@dataclass(frozen=True)
+class ProcedureExplanation:
+    """The planner's reasoning (its own objects, unchanged) with the simulated evidence."""
+
+    observations: Observed
+    diagnosis: tuple[Diagnosis, ...]
+    discriminators: tuple[Discriminator, ...]
+    reasoning: tuple[ReasoningStep, ...]
+    manipulations: tuple[Manipulation, ...]
+    alternatives: tuple[Alternative, ...]
+    evidence: Evidence
+    candidates: tuple[Candidate, ...] = ()
+
+
+@dataclass(frozen=True)
+class SynthesisResult:
+    """Everything one request produced: the plan, the procedure with its KPIs, the
+    explanation, the training run (None when a stored policy answered or nothing was to be
+    done) and, with several candidates, each one's figures."""
+
+    plan: Plan
+    procedure: Procedure
+    explanation: ProcedureExplanation
+    observations: Observed
+    training: TrainingResult | None = None
+    reused: Reused | None = None
+    candidates: tuple[Candidate, ...] | None = None
+
+    @property
+    def kpis(self) -> dict[str, Kpis]:
+        return self.procedure.kpis
+
+
+@dataclass(frozen=True)
+class OracleProgress:
+    """The oracle's reward for a candidate plan, sent before its training starts."""
+
+    oracle_reward: float
+    elements: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class StageProgress:
+    """A stage inside a status (``extracting``), with the policy reused, if any."""
+
+    stage: str
+    reused: str | None = None
+
+
+# What the pipeline reports as progress (the events stream's "progress" data).
+Progress = CurvePoint | OracleProgress | StageProgress
+
+
+__all__ = [
+    "Candidate",
+    "Evidence",
+    "Observed",
+    "OracleProgress",
+    "Partial",
+    "PlanningFailure",
+    "ProcedureExplanation",
+    "Progress",
+    "Reused",
+    "StageProgress",
+    "StepEvidence",
+    "SynthesisResult",
+]
