@@ -12,7 +12,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
-from opsynth.service.api.routes import health, knowledge_bases, procedures, scenarios, web
+from opsynth.service.api.routes import docs, health, knowledge_bases, procedures, scenarios, web
 from opsynth.service.jobs import DEFAULT_PIPELINE, Dispatcher, make_backend
 from opsynth.service.settings import Settings, get_settings
 from opsynth.service.storage import ProcedureNotFoundError, StorageError, Store
@@ -72,8 +72,11 @@ def create_app(
         description="Operation procedures for chemical-plant malfunctions, with explanations.",
         version="0.1.0",
         lifespan=lifespan,
+        # /docs is routes/docs.py: Swagger UI from packaged files, not from a CDN
+        docs_url=None,
+        redoc_url=None,
     )
-    for module in (procedures, scenarios, knowledge_bases, health, web):
+    for module in (procedures, scenarios, knowledge_bases, health, web, docs):
         app.include_router(module.router)
 
     @app.exception_handler(RequestValidationError)

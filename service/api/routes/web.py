@@ -8,6 +8,7 @@ being fetched from the internet.
 from __future__ import annotations
 
 import html
+import json
 from pathlib import Path
 from typing import Any
 
@@ -21,12 +22,32 @@ from opsynth.simulator.signals import FEED_SECTION_SIGNALS
 
 WEB = Path(__file__).resolve().parents[2] / "web"
 STATIC = WEB / "static"
-CHART_DIST = WEB / "node_modules" / "chart.js" / "dist"
-# Installed by `npm ci --prefix service/web` (the Makefile does it): nothing from a CDN.
-VENDOR = {
-    "chart.umd.min.js": (CHART_DIST / "chart.umd.min.js", "text/javascript"),
-    "chart.umd.min.js.map": (CHART_DIST / "chart.umd.min.js.map", "application/json"),
+# A built wheel carries the vendor files in web/vendor/ (setup.py copies them there); a source
+# checkout or editable install serves them from node_modules (`npm ci --prefix service/web`,
+# the Makefile does it). package.json's opsynth.vendor names them: served name -> npm path.
+PACKAGED_VENDOR = WEB / "vendor"
+NODE_MODULES = WEB / "node_modules"
+VENDOR_TYPES = {
+    ".js": "text/javascript",
+    ".css": "text/css",
+    ".map": "application/json",
+    ".png": "image/png",
+    ".md": "text/plain; charset=utf-8",
+    ".txt": "text/plain; charset=utf-8",
 }
+
+
+def _vendor_table() -> dict[str, Path]:
+    """Served name -> file on disk for every third-party file the service serves."""
+    table: dict[str, str] = json.loads((WEB / "package.json").read_text(encoding="utf-8"))[
+        "opsynth"
+    ]["vendor"]
+    if PACKAGED_VENDOR.is_dir():
+        return {name: PACKAGED_VENDOR / name for name in table}
+    return {name: NODE_MODULES / rel for name, rel in table.items()}
+
+
+VENDOR = _vendor_table()
 STATIC_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css"}
 
 # Only this origin: scripts, styles, fetch and server-sent events; data: for the empty favicon,
@@ -61,16 +82,17 @@ def static_file(name: str) -> FileResponse:
 
 @router.get("/vendor/{name}", include_in_schema=False)
 def vendor_file(name: str) -> FileResponse:
-    entry = VENDOR.get(name)
-    if entry is None:
+    path = VENDOR.get(name)
+    if path is None:
         raise HTTPException(404, f"no vendor file {name!r}; served: {', '.join(VENDOR)}")
-    path, media_type = entry
     if not path.is_file():
         raise HTTPException(
             404,
             f"{name} is not installed: run `npm ci --prefix service/web` "
             "(`make serve` and `make test` do it)",
         )
+    # LICENSE/NOTICE files have no suffix
+    media_type = VENDOR_TYPES.get(path.suffix, "text/plain; charset=utf-8")
     return FileResponse(path, media_type=media_type, headers=PAGE_HEADERS)
 
 
