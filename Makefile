@@ -11,15 +11,17 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 
-# torch is installed first and pinned so that pip takes the CPU build kept on disk.
-$(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/pip install --quiet "torch==2.13.0"
-	$(BIN)/pip install --quiet -e ".[dev]"
+# torch is installed first, pinned by constraints.txt (the metadata only asks for a range), so
+# that pip takes the CPU build kept on disk; the same constraints hold for everything after it.
+$(STAMP): $(BIN)/python pyproject.toml constraints.txt
+	$(BIN)/pip install --quiet -c constraints.txt torch
+	$(BIN)/pip install --quiet -c constraints.txt -e ".[dev]"
 	touch $(STAMP)
 
-# The web client's chart library comes from the npm registry (package-lock.json), no CDN.
+# The web client's chart library and the Swagger UI of /docs come from the npm registry
+# (package-lock.json), no CDN; no install scripts run (swagger-ui-dist's would phone home).
 $(WEB_STAMP): service/web/package.json service/web/package-lock.json
-	npm ci --prefix service/web --no-audit --no-fund --silent
+	npm ci --prefix service/web --ignore-scripts --no-audit --no-fund --silent
 	touch $(WEB_STAMP)
 
 serve: $(STAMP) $(WEB_STAMP)
