@@ -31,11 +31,16 @@ def _spec(tmp_path, **kw):
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("train")
-    before = set(Path(tempfile.gettempdir()).glob("SB3-*"))
-    points = []
-    result = train(_spec(tmp), progress=points.append)
-    after = set(Path(tempfile.gettempdir()).glob("SB3-*"))
-    return result, points, after - before
+    # a temp dir of this run's own: SB3 would put its logger's folder there, and no parallel
+    # test can put one there instead
+    own_tmp = tmp_path_factory.mktemp("tempdir")
+    saved, tempfile.tempdir = tempfile.tempdir, str(own_tmp)
+    try:
+        points = []
+        result = train(_spec(tmp), progress=points.append)
+    finally:
+        tempfile.tempdir = saved
+    return result, points, set(own_tmp.glob("SB3-*"))
 
 
 @pytest.mark.slow
