@@ -4,39 +4,29 @@ The simulator steps ``n`` independent plants on one clock. An episode begins at 
 procedure start, ``start_min`` after the malfunction's onset, and the plant's PID runs alone
 until then. :func:`warm_up` brings a batch of plants to their procedure starts at once by
 shifting each plant's onset (onset = T − start_min, so every plant starts at the same batch
-time T) and captures the rows as :class:`StartStates`, with the malfunctions re-expressed
-relative to the procedure start. The model is time-invariant apart from the malfunctions, so
-a start state can be placed into any row of any plant at any time by shifting its onsets
-again; :class:`EpisodeBatch` uses that to restart single slots (after a trip) while the
-others run on.
+time T) and captures them with :meth:`Plant.snapshot` as :class:`StartStates`. The model is
+time-invariant apart from the malfunctions, so :meth:`Plant.restore` can place a start state
+into any row of a running plant (shifting its onsets to the plant's time);
+:class:`EpisodeBatch` uses that to restart single slots (after a trip) while the others run on.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from opsynth.agent.spec import EnvSpec
 from opsynth.simulator import FeedSectionModel, Malfunction, Mode, Plant, get_scenario
-from opsynth.simulator.feed_section import Inputs
+from opsynth.simulator.plant import PlantSnapshot
 from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
-
-
-def _take_inputs(inputs: Inputs, rows: IntArray) -> Inputs:
-    return Inputs(**{f.name: getattr(inputs, f.name)[rows].copy() for f in fields(inputs)})
-
-
-def _put_inputs(into: Inputs, slots: IntArray, source: Inputs) -> None:
-    for f in fields(into):
-        getattr(into, f.name)[slots] = getattr(source, f.name)
 
 
 def _shift(malfunctions: Sequence[Malfunction], by: float) -> tuple[Malfunction, ...]:
@@ -47,16 +37,13 @@ def _shift(malfunctions: Sequence[Malfunction], by: float) -> tuple[Malfunction,
 class StartStates:
     """``m`` plants at their procedure start.
 
-    ``x`` (shape (m, N_STATES)) and ``inputs`` (arrays (m,)) are the plant rows;
-    ``malfunctions[i]`` are plant i's malfunctions with onsets relative to its procedure start
-    (so a malfunction that began ``start_min`` before has ``onset_min = −start_min``).
+    ``snapshot`` holds the plants (states, inputs, malfunctions with onsets in the snapshot's
+    time); ``params[i]`` are plant i's resolved scenario parameters.
     """
 
     scenario: str
     params: tuple[Mapping[str, float], ...]
-    malfunctions: tuple[tuple[Malfunction, ...], ...]
-    x: FloatArray
-    inputs: Inputs
+    snapshot: PlantSnapshot
 
     @property
     def m(self) -> int:
@@ -66,11 +53,7 @@ class StartStates:
         """The start states ``rows`` (repeats allowed), e.g. one scenario replicated."""
         idx = np.asarray(rows, dtype=np.int64)
         return StartStates(
-            self.scenario,
-            tuple(self.params[i] for i in idx),
-            tuple(self.malfunctions[i] for i in idx),
-            self.x[idx].copy(),
-            _take_inputs(self.inputs, idx),
+            self.scenario, tuple(self.params[i] for i in idx), self.snapshot.take(idx)
         )
 
 
@@ -97,13 +80,7 @@ def warm_up(
     )
     if horizon > 0:
         plant.advance(horizon)
-    return StartStates(
-        scenario,
-        tuple(dict(p) for p in params),
-        tuple(_shift(b, -s) for b, s in zip(built, starts, strict=True)),
-        plant.x.copy(),
-        plant.inputs.copy(),
-    )
+    return StartStates(scenario, tuple(dict(p) for p in params), plant.snapshot())
 
 
 @dataclass(frozen=True)
@@ -145,7 +122,6 @@ class EpisodeBatch:
         self.values = np.zeros((0, len(el)))
         self.steps = np.zeros(0, dtype=np.int64)
         self.params: list[Mapping[str, float]] = []
-        self._malfunctions: list[tuple[Malfunction, ...]] = []
         self._readings: dict[str, FloatArray] = {}
 
     @property
@@ -166,9 +142,11 @@ class EpisodeBatch:
         """
         self.manipulate = manipulate
         self.params = list(starts.params)
-        self._malfunctions = list(starts.malfunctions)
         self.steps = np.zeros(starts.m, dtype=np.int64)
-        self.plant = self._build(starts.x.copy(), starts.inputs.copy())
+        plant = Plant(starts.m, model=self.model)
+        plant.restore(starts.snapshot)
+        plant.clear_trips()  # a trip during the warm-up is not this episode's
+        self.plant = plant
         self._start_slots(np.arange(starts.m))
 
     def restart(self, slots: Sequence[int] | IntArray, starts: StartStates) -> None:
@@ -178,31 +156,13 @@ class EpisodeBatch:
             raise ValueError(f"{len(idx)} slots but {starts.m} start states")
         if len(idx) == 0:
             return
-        old = self._plant()
-        x = old.x.copy()
-        x[idx] = starts.x
-        inputs = old.inputs.copy()
-        _put_inputs(inputs, idx, starts.inputs)
-        tripped = old.tripped.copy()
-        tripped[idx] = False
+        plant = self._plant()
+        plant.restore(starts.snapshot, rows=idx)
+        plant.clear_trips(idx)
         for j, i in enumerate(idx):
             self.params[i] = starts.params[j]
-            self._malfunctions[i] = starts.malfunctions[j]
         self.steps[idx] = 0
-        self.plant = self._build(x, inputs)
-        self.plant.tripped[:] = tripped
         self._start_slots(idx)
-
-    def _build(self, x: FloatArray, inputs: Inputs) -> Plant:
-        """A fresh plant at t = 0 holding these rows, each slot's onsets shifted to its age."""
-        per_plant = [
-            list(_shift(m, -float(age)))
-            for m, age in zip(self._malfunctions, self.steps, strict=True)
-        ]
-        plant = Plant(len(per_plant), per_plant, model=self.model)
-        plant.x = x
-        plant.inputs = inputs
-        return plant
 
     def _start_slots(self, idx: IntArray) -> None:
         plant = self._plant()

@@ -31,6 +31,7 @@ from opsynth.simulator.errors import IntegrationError
 from opsynth.simulator.malfunctions import DisturbanceSet, MalfunctionKind
 from opsynth.simulator.pid import PIParams, pi_scan
 from opsynth.simulator.properties import CondensableTable
+from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -327,14 +328,21 @@ class FeedSectionModel:
             "TI130.PV": x[:, S.YT],
             "FI130.PV": x[:, S.YFL],
         }
-        scale = {"PC130.PV": 1000.0, "LC130.PV": 0.01}  # display unit per minute -> internal
         for ch in dist.channels:
             if ch.kind is MalfunctionKind.SENSOR_BIAS and ch.element is not None:
                 out[ch.element] = out[ch.element] * (1.0 + ch.magnitude * ch.progress(t))
             elif ch.kind is MalfunctionKind.SENSOR_DRIFT and ch.element is not None:
-                rate = ch.magnitude * scale.get(ch.element, 1.0)
+                # the drift rate is in the tag's display unit per minute (signal table scaling)
+                rate = SIGNALS_BY_TAG[ch.element].scaling.rate_to_internal(ch.magnitude)
                 out[ch.element] = out[ch.element] + rate * ch.elapsed(t)
         return out
+
+    def process_values(self, u: Inputs, dist: DisturbanceSet, t: float) -> dict[str, Any]:
+        """Process values the state does not hold, internal units, arrays (n,) or scalars:
+        ``p_supply`` the C2H4 supply pressure (kPa abs), ``steam_duty`` the steam duty into
+        V130 (kcal/min)."""
+        hooks = self.hooks(dist, t)
+        return {"p_supply": hooks.p_supply, "steam_duty": self.q_max * u.hv * hooks.steam}
 
     def _valve_targets(
         self, out_p: FloatArray, out_l: FloatArray, dist: DisturbanceSet, t: float

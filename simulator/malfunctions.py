@@ -15,6 +15,8 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import NDArray
 
+from opsynth.simulator.signals import FEED_SECTION_SIGNALS, Origin
+
 FloatArray = NDArray[np.float64]
 
 
@@ -41,7 +43,8 @@ FACTOR_KINDS = frozenset(
     }
 )
 VALVES = ("PCV101", "LCV130")
-SENSORS = ("PC130.PV", "FI101.PV", "LC130.PV", "TI130.PV", "FI130.PV")
+# the transmitter tags of the signal table (the ones a sensor fault can hit)
+SENSORS = tuple(s.tag for s in FEED_SECTION_SIGNALS if s.read.origin is Origin.TRANSMITTER)
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,19 @@
-"""The signal table of the VAM feed section: every tag with unit, range, normal value and limits."""
+"""The signal table of the VAM feed section: the one owner of tag <-> state, scaling and limits.
+
+Every tag says where its value lives inside the model (:class:`Location`: a state column, a
+transmitter, an operator input or a process value), how the internal unit scales to the
+display unit (:class:`Scaling`), which operator input a setting writes, its settable range and
+its maximum change per minute (with the source of both), its alarm and trip limits. The plant
+(``simulator.plant``) reads and sets by looping over this table; the agent takes its element
+defaults from it and the knowledge linter checks a base against it (as plain data passed in by
+the service and the CLI).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
+from typing import Any
 
 
 class SignalKind(StrEnum):
@@ -16,13 +26,68 @@ class SignalKind(StrEnum):
     HIDDEN = "hidden"  # a true process value or disturbance the plant does not measure
 
 
+class Origin(StrEnum):
+    """Where the model holds a tag's value (in internal units)."""
+
+    STATE = "state"  # a column of the state array, named as in ``feed_section.S``
+    TRANSMITTER = "transmitter"  # ``FeedSectionModel.measured``: transmitter output with faults
+    INPUT = "input"  # an operator input, a field of ``feed_section.Inputs``
+    PROCESS = "process"  # ``FeedSectionModel.process_values``: hooks and derived values
+
+
+@dataclass(frozen=True)
+class Location:
+    """A tag's value inside the model: ``origin`` and the name there."""
+
+    origin: Origin
+    name: str
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """Internal unit -> display unit: ``display = (internal - zero) * multiply / divide``.
+
+    ``zero`` is the atmospheric pressure (kPa) for gauge pressures (``gauge=True``), else 0.
+    Scale factors are given as an exact multiplier or divisor (100, 60, 1000) so that the
+    conversion is one correctly rounded operation each way.
+    """
+
+    multiply: float = 1.0
+    divide: float = 1.0
+    gauge: bool = False
+
+    def to_display(self, internal: Any, p_atm: float) -> Any:
+        """``internal`` (array or scalar, internal unit) in the display unit."""
+        return ((internal - p_atm) if self.gauge else internal) * self.multiply / self.divide
+
+    def to_internal(self, display: Any, p_atm: float) -> Any:
+        """``display`` (array or scalar, display unit) in the internal unit."""
+        value = display * self.divide / self.multiply
+        return p_atm + value if self.gauge else value
+
+    def rate_to_internal(self, display_per_min: Any) -> Any:
+        """A rate of change (display unit per minute) in internal units per minute."""
+        return display_per_min * self.divide / self.multiply
+
+
+KPA_ABS_TO_MPAG = Scaling(divide=1000.0, gauge=True)  # kPa abs -> MPaG
+FRACTION_TO_PERCENT = Scaling(multiply=100.0)  # fraction 0-1 -> %
+PER_MIN_TO_PER_H = Scaling(multiply=60.0)  # kmol/min -> kmol/h
+KCAL_TO_MCAL = Scaling(divide=1000.0)  # kcal/min -> Mcal/min
+SAME_UNIT = Scaling()  # degC -> degC
+
+
 @dataclass(frozen=True)
 class Signal:
     """One tag of the signal table.
 
     Values are in the tag's display unit (the unit an operator reads on the DCS faceplate).
     ``lo``/``hi`` is the instrument span; ``set_lo``/``set_hi`` the range an operator may set
-    (only for settable tags); alarm and trip limits are ``None`` where the tag has none.
+    and ``max_step`` the largest change an operator makes in one minute (only for settable
+    tags; ``setting_source`` says where both come from); alarm and trip limits are ``None``
+    where the tag has none. ``read`` and ``scaling`` say where the value lives in the model and
+    how it scales; ``writes`` is the operator input (a ``feed_section.Inputs`` field, internal
+    unit) a setting goes to.
     """
 
     tag: str
@@ -32,12 +97,17 @@ class Signal:
     lo: float
     hi: float
     normal: float
+    read: Location
+    scaling: Scaling
     alarm_lo: float | None = None
     alarm_hi: float | None = None
     trip_lo: float | None = None
     trip_hi: float | None = None
     set_lo: float | None = None
     set_hi: float | None = None
+    max_step: float | None = None  # display unit per minute
+    setting_source: str | None = None
+    writes: str | None = None
     controller: str | None = None  # the loop a SV/MV belongs to ("PC130"), for mode checks
 
     @property
@@ -49,11 +119,44 @@ class Signal:
         return self.kind is SignalKind.HIDDEN
 
 
+@dataclass(frozen=True)
+class Loop:
+    """A PI loop's mode and manual-output inputs (``Inputs`` fields) and its output column."""
+
+    controller: str
+    auto: str  # Inputs field, True while the loop is in AUTO
+    manual: str  # Inputs field, the output (fraction) while in MAN
+    output: str  # state column of the controller output (fraction)
+
+
 _M = SignalKind.MEASUREMENT
 _S = SignalKind.SETPOINT
 _O = SignalKind.OUTPUT
 _H = SignalKind.HIDDEN
 _MAN = SignalKind.MANUAL
+
+
+def _state(name: str) -> Location:
+    return Location(Origin.STATE, name)
+
+
+def _tx(name: str) -> Location:
+    return Location(Origin.TRANSMITTER, name)
+
+
+def _input(name: str) -> Location:
+    return Location(Origin.INPUT, name)
+
+
+def _process(name: str) -> Location:
+    return Location(Origin.PROCESS, name)
+
+
+# Sources of the settable ranges and rate limits.
+_MANUAL_PC = "operating manual (knowledge/bases/vam-feed), section pressure-control; seed paper"
+_MANUAL_LC = "operating manual (knowledge/bases/vam-feed), section level-control"
+_MANUAL_HV = "operating manual (knowledge/bases/vam-feed), section steam-valve"
+_ASSUMED_MV = "assumption: full valve span, a tenth of it per minute (as HV130 in the manual)"
 
 # Normal values: research note vam-feed-section.md §3 (S1, S2, S6). Alarm limits are our
 # assumptions [A]; trip limits from Luyben & Tyreus 1998 (S1): loop pressure <= 140 psia
@@ -67,6 +170,8 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         1.5,
         0.784,
+        read=_tx("PC130.PV"),
+        scaling=KPA_ABS_TO_MPAG,
         alarm_lo=0.744,
         alarm_hi=0.834,
         trip_hi=0.864,
@@ -79,8 +184,13 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         1.5,
         0.784,
+        read=_input("sv_p"),
+        scaling=KPA_ABS_TO_MPAG,
         set_lo=0.50,
         set_hi=0.86,
+        max_step=0.1,
+        setting_source=_MANUAL_PC,
+        writes="sv_p",
         controller="PC130",
     ),
     Signal(
@@ -91,8 +201,13 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         100.0,
         50.0,
+        read=_state("OUTP"),
+        scaling=FRACTION_TO_PERCENT,
         set_lo=0.0,
         set_hi=100.0,
+        max_step=10.0,
+        setting_source=_ASSUMED_MV,
+        writes="man_p",
         controller="PC130",
     ),
     Signal(
@@ -103,6 +218,8 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         150.0,
         50.1,
+        read=_tx("FI101.PV"),
+        scaling=PER_MIN_TO_PER_H,
         alarm_hi=90.0,
     ),
     Signal(
@@ -113,6 +230,8 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         100.0,
         70.0,
+        read=_tx("LC130.PV"),
+        scaling=FRACTION_TO_PERCENT,
         alarm_lo=20.0,
         alarm_hi=80.0,
         trip_lo=10.0,
@@ -126,8 +245,13 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         100.0,
         70.0,
+        read=_input("sv_l"),
+        scaling=FRACTION_TO_PERCENT,
         set_lo=20.0,
         set_hi=80.0,
+        max_step=5.0,
+        setting_source=_MANUAL_LC,
+        writes="sv_l",
         controller="LC130",
     ),
     Signal(
@@ -138,8 +262,13 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         100.0,
         50.0,
+        read=_state("OUTL"),
+        scaling=FRACTION_TO_PERCENT,
         set_lo=0.0,
         set_hi=100.0,
+        max_step=10.0,
+        setting_source=_ASSUMED_MV,
+        writes="man_l",
         controller="LC130",
     ),
     Signal(
@@ -150,6 +279,8 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         300.0,
         131.5,
+        read=_tx("FI130.PV"),
+        scaling=PER_MIN_TO_PER_H,
         alarm_lo=60.0,
     ),
     Signal(
@@ -160,6 +291,8 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         80.0,
         160.0,
         119.1,
+        read=_tx("TI130.PV"),
+        scaling=SAME_UNIT,
         alarm_lo=112.0,
         alarm_hi=126.0,
     ),
@@ -171,8 +304,13 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         100.0,
         50.0,
+        read=_input("hv"),
+        scaling=FRACTION_TO_PERCENT,
         set_lo=0.0,
         set_hi=100.0,
+        max_step=10.0,
+        setting_source=_MANUAL_HV,
+        writes="hv",
     ),
     Signal(
         "V130.P",
@@ -182,6 +320,8 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         1.5,
         0.784,
+        read=_state("P"),
+        scaling=KPA_ABS_TO_MPAG,
         trip_hi=0.864,
     ),
     Signal(
@@ -192,15 +332,57 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         0.0,
         1.5,
         0.933,
+        read=_process("p_supply"),
+        scaling=KPA_ABS_TO_MPAG,
     ),
-    Signal("PCV101.POS", "actual PCV101 stem position", "%", _H, 0.0, 100.0, 50.0),
-    Signal("LCV130.POS", "actual LCV130 stem position", "%", _H, 0.0, 100.0, 50.0),
-    Signal("V130.STEAM", "steam duty into V130", "Mcal/min", _H, 0.0, 60.0, 22.2),
+    Signal(
+        "PCV101.POS",
+        "actual PCV101 stem position",
+        "%",
+        _H,
+        0.0,
+        100.0,
+        50.0,
+        read=_state("UP"),
+        scaling=FRACTION_TO_PERCENT,
+    ),
+    Signal(
+        "LCV130.POS",
+        "actual LCV130 stem position",
+        "%",
+        _H,
+        0.0,
+        100.0,
+        50.0,
+        read=_state("UL"),
+        scaling=FRACTION_TO_PERCENT,
+    ),
+    Signal(
+        "V130.STEAM",
+        "steam duty into V130",
+        "Mcal/min",
+        _H,
+        0.0,
+        60.0,
+        22.2,
+        read=_process("steam_duty"),
+        scaling=KCAL_TO_MCAL,
+    ),
 )
 
 SIGNALS_BY_TAG: dict[str, Signal] = {s.tag: s for s in FEED_SECTION_SIGNALS}
 
-CONTROLLERS: tuple[str, ...] = ("PC130", "LC130")
+LOOPS: tuple[Loop, ...] = (
+    Loop("PC130", auto="auto_p", manual="man_p", output="OUTP"),
+    Loop("LC130", auto="auto_l", manual="man_l", output="OUTL"),
+)
+LOOPS_BY_CONTROLLER: dict[str, Loop] = {loop.controller: loop for loop in LOOPS}
+CONTROLLERS: tuple[str, ...] = tuple(LOOPS_BY_CONTROLLER)
+
+SETTABLE_SIGNALS: tuple[Signal, ...] = tuple(s for s in FEED_SECTION_SIGNALS if s.settable)
+
+# The seed experiment's single manipulated element (seed paper S6: PC130's set value).
+SEED_ELEMENTS: tuple[str, ...] = ("PC130.SV",)
 
 # The seven observations of the seed experiment (research note §7, our inference).
 SEED_OBSERVATIONS: tuple[str, ...] = (

@@ -72,3 +72,47 @@ def test_a_trip_is_reported_with_its_time():
     assert plant.tripped[0]
     assert 0.0 < plant.trip_time[0] < 30.0
     assert plant.read()["V130.P"][0] > 0.864 - 0.01
+
+
+def test_every_signal_location_and_setting_resolves_in_the_model():
+    from dataclasses import fields
+
+    from opsynth.simulator.feed_section import FeedSectionModel, Inputs, S
+    from opsynth.simulator.malfunctions import DisturbanceSet
+    from opsynth.simulator.signals import LOOPS, Origin
+
+    model = FeedSectionModel()
+    inputs = {f.name for f in fields(Inputs)}
+    x, u, dist = model.normal_state(1), model.normal_inputs(1), DisturbanceSet(1)
+    names = {
+        Origin.STATE: {s.name for s in S},
+        Origin.INPUT: inputs,
+        Origin.TRANSMITTER: set(model.measured(x, dist, 0.0)),
+        Origin.PROCESS: set(model.process_values(u, dist, 0.0)),
+    }
+    for sig in FEED_SECTION_SIGNALS:
+        assert sig.read.name in names[sig.read.origin], sig.tag
+        if sig.settable:
+            assert sig.writes in inputs, sig.tag
+            assert sig.max_step is not None and 0 < sig.max_step <= sig.set_hi - sig.set_lo
+            assert sig.setting_source, sig.tag
+        else:
+            assert sig.writes is None and sig.max_step is None, sig.tag
+    for loop in LOOPS:
+        assert {loop.auto, loop.manual} <= inputs and loop.output in names[Origin.STATE]
+
+
+SETTABLE = [s for s in FEED_SECTION_SIGNALS if s.settable]
+
+
+@pytest.mark.parametrize("sig", SETTABLE, ids=[s.tag for s in SETTABLE])
+def test_every_settable_tag_reads_back_what_was_set(sig):
+    plant = Plant(2)
+    if sig.controller is not None and sig.kind.value == "output":
+        plant.set_mode(sig.controller, "MAN")
+    value = np.array([sig.set_lo, 0.5 * (sig.set_lo + sig.set_hi)])
+    plant.set(sig.tag, value)
+    if sig.read.origin.value == "input":  # set values and hand valves read the input itself
+        np.testing.assert_allclose(plant.read([sig.tag])[sig.tag], value, rtol=0, atol=1e-12)
+    plant.advance(1.0)  # outputs in MAN are read from the controller output after a scan
+    np.testing.assert_allclose(plant.read([sig.tag])[sig.tag], value, rtol=0, atol=1e-9)

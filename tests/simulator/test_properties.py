@@ -98,7 +98,7 @@ def test_pure_component_limit_gives_the_antoine_pressure():
 
 
 @given(t=st.floats(min_value=60.0, max_value=180.0))
-@settings(max_examples=30)
+@settings(max_examples=30, deadline=None)  # no wall-clock limit: CI load varies
 def test_condensable_table_matches_the_full_model(t):
     table = CondensableTable.build()
     assert float(table(np.array([t]))[0]) == pytest.approx(condensable_pressure_kpa(t), rel=1e-4)
