@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -20,23 +19,18 @@ from numpy.typing import NDArray
 from opsynth.agent.errors import SpecError
 from opsynth.simulator import ScenarioError, SignalKind, get_scenario
 from opsynth.simulator.run import SEED_NORMAL_MPAG, SEED_SCALE
-from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SEED_OBSERVATIONS, SIGNALS_BY_TAG
+from opsynth.simulator.signals import (
+    SEED_ELEMENTS,
+    SEED_OBSERVATIONS,
+    SETTABLE_SIGNALS,
+    SIGNALS_BY_TAG,
+)
 
 FloatArray = NDArray[np.float64]
 
-# Default maximum change per one-minute step, display units (PC130.SV: 0.1 MPa as the seed's
-# one-element case; the others about a tenth of their span).
-DEFAULT_MAX_STEP: Mapping[str, float] = MappingProxyType(
-    {"PC130.SV": 0.1, "LC130.SV": 10.0, "PC130.MV": 10.0, "LC130.MV": 10.0, "HV130.MV": 10.0}
-)
-
-# Every element of the feed section an operator can manipulate.
-SET_POINT_ELEMENTS: tuple[str, ...] = ("PC130.SV", "LC130.SV", "HV130.MV")
-MANUAL_OUTPUT_ELEMENTS: tuple[str, ...] = ("PC130.MV", "LC130.MV")
-
 
 def _settable_tags() -> list[str]:
-    return [s.tag for s in FEED_SECTION_SIGNALS if s.settable]
+    return [s.tag for s in SETTABLE_SIGNALS]
 
 
 @dataclass(frozen=True)
@@ -82,19 +76,18 @@ class Element:
         hi: float | None = None,
         max_step: float | None = None,
     ) -> Element:
-        """An element with the signal table's settable range and the default rate limit."""
+        """An element with the signal table's settable range and maximum change per minute."""
         sig = SIGNALS_BY_TAG.get(tag)
-        if sig is None or not sig.settable:
+        if sig is None or not sig.settable or sig.max_step is None:
             raise SpecError(
                 f"element {tag!r} is not a settable tag; settable: {', '.join(_settable_tags())}"
             )
         assert sig.set_lo is not None and sig.set_hi is not None
-        step = DEFAULT_MAX_STEP.get(tag, 0.1 * (sig.set_hi - sig.set_lo))
         return cls(
             tag,
             sig.set_lo if lo is None else lo,
             sig.set_hi if hi is None else hi,
-            step if max_step is None else max_step,
+            sig.max_step if max_step is None else max_step,
         )
 
     @property
@@ -119,17 +112,16 @@ class Element:
 
 
 def default_elements() -> tuple[Element, ...]:
-    """The seed's single element: PC130.SV over 0.50-0.86 MPaG, at most 0.1 MPa per step."""
-    return (Element.for_tag("PC130.SV"),)
+    """The seed's single element (PC130.SV), with the signal table's range and rate limit."""
+    return tuple(Element.for_tag(t) for t in SEED_ELEMENTS)
 
 
 def all_elements(manual_outputs: bool = False) -> tuple[Element, ...]:
-    """Every manipulable element of the section (set values and the hand valve; optionally the
-    controller outputs in MAN, which replace their loop's set value)."""
-    tags = list(SET_POINT_ELEMENTS)
-    if manual_outputs:
-        tags = ["PC130.MV", "LC130.MV", "HV130.MV"]
-    return tuple(Element.for_tag(t) for t in tags)
+    """Every manipulable element of the signal table: the set values and hand valves, or with
+    ``manual_outputs`` the controller outputs in MAN (which replace their loop's set value)
+    and the hand valves."""
+    replaced = SignalKind.SETPOINT if manual_outputs else SignalKind.OUTPUT
+    return tuple(Element.for_tag(s.tag) for s in SETTABLE_SIGNALS if s.kind is not replaced)
 
 
 @dataclass(frozen=True)
@@ -328,11 +320,13 @@ class EnvSpec:
             raise SpecError(f"env spec: duplicate elements in {tags}")
         for e in self.elements:
             ctrl = e.manual_controller
-            if ctrl is not None and f"{ctrl}.SV" in tags:
-                raise SpecError(
-                    f"env spec: {e.tag} (with {ctrl} in MAN) and {ctrl}.SV cannot both be "
-                    "manipulated; in MAN the set value has no effect"
-                )
+            for sv in tags:
+                sig = SIGNALS_BY_TAG[sv]
+                if ctrl is not None and sig.kind is SignalKind.SETPOINT and sig.controller == ctrl:
+                    raise SpecError(
+                        f"env spec: {e.tag} (with {ctrl} in MAN) and {sv} cannot both be "
+                        "manipulated; in MAN the set value has no effect"
+                    )
         unknown = [t for t in self.observations if t not in SIGNALS_BY_TAG]
         if unknown or not self.observations:
             raise SpecError(

@@ -346,9 +346,10 @@ def operator_procedure(
 
 
 def _element(m: Any) -> Element:
-    if m.range is None or m.max_step is None:
-        return next(e for e in default_elements() if e.tag == m.element)
-    return Element(m.element, float(m.range[0]), float(m.range[1]), float(m.max_step))
+    """The plan's element; what the base leaves out comes from the simulator's signal table."""
+    lo, hi = (None, None) if m.range is None else (float(m.range[0]), float(m.range[1]))
+    step = None if m.max_step is None else float(m.max_step)
+    return Element.for_tag(m.element, lo, hi, step)
 
 
 def _jsonable(p: Any) -> dict[str, Any]:

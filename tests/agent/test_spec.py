@@ -85,3 +85,20 @@ def test_alarm_approach_starts_at_the_onset_fraction_and_saturates_at_the_alarm(
 def test_unknown_objective_fields_are_named():
     with pytest.raises(SpecError, match="unknown fields"):
         Objective.from_dict({"scale": 50, "weight": 1})
+
+
+def test_element_defaults_are_the_signal_tables():
+    from opsynth.agent import default_elements
+    from opsynth.simulator.signals import SIGNALS_BY_TAG
+
+    both = all_elements() + all_elements(manual_outputs=True) + default_elements()
+    for e in both:
+        sig = SIGNALS_BY_TAG[e.tag]
+        assert (e.lo, e.hi, e.max_step) == (sig.set_lo, sig.set_hi, sig.max_step), e.tag
+    assert [e.tag for e in all_elements()] == ["PC130.SV", "LC130.SV", "HV130.MV"]
+    assert [e.tag for e in all_elements(manual_outputs=True)] == [
+        "PC130.MV",
+        "LC130.MV",
+        "HV130.MV",
+    ]
+    assert [e.tag for e in default_elements()] == ["PC130.SV"]
