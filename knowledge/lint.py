@@ -4,19 +4,73 @@ Codes: ``duplicate-id``, ``unknown-tag``, ``not-in-simulator``, ``unknown-quanti
 ``unknown-element``, ``unknown-controller``, ``unknown-mode``, ``unknown-rule``,
 ``missing-citation``, ``dangling-citation``, ``excerpt-not-found``, ``contradictory-rules``,
 ``duplicate-rule``, ``self-loop``, ``no-causal-path``, ``inconsistent-manipulable``,
-``quantity-read-twice``.
+``quantity-read-twice``, ``disagrees-with-simulator``.
+
+The paired simulator's signal table comes in as plain data (``known_tags``): a collection of
+tag names checks that every tag exists; a mapping tag -> signal (anything with the attributes
+of :class:`PairedSignal`, such as the simulator's own ``Signal``) also checks every tag's unit,
+normal value, span and limits, and every manipulable's range, rate limit and controller
+against it. The service and the CLI pass the table; this package never imports ``simulator``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection, Iterable
-from typing import Any
+import math
+from collections.abc import Callable, Collection, Iterable, Mapping
+from typing import Any, Protocol
 
 from opsynth.knowledge.documents import ParsedDocument, find_excerpt
 from opsynth.knowledge.errors import LintIssue
 from opsynth.knowledge.files import CitationFile, KnowledgeBaseFile
 
 LineOf = Callable[[tuple[str | int, ...]], int | None]
+
+LIMITS = ("alarm_lo", "alarm_hi", "trip_lo", "trip_hi")
+
+
+class PairedSignal(Protocol):
+    """What the linter reads of one tag of the paired simulator's signal table.
+
+    Values in the tag's display unit; ``lo``/``hi`` the span; ``set_lo``/``set_hi`` the
+    settable range and ``max_step`` the largest change per minute (None where not settable);
+    ``kind`` one of measurement, setpoint, output, manual, hidden.
+    """
+
+    @property
+    def unit(self) -> str: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def lo(self) -> float: ...
+    @property
+    def hi(self) -> float: ...
+    @property
+    def normal(self) -> float: ...
+    @property
+    def alarm_lo(self) -> float | None: ...
+    @property
+    def alarm_hi(self) -> float | None: ...
+    @property
+    def trip_lo(self) -> float | None: ...
+    @property
+    def trip_hi(self) -> float | None: ...
+    @property
+    def set_lo(self) -> float | None: ...
+    @property
+    def set_hi(self) -> float | None: ...
+    @property
+    def max_step(self) -> float | None: ...
+    @property
+    def controller(self) -> str | None: ...
+
+
+KnownTags = Collection[str] | Mapping[str, PairedSignal]
+
+
+def _same(a: float | None, b: float | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
 
 
 class _Linter:
@@ -26,13 +80,16 @@ class _Linter:
         line_of: LineOf,
         file: str,
         docs: dict[str, ParsedDocument],
-        known_tags: Collection[str] | None,
+        known_tags: KnownTags | None,
     ) -> None:
         self.m = model
         self.line_of = line_of
         self.file = file
         self.docs = docs
         self.known_tags = known_tags
+        self.signals: Mapping[str, PairedSignal] = (
+            known_tags if isinstance(known_tags, Mapping) else {}
+        )
         self.issues: list[LintIssue] = []
         self.tags = {t.tag for t in model.tags}
         self.quantities = {q.id for q in model.quantities}
@@ -50,6 +107,7 @@ class _Linter:
         self.rule_checks()
         self.malfunction_checks()
         self.citation_checks()
+        self.simulator_checks()
         return self.issues
 
     # -- ids -------------------------------------------------------------------------------
@@ -329,13 +387,100 @@ class _Linter:
                         c, (section, i, "citations", j), f"{section[:-1]} {item.id}"
                     )
 
+    # -- the paired simulator's signal table -------------------------------------------------
+
+    def disagree(self, message: str, path: tuple[str | int, ...]) -> None:
+        sim = self.m.paired_simulator or "the paired simulator"
+        self.add("disagrees-with-simulator", f"{message} (simulator {sim!r})", path)
+
+    def simulator_checks(self) -> None:
+        """Tags and manipulables against the signal table, when it was given as a mapping."""
+        if not self.signals:
+            return
+        for i, t in enumerate(self.m.tags):
+            sig = self.signals.get(t.tag)
+            if sig is None:
+                continue  # reported as not-in-simulator
+            path: tuple[str | int, ...] = ("tags", i)
+            if t.unit != sig.unit:
+                self.disagree(
+                    f"tag {t.tag}: unit {t.unit!r}, the simulator's is {sig.unit!r}",
+                    (*path, "unit"),
+                )
+            if not _same(t.normal, sig.normal):
+                self.disagree(
+                    f"tag {t.tag}: normal {t.normal:g}, the simulator's is "
+                    f"{sig.normal:g} {sig.unit}",
+                    (*path, "normal"),
+                )
+            if not (_same(t.span[0], sig.lo) and _same(t.span[1], sig.hi)):
+                self.disagree(
+                    f"tag {t.tag}: span {list(t.span)}, the simulator's is "
+                    f"[{sig.lo:g}, {sig.hi:g}] {sig.unit}",
+                    (*path, "span"),
+                )
+            for limit in LIMITS:
+                ours, theirs = getattr(t, limit), getattr(sig, limit)
+                if not _same(ours, theirs):
+                    self.disagree(
+                        f"tag {t.tag}: {limit} {ours}, the simulator's is {theirs}", (*path, limit)
+                    )
+        for i, m in enumerate(self.m.manipulables):
+            sig = self.signals.get(m.tag) if m.tag is not None else None
+            if sig is None:
+                continue
+            self.manipulable_against(m.id, sig, ("manipulables", i), m)
+
+    def manipulable_against(
+        self, mid: str, sig: PairedSignal, path: tuple[str | int, ...], m: Any
+    ) -> None:
+        if sig.set_lo is None or sig.set_hi is None:
+            self.disagree(
+                f"manipulable {mid}: {m.tag} is not settable in the simulator", (*path, "tag")
+            )
+            return
+        if str(sig.kind) != m.kind:
+            self.disagree(
+                f"manipulable {mid}: a {m.kind}, but the simulator's {m.tag} is a {sig.kind}",
+                (*path, "kind"),
+            )
+        if (
+            m.controller is not None
+            and sig.controller is not None
+            and m.controller != sig.controller
+        ):
+            self.disagree(
+                f"manipulable {mid}: controller {m.controller}, the simulator's is "
+                f"{sig.controller}",
+                (*path, "controller"),
+            )
+        if m.unit is not None and m.unit != sig.unit:
+            self.disagree(
+                f"manipulable {mid}: unit {m.unit!r}, the simulator's is {sig.unit!r}",
+                (*path, "unit"),
+            )
+        lo, hi = sig.set_lo, sig.set_hi
+        if m.range is not None and (m.range[0] < lo - 1e-12 or m.range[1] > hi + 1e-12):
+            self.disagree(
+                f"manipulable {mid}: range {list(m.range)} {sig.unit} is outside the "
+                f"simulator's settable range [{lo:g}, {hi:g}]",
+                (*path, "range"),
+            )
+        step = sig.max_step
+        if m.max_step is not None and step is not None and m.max_step > step * (1 + 1e-9):
+            self.disagree(
+                f"manipulable {mid}: max_step {m.max_step:g} {sig.unit} per minute is "
+                f"more than the simulator's {step:g}",
+                (*path, "max_step"),
+            )
+
 
 def lint_model(
     model: KnowledgeBaseFile,
     line_of: LineOf,
     file: str,
     docs: dict[str, ParsedDocument],
-    known_tags: Collection[str] | None = None,
+    known_tags: KnownTags | None = None,
 ) -> list[LintIssue]:
     """All semantic issues of a schema-valid base; ``docs`` are its parsed documents by id."""
     return _Linter(model, line_of, file, docs, known_tags).run()

@@ -89,7 +89,7 @@ def uploaded_bases(knowledge_dir: Path | None) -> list[str]:
 def load_base(name: str, knowledge_dir: Path | None = None) -> KnowledgeBase:
     """The knowledge base ``name``, its tags checked against the simulator's signal table."""
     try:
-        return load_knowledge_base(base_path(name, knowledge_dir), known_tags=set(SIGNALS_BY_TAG))
+        return load_knowledge_base(base_path(name, knowledge_dir), known_tags=SIGNALS_BY_TAG)
     except KnowledgeError as exc:
         raise PipelineError(f"knowledge base {name!r}: {exc}") from exc
 

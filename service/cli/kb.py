@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 from opsynth.knowledge import (
     KnowledgeError,
@@ -13,6 +15,9 @@ from opsynth.knowledge import (
 )
 from opsynth.knowledge.files import json_schema
 from opsynth.service.cli.common import CliError, format_table, print_json
+
+if TYPE_CHECKING:
+    from opsynth.simulator.signals import Signal
 
 PAIRED_SIMULATOR = "vam-feed-section"
 
@@ -32,12 +37,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     schema.set_defaults(handler=run_schema)
 
 
-def _known_tags(path: str) -> set[str] | None:
-    """The paired simulator's tags if the base declares the pairing, else None."""
+def _known_tags(path: str) -> Mapping[str, Signal] | None:
+    """The paired simulator's signal table if the base declares the pairing, else None."""
     if paired_simulator(path) == PAIRED_SIMULATOR:
         from opsynth.simulator.signals import SIGNALS_BY_TAG
 
-        return set(SIGNALS_BY_TAG)
+        return SIGNALS_BY_TAG
     return None
 
 

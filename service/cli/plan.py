@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from opsynth.knowledge import KnowledgeBase, KnowledgeError, load_knowledge_base, paired_simulator
 from opsynth.planner import (
@@ -20,6 +21,9 @@ from opsynth.planner import (
     why_not,
 )
 from opsynth.service.cli.common import CliError, parse_key_values, print_json
+
+if TYPE_CHECKING:
+    from opsynth.simulator.signals import Signal
 
 PAIRED_SIMULATOR = "vam-feed-section"
 OPTION_OF_FIELD = {
@@ -89,11 +93,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def load_base(name_or_path: str) -> KnowledgeBase:
     """Load a base; bases paired with the simulator are checked against its signal table."""
-    known: set[str] | None = None
+    known: Mapping[str, Signal] | None = None
     if paired_simulator(name_or_path) == PAIRED_SIMULATOR:
         from opsynth.simulator.signals import SIGNALS_BY_TAG
 
-        known = set(SIGNALS_BY_TAG)
+        known = SIGNALS_BY_TAG
     try:
         kb = load_knowledge_base(name_or_path, known_tags=known)
     except KnowledgeError as exc:

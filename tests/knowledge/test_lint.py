@@ -202,3 +202,77 @@ def test_loader_raises_with_file_and_line(base: Path) -> None:
 def test_unknown_base_name() -> None:
     with pytest.raises(KnowledgeError, match="no bundled knowledge base named 'nope'"):
         load_knowledge_base("nope")
+
+
+# --- the paired simulator's signal table (passed in as data) ---------------------------------
+
+
+def disagreements(base: Path) -> list[str]:
+    return [i.message for i in issues(base) if i.code == "disagrees-with-simulator"]
+
+
+def test_bundled_base_agrees_with_the_signal_table(base: Path) -> None:
+    assert disagreements(base) == []
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected"),
+    [
+        (
+            "normal: 0.784, band: 0.005, span: [0.0, 1.5], protected: true, alarm_lo",
+            "normal: 0.790, band: 0.005, span: [0.0, 1.5], protected: true, alarm_lo",
+            "tag PC130.PV: normal 0.79, the simulator's is 0.784 MPaG",
+        ),
+        (
+            "{tag: FI101.PV, quantity: fi101_reading, unit: kmol/h",
+            "{tag: FI101.PV, quantity: fi101_reading, unit: t/h",
+            "tag FI101.PV: unit 't/h', the simulator's is 'kmol/h'",
+        ),
+        (
+            "span: [0.0, 300.0], alarm_lo: 60.0",
+            "span: [0.0, 250.0], alarm_lo: 60.0",
+            "tag FI130.PV: span [0.0, 250.0], the simulator's is [0, 300] kmol/h",
+        ),
+        (
+            "alarm_lo: 20.0, alarm_hi: 80.0, trip_lo: 10.0, trip_hi: 90.0",
+            "alarm_lo: 20.0, alarm_hi: 80.0, trip_lo: 10.0, trip_hi: 95.0",
+            "tag LC130.PV: trip_hi 95.0, the simulator's is 90.0",
+        ),
+        (
+            "    range: [0.50, 0.86]\n    max_step: 0.1",
+            "    range: [0.50, 0.90]\n    max_step: 0.1",
+            "manipulable PC130.SV: range [0.5, 0.9] MPaG is outside the simulator's settable "
+            "range [0.5, 0.86]",
+        ),
+        (
+            "    range: [20.0, 80.0]\n    max_step: 5.0",
+            "    range: [20.0, 80.0]\n    max_step: 8.0",
+            "manipulable LC130.SV: max_step 8 % per minute is more than the simulator's 5",
+        ),
+    ],
+    ids=["normal", "unit", "span", "trip", "range", "max-step"],
+)
+def test_disagreement_with_the_signal_table_names_field_and_line(
+    base: Path, old: str, new: str, expected: str
+) -> None:
+    line = edit(base, old, new)
+    issue = only(base, "disagrees-with-simulator")
+    assert expected in issue.message and "vam-feed-section" in issue.message
+    assert issue.line is not None and line <= issue.line <= line + 1
+    # with tag names only (no table), nothing is compared
+    assert not [i for i in issues(base, set(SIGNALS_BY_TAG)) if i.code == issue.code]
+
+
+def test_a_narrower_range_and_slower_step_than_the_simulator_are_fine(base: Path) -> None:
+    edit(
+        base,
+        "    range: [0.50, 0.86]\n    max_step: 0.1",
+        "    range: [0.60, 0.80]\n    max_step: 0.05",
+    )
+    assert disagreements(base) == []
+
+
+def test_manipulable_on_a_tag_the_simulator_cannot_set(base: Path) -> None:
+    edit(base, "    tag: HV130.MV\n", "    tag: TI130.PV\n")
+    messages = disagreements(base)
+    assert any("TI130.PV is not settable in the simulator" in m for m in messages), messages

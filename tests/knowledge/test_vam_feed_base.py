@@ -41,17 +41,6 @@ def test_seed_rules(kb) -> None:
         assert any(c.document == "manual" for c in rule.citations)
 
 
-def test_every_tag_matches_the_signal_table(kb) -> None:
-    for tag in kb.tags:
-        signal = SIGNALS_BY_TAG[tag.tag]
-        assert tag.normal == pytest.approx(signal.normal), tag.tag
-        assert tag.unit == signal.unit, tag.tag
-        assert tag.span == (signal.lo, signal.hi), tag.tag
-        for limit in ("alarm_lo", "alarm_hi", "trip_lo", "trip_hi"):
-            assert getattr(tag, limit) == getattr(signal, limit), (tag.tag, limit)
-        assert (tag.observability.value == "hidden") == signal.hidden or signal.hidden
-
-
 def test_manipulable_ranges_match_the_signal_table(kb) -> None:
     for m in kb.manipulables:
         if m.tag is None:

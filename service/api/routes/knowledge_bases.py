@@ -243,7 +243,7 @@ def upload_knowledge_base(body: KnowledgeBaseCreate, settings: SettingsDep) -> J
                 target.write_text(text, encoding="utf-8")
             except OSError as exc:
                 raise _bad_file(name, f"cannot store this file: {exc.strerror or exc}") from None
-        issues = lint_knowledge_base(staging, known_tags=set(SIGNALS_BY_TAG))
+        issues = lint_knowledge_base(staging, known_tags=SIGNALS_BY_TAG)
         if issues:
             root = str(staging) + "/"
             problems = [
