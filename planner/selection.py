@@ -17,7 +17,7 @@ from clingo import Symbol
 
 from opsynth.knowledge.model import Direction, KnowledgeBase, ManipulableKind
 from opsynth.planner.diagnosis import ChainMap, DiagnosisResult, diagnose, fold_chain
-from opsynth.planner.errors import InvalidRequestError, Unsatisfiable
+from opsynth.planner.errors import InvalidRequestError, PlanningError, Unsatisfiable
 from opsynth.planner.explanation import (
     Alternative,
     Diagnosis,
@@ -32,6 +32,16 @@ from opsynth.planner.explanation import (
     WhyNot,
 )
 from opsynth.planner.facts import atom, graph_facts, plan_facts
+from opsynth.planner.reasons import (
+    ASSUMPTIONS_BY_CODE,
+    BLOCKED_BY_CODE,
+    BLOCKED_CONTEXT,
+    REJECTION_REASONS,
+    REJECTIONS_BY_CODE,
+    Arg,
+    Evidence,
+    ReasonTemplate,
+)
 from opsynth.planner.request import PlanRequest
 from opsynth.planner.solving import GroundProgram, Model, value
 
@@ -39,20 +49,7 @@ logger = logging.getLogger(__name__)
 
 PLAN_ENCODINGS = ("influence.lp", "plan.lp")
 DELAY_NAMES = {0: "immediate", 1: "fast", 2: "slow"}
-REASON_ORDER = (
-    "not_needed",
-    "excluded",
-    "no_path",
-    "blocked",
-    "ambiguous",
-    "worsens",
-    "adverse",
-    "held",
-    "needs_mode",
-    "costlier",
-    "longer",
-    "covered",
-)
+REASON_ORDER = tuple(r.code for r in REJECTION_REASONS)
 COST_NAMES = ("adverse_effects", "manipulations", "preference", "path_length")
 
 
@@ -392,16 +389,14 @@ def _alternatives(
     context: _Context, model: Model, links: dict[str, ChainMap]
 ) -> tuple[Alternative, ...]:
     kb = context.request.kb
-    blocked_why: dict[str, list[Symbol]] = {}
-    for r, why in model.atoms("why_blocked", 2):
-        blocked_why.setdefault(str(value(r)), []).append(why)
+    blocked_by = _blocked_texts(context, model)
     options: dict[str, list[tuple[int, str, int]]] = {}
     for e, dr, g, n in model.atoms("option_shown", 4):
         options.setdefault(str(value(e)), []).append((int(value(dr)), str(value(g)), int(value(n))))
     reasons: dict[str, list[tuple[int, Reason]]] = {}
     for e, why in model.atoms("rejected", 2):
         element = str(value(e))
-        reason = _reason(context, element, why, blocked_why, options, links)
+        reason = _reason(context, element, why, blocked_by, options, links)
         reasons.setdefault(element, []).append((REASON_ORDER.index(reason.code), reason))
     out = []
     for m in kb.manipulables:
@@ -414,128 +409,100 @@ def _alternatives(
     return tuple(out)
 
 
+def _fields(
+    context: _Context,
+    args: Iterable[tuple[tuple[str, Arg], str | int]],
+    blocked_by: dict[str, list[str]] | None = None,
+) -> dict[str, object]:
+    """The template fields of reason arguments (see ``planner.reasons``)."""
+    kb = context.request.kb
+    out: dict[str, object] = {"horizon": kb.planner.max_path_length}
+    for (name, kind), v in args:
+        out[name] = v
+        if kind is Arg.GOAL or kind is Arg.QUANTITY:
+            out[name] = kb.label(str(v))
+            d = Direction.from_sign(context.current.get(str(v), 0)).value
+            out[f"{name}_now"] = f"{out[name]} ({d})"
+        elif kind is Arg.SIGN:
+            out[name] = Direction.from_sign(int(str(v))).value
+        elif kind is Arg.RULE:
+            rule = kb.rules_by_id[str(v)]
+            out[name], out[f"{name}_text"] = rule.id, rule.text
+            mal_id = context.disabled.get(rule.id)
+            mal = kb.malfunctions_by_id[mal_id] if mal_id is not None else None
+            out[f"{name}_malfunction"] = mal.id if mal else ""
+            out[f"{name}_malfunction_title"] = mal.title if mal else ""
+            if blocked_by is not None:
+                out[f"{name}_blocked_by"] = "; ".join(blocked_by.get(rule.id, [])) or "inactive"
+        elif kind is Arg.CONTROLLER:
+            out[f"{name}_mode"] = context.request.current_modes().get(str(v), "?")
+    return out
+
+
+def _render(
+    context: _Context,
+    entry: ReasonTemplate | None,
+    term: Symbol,
+    extra: dict[str, object],
+    blocked_by: dict[str, list[str]] | None = None,
+) -> tuple[ReasonTemplate, dict[str, str | int], str]:
+    """A shown reason term through its table entry: (entry, raw arguments, sentence)."""
+    if entry is None or entry.arity != len(term.arguments):
+        raise PlanningError(  # pragma: no cover - tests/planner/test_reasons.py keeps them paired
+            f"no reason template for {term} (planner/reasons.py)"
+        )
+    raw = {name: value(a) for (name, _), a in zip(entry.args, term.arguments, strict=True)}
+    fields = {**_fields(context, zip(entry.args, raw.values(), strict=True), blocked_by), **extra}
+    return entry, raw, entry.template.format(**fields)
+
+
+def _blocked_texts(context: _Context, model: Model) -> dict[str, list[str]]:
+    """Rule id -> why it does not hold, from the shown ``why_blocked/2`` atoms."""
+    out: dict[str, list[str]] = {}
+    for r, why in model.atoms("why_blocked", 2):
+        rule_id = str(value(r))
+        rule_fields = _fields(context, [(BLOCKED_CONTEXT[0], rule_id)])
+        out.setdefault(rule_id, []).append(
+            _render(context, BLOCKED_BY_CODE.get(why.name), why, rule_fields)[2]
+        )
+    return out
+
+
 def _reason(
     context: _Context,
     element: str,
     why: Symbol,
-    blocked_why: dict[str, list[Symbol]],
+    blocked_by: dict[str, list[str]],
     options: dict[str, list[tuple[int, str, int]]],
     links: dict[str, ChainMap],
 ) -> Reason:
     kb = context.request.kb
-    horizon = kb.planner.max_path_length
-    name = why.name
-    args = [value(a) for a in why.arguments]
-
-    def label(q: object) -> str:
-        return kb.label(str(q))
-
-    def goal_text(q: object) -> str:
-        d = Direction.from_sign(context.current.get(str(q), 0)).value
-        return f"{label(q)} ({d})"
-
-    def option_chain(goal: str) -> tuple[RuleStep, ...]:
+    entry, raw, text = _render(
+        context, REJECTIONS_BY_CODE.get(why.name), why, {"element": element}, blocked_by
+    )
+    chain: tuple[RuleStep, ...] = ()
+    if entry.evidence is Evidence.RULE:
+        chain = (_rule_ref(kb, str(raw["rule"])),)
+    elif entry.evidence is Evidence.CHAIN_TO_GOAL:
+        goal = str(raw["goal"])
         for dr, g, _n in options.get(element, []):
             if g == goal:
                 relative = -context.current[goal] * dr
-                return _oriented(fold_chain(kb, links.get(element, {}), goal, relative), dr)
-        return ()
-
-    if name == "not_needed":
-        return Reason(name, "no goal deviates from normal, so nothing needs to move")
-    if name == "excluded":
-        return Reason(name, f"{element} is excluded by the operator")
-    if name == "no_path":
-        return Reason(
-            name,
-            f"no causal path leads from {element} to {goal_text(args[0])} within {horizon} rules",
-        )
-    if name == "blocked":
-        goal, rule_id = args
-        causes = []
-        for w in blocked_why.get(str(rule_id), []):
-            if w.name == "broken":
-                mal = kb.malfunctions_by_id[context.disabled[str(rule_id)]]
-                causes.append(f"the diagnosed malfunction {mal.id} ({mal.title}) breaks it")
-            elif w.name == "needs_mode":
-                c, mo = (value(a) for a in w.arguments)
-                causes.append(f"it holds only while {c} is in {mo}")
-        rule = kb.rules_by_id[str(rule_id)]
-        return Reason(
-            name,
-            f"its causal path to {goal_text(goal)} runs through rule {rule.id} "
-            f"({rule.text}), which does not hold: {'; '.join(causes) or 'inactive'}",
-            (_rule_ref(kb, str(rule_id)),),
-        )
-    if name == "ambiguous":
-        return Reason(
-            name,
-            f"its effect on {goal_text(args[0])} is undetermined: causal chains of equal length "
-            "move it both ways",
-        )
-    if name == "worsens":
-        return Reason(name, f"it would push {goal_text(args[0])} further from normal")
-    if name == "adverse":
-        quantity, p = str(args[0]), int(args[1])
-        chain: tuple[RuleStep, ...] = ()
-        for dr, _g, _n in options.get(element, []):
+                chain = _oriented(fold_chain(kb, links.get(element, {}), goal, relative), dr)
+                break
+    elif entry.evidence is Evidence.CHAIN_TO_QUANTITY:
+        quantity, p = str(raw["quantity"]), int(str(raw["direction"]))
+        for dr, _g, _n in options.get(element, [])[:1]:
             chain = _oriented(fold_chain(kb, links.get(element, {}), quantity, p * dr), dr)
-            break
-        return Reason(
-            name,
-            f"counteracting the goal with it would move the protected {label(quantity)} "
-            f"{Direction.from_sign(p).value}",
-            chain,
-        )
-    if name == "needs_mode":
-        return Reason(
-            name,
-            f"it overrides {args[0]}: {args[0]} must first be switched to {args[1]} "
-            "(set-point changes are preferred over overriding a controller)",
-        )
-    if name == "held":
-        return Reason(name, f"{args[0]} must stay in its current mode")
-    if name == "costlier":
-        other, x, x0 = args
-        return Reason(
-            name, f"it costs more than {other} ({x} against {x0} in the base's preference costs)"
-        )
-    if name == "longer":
-        goal, n, other, n0 = args
-        return Reason(
-            name,
-            f"its causal chain to {label(goal)} is longer than {other}'s ({n} rules against {n0})",
-            option_chain(str(goal)),
-        )
-    if name == "covered":
-        goal, other = args
-        return Reason(
-            name, f"{label(goal)} is already brought back by {other}", option_chain(str(goal))
-        )
-    return Reason(name, str(why))  # pragma: no cover - every shown reason is handled above
+    return Reason(entry.code, text, chain)
 
 
 # --- no plan -----------------------------------------------------------------------------------
 
 
 def _core_text(context: _Context, symbol: Symbol) -> str:
-    kb = context.request.kb
-    arg = str(value(symbol.arguments[0]))
-    if symbol.name == "goal_on":
-        d = Direction.from_sign(context.current.get(arg, 0)).value
-        return f"bring {kb.label(arg)} ({d}) back to normal"
-    if symbol.name == "broken":
-        rule = kb.rules_by_id[arg]
-        mal = kb.malfunctions_by_id[context.disabled[arg]]
-        return f"rule {rule.id} ({rule.text}) does not hold because of {mal.id} ({mal.title})"
-    if symbol.name == "excluded_on":
-        return f"{arg} is excluded by the operator"
-    if symbol.name == "hold_on":
-        mode = context.request.current_modes().get(arg, "?")
-        return f"{arg} must stay in {mode}"
-    if symbol.name == "forced_on":
-        return f"{arg} must be used"
-    return str(symbol)  # pragma: no cover
+    """An assumption of an unsat core as a sentence (``planner.reasons.ASSUMPTIONS``)."""
+    return _render(context, ASSUMPTIONS_BY_CODE.get(symbol.name), symbol, {"element": ""})[2]
 
 
 def _no_plan(
