@@ -23,14 +23,14 @@ from __future__ import annotations
 
 import logging
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares, minimize
 
-from opsynth.agent.episodes import EpisodeBatch, StartStates, warm_up
+from opsynth.agent.episodes import EpisodeBatch, StartStates
 from opsynth.agent.rollout import BatchRollout, run_pid, run_values
 from opsynth.agent.spec import EnvSpec
 from opsynth.simulator import FeedSectionModel
@@ -320,13 +320,3 @@ def oracle(
         lockstep.calls,
     )
     return OracleResult(values, rollout, lockstep.calls, int(sum(iterations)))
-
-
-def oracle_for(
-    spec: EnvSpec,
-    params: Sequence[dict[str, float]],
-    model: FeedSectionModel | None = None,
-    max_iter: int = 60,
-) -> OracleResult:
-    """The oracle on explicit scenario parameter sets (warm-up included)."""
-    return oracle(spec, warm_up(spec.scenario.name, params, model), model, max_iter)

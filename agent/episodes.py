@@ -191,10 +191,6 @@ class EpisodeBatch:
         v = np.clip(target, self.values - self.max_step, self.values + self.max_step)
         return np.clip(v, self.lo, self.hi)
 
-    def values_to_actions(self, values: FloatArray) -> FloatArray:
-        """The actions that map to ``values`` (inverse of the range map, before rate limits)."""
-        return np.asarray(2.0 * (values - self.lo) / (self.hi - self.lo) - 1.0)
-
     def apply(self, actions: FloatArray) -> FloatArray:
         """Set the element values the actions ask for; returns them, shape (n, k)."""
         return self.set_values(self.action_values(actions))

@@ -28,7 +28,6 @@ logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
-RUNS = ("proposed", "pid", "oracle")
 DEFAULT_TOLERANCE_FRACTION = 0.005  # of an element's range
 
 

@@ -337,16 +337,6 @@ class EnvSpec:
                 f"env spec: episode_minutes must be in 1..1440, got {self.episode_minutes}"
             )
 
-    def with_scenario(self, scenario: ScenarioSpace) -> EnvSpec:
-        return EnvSpec(
-            scenario,
-            self.elements,
-            self.objective,
-            self.observations,
-            self.episode_minutes,
-            self.time_feature,
-        )
-
     def with_elements(self, elements: Sequence[Element]) -> EnvSpec:
         return EnvSpec(
             self.scenario,

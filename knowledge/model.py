@@ -357,10 +357,6 @@ class KnowledgeBase:
     def malfunctions_by_id(self) -> dict[str, Malfunction]:
         return {m.id: m for m in self.malfunctions}
 
-    @cached_property
-    def documents_by_id(self) -> dict[str, Document]:
-        return {d.id: d for d in self.documents}
-
     def tag(self, name: str) -> Tag:
         """The tag ``name``; KeyError lists the known tags."""
         try:

@@ -196,7 +196,3 @@ def generate_knowledge_base(elements: int, topology: str = "chain") -> Knowledge
     """A checked base with about ``elements`` elements (rounded down to whole units of 5)."""
     data, document = generate_data(elements, topology)
     return knowledge_base_from_data(data, file=f"<{data['name']}>", documents={"notes": document})
-
-
-def unit_count(kb: KnowledgeBase) -> int:
-    return sum(1 for c in kb.controllers)

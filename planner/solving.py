@@ -92,9 +92,6 @@ class GroundProgram:
         self.control.ground([("base", [])])
         self.ground_s = time.perf_counter() - start
 
-    def has_atom(self, symbol: Symbol) -> bool:
-        return symbol in self.control.symbolic_atoms
-
     def solve(self, assumptions: Sequence[Assumption], timeout_s: float) -> Outcome:
         """Solve; collect optimal models (or all models if not optimising) and the core."""
         present: list[Assumption] = []

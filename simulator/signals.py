@@ -114,10 +114,6 @@ class Signal:
     def settable(self) -> bool:
         return self.set_lo is not None and self.set_hi is not None
 
-    @property
-    def hidden(self) -> bool:
-        return self.kind is SignalKind.HIDDEN
-
 
 @dataclass(frozen=True)
 class Loop:
@@ -394,12 +390,3 @@ SEED_OBSERVATIONS: tuple[str, ...] = (
     "LC130.SV",
     "LC130.MV",
 )
-
-
-def signal(tag: str) -> Signal:
-    """The signal of ``tag``; raises KeyError listing the valid tags."""
-    try:
-        return SIGNALS_BY_TAG[tag]
-    except KeyError:
-        valid = ", ".join(SIGNALS_BY_TAG)
-        raise KeyError(f"unknown tag {tag!r}; valid tags: {valid}") from None

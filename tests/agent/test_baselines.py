@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from opsynth.agent import MAL03_STEP_ID, EnvSpec, ScenarioSpace, spec_for
-from opsynth.agent.baselines import oracle, oracle_for, pid_baseline
+from opsynth.agent.baselines import oracle, pid_baseline
 from opsynth.agent.episodes import warm_up
 from opsynth.simulator import simulate
 
@@ -54,7 +54,7 @@ def test_oracle_handles_several_scenarios_in_one_batch():
         {"magnitude": 1.2, "ramp_min": 0.0, "start_min": 0.0},
         {"magnitude": 1.1, "ramp_min": 15.0, "start_min": 20.0},
     ]
-    result = oracle_for(spec, params, max_iter=6)
+    result = oracle(spec, warm_up("mal03", params), max_iter=6)
     pid = pid_baseline(spec, warm_up("mal03", params))
     assert result.values.shape == (2, 30, 1)
     assert (result.total_reward > pid.total_reward + 10).all()
