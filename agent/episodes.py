@@ -20,8 +20,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from opsynth.agent.spec import EnvSpec
-from opsynth.simulator import FeedSectionModel, Malfunction, Mode, Plant, get_scenario
-from opsynth.simulator.plant import PlantSnapshot
+from opsynth.simulator import (
+    FeedSectionModel,
+    Malfunction,
+    Mode,
+    Plant,
+    PlantSnapshot,
+    get_scenario,
+)
 from opsynth.simulator.signals import SIGNALS_BY_TAG
 
 FloatArray = NDArray[np.float64]

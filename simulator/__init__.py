@@ -3,7 +3,7 @@
 from opsynth.simulator.errors import IntegrationError, ScenarioError, SetpointError, SimulationError
 from opsynth.simulator.feed_section import FeedSectionModel, FeedSectionParams
 from opsynth.simulator.malfunctions import Malfunction, MalfunctionKind
-from opsynth.simulator.plant import Mode, Plant
+from opsynth.simulator.plant import Mode, Plant, PlantSnapshot
 from opsynth.simulator.run import SimulationResult, prepare, seed_reward, simulate
 from opsynth.simulator.scenarios import SCENARIOS, Scenario, get_scenario
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, Signal, SignalKind
@@ -19,6 +19,7 @@ __all__ = [
     "MalfunctionKind",
     "Mode",
     "Plant",
+    "PlantSnapshot",
     "Scenario",
     "ScenarioError",
     "SetpointError",
