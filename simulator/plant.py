@@ -162,7 +162,8 @@ class Plant:
         them, in order) replace those rows while the others stay as they are; the plant's time
         stays, and the restored rows' malfunction onsets and trip times are shifted by the
         difference of the times (the model is time-invariant apart from its malfunctions), so
-        a restored row continues exactly as its snapshot would.
+        a restored row continues exactly as its snapshot would. The snapshot must come from a
+        plant of the same model (parameters are not part of it).
         """
         if rows is None:
             self.n = snapshot.n
