@@ -34,7 +34,6 @@ logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
-RUNS = ("proposed", "pid", "oracle")
 DEFAULT_TOLERANCE_FRACTION = 0.005  # of an element's range
 # Coarsest first: the fraction of each element's range below which a change is merged into
 # the step before. An operator reads a few deliberate moves better than a drizzle of tiny ones.

@@ -108,7 +108,7 @@ def uploaded_bases(knowledge_dir: Path | None) -> list[str]:
 def load_base(name: str, knowledge_dir: Path | None = None) -> KnowledgeBase:
     """The knowledge base ``name``, its tags checked against the simulator's signal table."""
     try:
-        return load_knowledge_base(base_path(name, knowledge_dir), known_tags=set(SIGNALS_BY_TAG))
+        return load_knowledge_base(base_path(name, knowledge_dir), known_tags=SIGNALS_BY_TAG)
     except KnowledgeError as exc:
         raise PipelineError(f"knowledge base {name!r}: {exc}") from exc
 
@@ -326,11 +326,11 @@ def _procedure_for(
 
 def element_for(m: Manipulation) -> Element:
     """The agent's element for a planned move: the range and rate limit the knowledge base
-    gives, else the simulator's signal table (settable range, default rate limit)."""
+    gives, else the simulator's signal table (settable range, rate limit per minute)."""
+    lo, hi = (None, None) if m.range is None else (float(m.range[0]), float(m.range[1]))
+    step = None if m.max_step is None else float(m.max_step)
     try:
-        if m.range is None or m.max_step is None:
-            return Element.for_tag(m.element)
-        return Element(m.element, float(m.range[0]), float(m.range[1]), float(m.max_step))
+        return Element.for_tag(m.element, lo, hi, step)
     except AgentError as exc:
         raise PipelineError(
             f"the plan moves {m.element}, which the simulator cannot: {exc}"
