@@ -114,11 +114,16 @@ class GroundProgram:
         def on_core(literals: Sequence[int]) -> None:
             core.extend(literals)
 
+        # the stage's time limit covers its grounding too (a limit the grounding already used
+        # up fails at once, whatever the solver would have done)
+        remaining = timeout_s - self.ground_s
+        if remaining <= 0:
+            raise PlanningTimeoutError(self.stage, timeout_s)
         start = time.perf_counter()
         with self.control.solve(
             assumptions=present, on_model=on_model, on_core=on_core, async_=True
         ) as handle:
-            if not handle.wait(timeout_s):
+            if not handle.wait(remaining):
                 handle.cancel()
                 raise PlanningTimeoutError(self.stage, timeout_s)
             result = handle.get()
