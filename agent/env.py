@@ -1,18 +1,43 @@
-"""The gymnasium env: one plant, one malfunction episode, the planner's elements as actions."""
+"""The gymnasium envs: one plant and one malfunction episode, or a batch of them on one plant.
+
+:class:`ProcedureEnv` is the single env (``gymnasium.make``); :class:`ProcedureVectorEnv` is its
+vector counterpart (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``), which
+advances every sub-env in one call of the batched simulator. Both import gymnasium and the
+simulator only (no torch, no stable-baselines3).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from opsynth.agent.episodes import EpisodeBatch, warm_up
+from opsynth.agent.episodes import EpisodeBatch, StartStates, warm_up
+from opsynth.agent.errors import SpecError
 from opsynth.agent.spec import EnvSpec
 from opsynth.simulator import FeedSectionModel, get_scenario
+
+BoolArray = NDArray[np.bool_]
+
+
+def resolve_spec(spec: EnvSpec | Mapping[str, Any] | str | None) -> EnvSpec:
+    """An :class:`EnvSpec` from itself, its ``to_dict()``, a registered env id or None (default)."""
+    if spec is None:
+        return EnvSpec()
+    if isinstance(spec, EnvSpec):
+        return spec
+    if isinstance(spec, str):
+        from opsynth.agent.registration import spec_for
+
+        return spec_for(spec)
+    return EnvSpec.from_dict(spec)
 
 
 def spaces_for(spec: EnvSpec) -> tuple[spaces.Box, spaces.Box]:
@@ -79,33 +104,32 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Episode End
 
     Terminated when the plant trips (loop pressure above 0.864 MPaG, or V130 level outside
-    10-90 %). Truncated by the ``TimeLimit`` of the registration after ``episode_minutes``
-    (30) steps.
+    10-90 %). Truncated after ``spec.episode_minutes`` (30) steps by the env itself; the
+    registration's ``max_episode_steps`` (the ``TimeLimit`` of ``gym.make``) is the same number,
+    read from the same spec.
 
     ## Arguments
 
-    After ``import agent`` (which registers the ids):
-    ``gym.make("opsynth/Mal03Step-v0")`` (MAL03, step to 1.2, procedure at onset) or
-    ``gym.make("opsynth/Mal03Ramp-v0")`` (magnitude 0.9-1.2, ramp 0-30 min, start 0-60 min,
-    sampled per episode). ``ProcedureEnv(spec)`` takes any :class:`agent.spec.EnvSpec` (or
-    its ``to_dict()``).
+    ``gym.make("opsynth:opsynth/Mal03Step-v0")`` (importing ``opsynth`` registers the ids):
+    MAL03, step to 1.2, procedure at onset; ``"opsynth:opsynth/Mal03Ramp-v0"``: magnitude
+    0.9-1.2, ramp 0-30 min, start 0-60 min, sampled per episode. ``ProcedureEnv(spec)`` takes
+    any :class:`agent.spec.EnvSpec`, its ``to_dict()`` or a registered id.
 
     ## Version History
 
-    * v0: initial version (seed paper's experiments, seven observations, one-minute steps).
+    * v0: initial version (seed paper's experiments, seven observations, one-minute steps);
+      the env truncates at ``episode_minutes`` itself (before, only the ``TimeLimit`` did).
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - gymnasium's convention
 
     def __init__(
         self,
-        spec: EnvSpec | Mapping[str, Any] | None = None,
+        spec: EnvSpec | Mapping[str, Any] | str | None = None,
         render_mode: str | None = None,
         model: FeedSectionModel | None = None,
     ) -> None:
-        if spec is None:
-            spec = EnvSpec()
-        self.task = spec if isinstance(spec, EnvSpec) else EnvSpec.from_dict(spec)
+        self.task = resolve_spec(spec)
         self.render_mode = render_mode
         self.model = model or FeedSectionModel()
         obs_space, act_space = spaces_for(self.task)
@@ -135,7 +159,8 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         reward = float(outcome.reward[0])
         self._total += reward
         terminated = bool(outcome.terminated[0])
-        return self._get_obs(), reward, terminated, False, self._get_info()
+        truncated = not terminated and int(self._batch.steps[0]) >= self.task.episode_minutes
+        return self._get_obs(), reward, terminated, truncated, self._get_info()
 
     def _get_obs(self) -> NDArray[np.float32]:
         return self._batch.observe()[0]
@@ -152,3 +177,225 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "tripped": bool(self._batch.tripped[0]),
             "total_reward": self._total,
         }
+
+
+def _batched(columns: Mapping[str, Any], present: BoolArray) -> dict[str, Any]:
+    """Per-slot columns as a gymnasium vector info: each key's array (zero where not
+    ``present``) beside its ``_key`` mask, nested mappings likewise (what
+    ``VectorEnv._add_info`` builds one sub-env at a time)."""
+    out: dict[str, Any] = {}
+    for key, column in columns.items():
+        if isinstance(column, Mapping):
+            out[key] = _batched(column, present)
+        else:
+            arr = np.asarray(column)
+            out[key] = np.where(present, arr, np.zeros((), dtype=arr.dtype))
+        out[f"_{key}"] = present.copy()
+    return out
+
+
+class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
+    """``num_envs`` sub-envs of :class:`ProcedureEnv`'s task advanced together on ONE plant.
+
+    The gymnasium ``VectorEnv`` behind ``gym.make_vec(id, num_envs, vectorization_mode=
+    "vector_entry_point")``: ``reset`` / ``step`` return batched observations (num_envs, d),
+    rewards, terminated and truncated flags (num_envs,) and a dict info whose keys are those of
+    :class:`ProcedureEnv`'s info, batched as gymnasium's ``SyncVectorEnv`` batches them (each
+    key's array beside its ``_key`` mask). Sub-env i is the single env seeded with
+    ``seed + i`` (or ``seed[i]``): the same scenario draws, from its own generator, and the same
+    transitions (up to floating-point rounding), but one simulator call steps them all.
+
+    Autoreset (``metadata["autoreset_mode"]``, https://farama.org/Vector-Autoreset-Mode):
+
+    * ``AutoresetMode.NEXT_STEP`` (default, gymnasium's own default, which its observation
+      wrappers require): the step that ends an episode returns its last observation; the next
+      step ignores that sub-env's action and returns the first observation of a new episode
+      with reward 0 and both flags False.
+    * ``AutoresetMode.SAME_STEP`` (what stable-baselines3 expects; see
+      :class:`agent.vec_env.SB3VecEnv`): the ending step already returns the new episode's
+      first observation; the last one is ``info["final_obs"][i]`` and the last info
+      ``info["final_info"]`` (masked by ``info["_final_obs"]``).
+
+    A fixed scenario is warmed up once and its start state reused; a randomized one is warmed
+    up for all the sub-envs that start an episode together, in one batch.
+    ``reset(options={"params": {...}})`` fixes the scenario parameters of every sub-env's
+    next episode, as it does for the single env.
+
+    Arguments: ``num_envs`` (>= 1), ``spec`` (an :class:`EnvSpec`, its ``to_dict()`` or a
+    registered id), ``max_episode_steps`` (passed by ``make_vec`` from the registration; must
+    equal ``spec.episode_minutes``), ``autoreset_mode``, ``render_mode`` (None only), ``model``.
+    """
+
+    metadata: dict[str, Any] = {  # noqa: RUF012 - gymnasium's convention
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 64,
+        spec: EnvSpec | Mapping[str, Any] | str | None = None,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        model: FeedSectionModel | None = None,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+            raise SpecError(f"vector env: num_envs must be an integer >= 1, got {num_envs!r}")
+        self.task = resolve_spec(spec)
+        if max_episode_steps is not None and max_episode_steps != self.task.episode_minutes:
+            raise SpecError(
+                f"vector env: max_episode_steps={max_episode_steps} differs from the spec's "
+                f"episode_minutes={self.task.episode_minutes}; the episode length is the spec's: "
+                "pass spec=EnvSpec(..., episode_minutes=N) instead"
+            )
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            mode = None
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise SpecError(
+                f"vector env: autoreset_mode {autoreset_mode!r} is not supported; valid: "
+                "AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP"
+            )
+        if render_mode is not None:
+            raise SpecError(f"vector env: render_mode {render_mode!r}; this env renders nothing")
+        self.num_envs = num_envs
+        self.autoreset_mode = mode
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.render_mode = None
+        self.model = model or FeedSectionModel()
+        obs_space, act_space = spaces_for(self.task)
+        self.single_observation_space = obs_space
+        self.single_action_space = act_space
+        self.observation_space = batch_space(obs_space, num_envs)
+        self.action_space = batch_space(act_space, num_envs)
+        self._batch = EpisodeBatch(self.task, self.model)
+        self._rngs: list[np.random.Generator | None] = [None] * num_envs
+        self._fixed: StartStates | None = None
+        self._params_option: dict[str, float] | None = None
+        self._returns = np.zeros(num_envs)
+        self._autoreset = np.zeros(num_envs, dtype=bool)
+        self._all = np.ones(num_envs, dtype=bool)
+        self.episodes = 0  # episodes ended since construction
+
+    # ----- start states -----------------------------------------------------------------
+    def _rng(self, i: int) -> np.random.Generator:
+        rng = self._rngs[i]
+        if rng is None:
+            rng = self._rngs[i] = seeding.np_random()[0]
+        return rng
+
+    def _starts(self, slots: Sequence[int] | NDArray[np.int64]) -> StartStates:
+        """Start states for the episodes beginning in ``slots``, each drawn with its slot's
+        generator (as :meth:`ProcedureEnv.reset` draws with its ``np_random``)."""
+        scenario = self.task.scenario
+        count = len(slots)
+        if self._params_option is not None:
+            params = [dict(self._params_option) for _ in range(count)]
+            self._params_option = None
+            return warm_up(scenario.name, params, self.model)
+        if not scenario.randomized:
+            if self._fixed is None:
+                self._fixed = warm_up(scenario.name, scenario.sample(self._rng(0), 1), self.model)
+            return self._fixed.take(np.zeros(count, dtype=np.int64))
+        params = [scenario.sample(self._rng(int(i)), 1)[0] for i in slots]
+        return warm_up(scenario.name, params, self.model)
+
+    # ----- info ---------------------------------------------------------------------------
+    def _info(self, present: BoolArray) -> dict[str, Any]:
+        """:class:`ProcedureEnv`'s info keys for the ``present`` sub-envs, batched."""
+        batch = self._batch
+        names = list(batch.params[0]) if batch.params else []
+        columns = {
+            "t_min": batch.steps.copy(),
+            "params": {k: np.array([float(p[k]) for p in batch.params]) for k in names},
+            "values": {e.tag: batch.values[:, j].copy() for j, e in enumerate(self.task.elements)},
+            "target": np.asarray(batch.readings[self.task.objective.target], dtype=float),
+            "tripped": batch.tripped,
+            "total_reward": self._returns.copy(),
+        }
+        return _batched(columns, present)
+
+    # ----- VectorEnv API ------------------------------------------------------------------
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Start an episode in every sub-env; ``seed`` int s seeds sub-env i with s + i."""
+        if isinstance(seed, int):
+            super().reset(seed=seed)
+            seeds: list[int | None] = [seed + i for i in range(self.num_envs)]
+        elif seed is None:
+            seeds = [None] * self.num_envs
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise SpecError(
+                    f"vector env: {len(seeds)} seeds for num_envs={self.num_envs}; "
+                    "pass one seed per sub-env or a single int"
+                )
+        for i, s in enumerate(seeds):
+            if s is not None:
+                self._rngs[i] = seeding.np_random(s)[0]
+        if options and "params" in options:
+            self._params_option = get_scenario(self.task.scenario.name).resolve(options["params"])
+        self._batch.begin(self._starts(np.arange(self.num_envs)))
+        self._returns[:] = 0.0
+        self._autoreset[:] = False
+        return self._batch.observe(), self._info(self._all)
+
+    def step(
+        self, actions: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], NDArray[np.float64], BoolArray, BoolArray, dict[str, Any]]:
+        """One simulated minute for every sub-env; actions (num_envs, k) in [-1, 1]."""
+        n = self.num_envs
+        batch = self._batch
+        a = np.asarray(actions, dtype=float).reshape(n, -1)
+        restart = self._autoreset.copy()  # NEXT_STEP: episodes that ended at the last step
+        if restart.all():
+            batch.begin(self._starts(np.arange(n)))
+            self._returns[:] = 0.0
+            self._autoreset[:] = False
+            none = np.zeros(n, dtype=bool)
+            return batch.observe(), np.zeros(n), none, none.copy(), self._info(self._all)
+        batch.apply(a)
+        out = batch.advance()
+        reward = np.asarray(out.reward, dtype=float).copy()
+        terminated = out.terminated.copy()
+        truncated = (batch.steps >= self.task.episode_minutes) & ~terminated
+        self._returns += reward
+        if restart.any():
+            slots = np.flatnonzero(restart)
+            batch.restart(slots, self._starts(slots))
+            reward[slots] = 0.0
+            terminated[slots] = False
+            truncated[slots] = False
+            self._returns[slots] = 0.0
+        ended = terminated | truncated
+        self.episodes += int(ended.sum())
+        if self.autoreset_mode is AutoresetMode.NEXT_STEP or not ended.any():
+            self._autoreset = ended
+            return batch.observe(), reward, terminated, truncated, self._info(self._all)
+        # SAME_STEP: the last observation and info go into the info, the new episode begins
+        slots = np.flatnonzero(ended)
+        last_obs = batch.observe()
+        final_info = self._info(ended)
+        final_obs = np.full(n, None, dtype=object)
+        for i in slots:
+            final_obs[i] = last_obs[i]
+        if len(slots) == n:
+            batch.begin(self._starts(slots))
+        else:
+            batch.restart(slots, self._starts(slots))
+        self._returns[slots] = 0.0
+        info = self._info(self._all)
+        info.update(
+            final_obs=final_obs, _final_obs=ended, final_info=final_info, _final_info=ended.copy()
+        )
+        return batch.observe(), reward, terminated, truncated, info
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._batch.plant = None

@@ -11,6 +11,7 @@ BENCHMARKS = {
     "simulator": "opsynth.benchmarks.bench_simulator",
     "planner": "opsynth.benchmarks.bench_planner",
     "mal03": "opsynth.benchmarks.bench_mal03",
+    "vec": "opsynth.benchmarks.bench_vec",
 }
 
 

@@ -1,5 +1,8 @@
 """The gymnasium env contract: check_env on every id, determinism, actions, trips, time limit."""
 
+import subprocess
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -8,7 +11,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from opsynth.agent import ENV_IDS, MAL03_STEP_ID, Element, EnvSpec, ScenarioSpace
+from opsynth.agent import (
+    ENV_IDS,
+    MAL03_STEP_ID,
+    Element,
+    EnvSpec,
+    ScenarioSpace,
+    register_envs,
+    spec_for,
+)
 from opsynth.agent.env import ProcedureEnv
 from opsynth.agent.episodes import EpisodeBatch, warm_up
 from opsynth.simulator import simulate
@@ -19,7 +30,29 @@ def test_check_env_passes_on_every_registered_id(env_id):
     env = gym.make(env_id)
     sb3_check_env(env.unwrapped, warn=True)
     gym_check_env(env.unwrapped, skip_render_check=True)
-    assert env.spec is not None and env.spec.max_episode_steps == 30
+    assert env.spec is not None
+    assert env.spec.max_episode_steps == spec_for(env_id).episode_minutes == 30
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_module_prefixed_ids_make_the_env_and_registration_is_idempotent(env_id):
+    before = gym.spec(env_id)
+    register_envs()
+    assert gym.spec(env_id) is before
+    env = gym.make(f"opsynth:{env_id}")
+    assert isinstance(env.unwrapped, ProcedureEnv)
+    assert env.unwrapped.task == spec_for(env_id)
+    assert before.vector_entry_point == "opsynth.agent.env:ProcedureVectorEnv"
+
+
+def test_importing_opsynth_registers_the_ids_without_torch():
+    code = (
+        "import sys, gymnasium as gym\n"
+        "env = gym.make('opsynth:opsynth/Mal03Step-v0')\n"
+        "print(env.spec.id, 'torch' in sys.modules, 'stable_baselines3' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["opsynth/Mal03Step-v0", "False", "False"]
 
 
 def _rollout(env_id, seed, steps=40):
@@ -55,6 +88,15 @@ def test_time_limit_truncates_after_30_steps():
     assert len(rewards) == 30
     assert flags[-1] == (False, True)
     assert not any(t for t, _ in flags)
+
+
+@pytest.mark.parametrize("minutes", [1, 7])
+def test_the_env_truncates_at_its_own_spec_episode_length(minutes):
+    env = ProcedureEnv(EnvSpec(episode_minutes=minutes))  # no TimeLimit wrapper
+    env.reset(seed=0)
+    flags = [env.step(np.zeros(1, dtype=np.float32))[2:4] for _ in range(minutes)]
+    assert flags[-1] == (False, True)
+    assert all(f == (False, False) for f in flags[:-1])
 
 
 def test_holding_the_set_value_is_pid_alone():

@@ -71,7 +71,7 @@ def test_a_tripped_slot_restarts_while_the_others_run_on():
             break
     assert tripped_at is not None
     # slot 0 is back at its procedure start, slot 1 keeps its age
-    assert venv._batch.steps.tolist() == [0, tripped_at + 1]
+    assert venv.batch.steps.tolist() == [0, tripped_at + 1]
     ref = ProcedureEnv(spec).reset(seed=0)[0]
     np.testing.assert_allclose(obs[0], ref, rtol=1e-6)
     for _ in range(30 - tripped_at - 1):
