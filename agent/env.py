@@ -40,9 +40,12 @@ def resolve_spec(spec: EnvSpec | Mapping[str, Any] | str | None) -> EnvSpec:
     return EnvSpec.from_dict(spec)
 
 
-def spaces_for(spec: EnvSpec) -> tuple[spaces.Box, spaces.Box]:
-    """(observation space, action space) of ``spec``, shared by the env and the VecEnv."""
-    probe = EpisodeBatch(spec)
+def spaces_for(
+    spec: EnvSpec, model: FeedSectionModel | None = None
+) -> tuple[spaces.Box, spaces.Box]:
+    """(observation space, action space) of ``spec``, shared by the env and the vector env
+    (``model``: the plant model to probe with; building one takes a noticeable time)."""
+    probe = EpisodeBatch(spec, model)
     obs = spaces.Box(
         probe.obs_low.astype(np.float32), probe.obs_high.astype(np.float32), dtype=np.float32
     )
@@ -132,7 +135,7 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.task = resolve_spec(spec)
         self.render_mode = render_mode
         self.model = model or FeedSectionModel()
-        obs_space, act_space = spaces_for(self.task)
+        obs_space, act_space = spaces_for(self.task, self.model)
         self.observation_space = obs_space  # type: ignore[assignment]
         self.action_space = act_space  # type: ignore[assignment]
         self._batch = EpisodeBatch(self.task, self.model)
@@ -265,7 +268,7 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.render_mode = None
         self.model = model or FeedSectionModel()
-        obs_space, act_space = spaces_for(self.task)
+        obs_space, act_space = spaces_for(self.task, self.model)
         self.single_observation_space = obs_space
         self.single_action_space = act_space
         self.observation_space = batch_space(obs_space, num_envs)

@@ -1,7 +1,19 @@
-"""PPO hyperparameters: one YAML section per env id (``agent/hyperparams/ppo.yml``)."""
+"""PPO hyperparameters: one YAML section per env id (``agent/hyperparams/ppo.yml``).
+
+The file is in RL Zoo's layout, so ``rl_zoo3`` trains from it as it is (``python -m
+rl_zoo3.train --algo ppo --env opsynth/Mal03Step-v0 --gym-packages opsynth --conf-file
+agent/hyperparams/ppo.yml``): ``n_timesteps``, ``normalize`` as VecNormalize's arguments,
+``learning_rate`` a number or ``"lin_<initial>"`` (linear decay to 0), and ``policy_kwargs``
+as the Zoo's ``"dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0)"`` string.
+This loader reads that string with :mod:`ast` (literals and ``nn.Tanh`` / ``nn.ReLU`` only,
+never ``eval``) and validates every value into :class:`PPOHyperparams`; it also accepts
+``policy_kwargs`` as a YAML mapping with ``activation_fn: tanh | relu`` and
+``lr_schedule: constant | linear`` (the layout of ``config.json`` and of ``overrides``).
+"""
 
 from __future__ import annotations
 
+import ast
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, fields
 from importlib import resources
@@ -15,13 +27,20 @@ from opsynth.agent.errors import SpecError
 DEFAULT_KEY = "default"
 ACTIVATIONS = ("tanh", "relu")
 SCHEDULES = ("constant", "linear")
+ZOO_ACTIVATIONS = {"nn.Tanh": "tanh", "nn.ReLU": "relu"}
+ZOO_LINEAR_PREFIX = "lin_"
 
 
 @dataclass(frozen=True)
 class PPOHyperparams:
-    """PPO's arguments plus the batched VecEnv size and the VecNormalize settings."""
+    """PPO's arguments plus the batched VecEnv size and the VecNormalize settings.
+
+    ``n_timesteps`` is RL Zoo's training budget (env steps), read by ``rl_zoo3``; opsynth's
+    jobs take theirs from ``TrainingSpec.timesteps``.
+    """
 
     n_envs: int = 64
+    n_timesteps: int = 200_000
     policy: str = "MlpPolicy"
     n_steps: int = 30
     batch_size: int = 480
@@ -66,6 +85,8 @@ class PPOHyperparams:
             raise SpecError(
                 "hyperparameters: need 0 < gamma, gae_lambda <= 1 and learning_rate > 0"
             )
+        if self.n_timesteps < 1:
+            raise SpecError(f"hyperparameters: n_timesteps must be >= 1, got {self.n_timesteps}")
         if not self.net_arch or any(w < 1 for w in self.net_arch):
             raise SpecError(f"hyperparameters: net_arch {list(self.net_arch)} needs widths >= 1")
 
@@ -105,6 +126,7 @@ class PPOHyperparams:
         """The YAML layout (nested ``policy_kwargs`` and ``normalize``)."""
         flat = asdict(self)
         return {
+            "n_timesteps": self.n_timesteps,
             **{
                 k: v
                 for k, v in flat.items()
@@ -116,6 +138,7 @@ class PPOHyperparams:
                     "norm_obs",
                     "norm_reward",
                     "clip_obs",
+                    "n_timesteps",
                 )
             },
             "policy_kwargs": {
@@ -132,9 +155,9 @@ class PPOHyperparams:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str = "hyperparameters") -> PPOHyperparams:
-        """From the YAML layout; unknown keys raise SpecError naming them."""
+        """From the YAML layout (RL Zoo's or the mapping form); unknown keys raise SpecError."""
         flat: dict[str, Any] = {}
-        for key, value in d.items():
+        for key, value in from_zoo(d, where).items():
             if key in ("policy_kwargs", "normalize"):
                 if not isinstance(value, Mapping):
                     raise SpecError(f"{where}: {key} must be a mapping, got {value!r}")
@@ -160,6 +183,73 @@ class PPOHyperparams:
                     f"{where}: {key} = {value!r} is not a valid {kind.__name__}"
                 ) from None
         return cls(**typed)
+
+
+def parse_policy_kwargs(text: str, where: str = "hyperparameters") -> dict[str, Any]:
+    """RL Zoo's ``policy_kwargs`` string as a mapping, e.g. ``"dict(net_arch=[64, 64],
+    activation_fn=nn.Tanh, log_std_init=-1.0)"`` -> ``{"net_arch": [64, 64], "activation_fn":
+    "tanh", "log_std_init": -1.0}``. Parsed with :mod:`ast`: literal values, and
+    ``nn.Tanh`` / ``nn.ReLU`` for ``activation_fn``; anything else raises SpecError."""
+    shape = "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0)"
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError:
+        raise SpecError(f"{where}: policy_kwargs {text!r} is not of the form {shape}") from None
+    call = tree.body
+    if not (
+        isinstance(call, ast.Call)
+        and isinstance(call.func, ast.Name)
+        and call.func.id == "dict"
+        and not call.args
+    ):
+        raise SpecError(f"{where}: policy_kwargs {text!r} is not of the form {shape}")
+    out: dict[str, Any] = {}
+    for kw in call.keywords:
+        source = ast.unparse(kw.value)
+        if kw.arg is None:
+            raise SpecError(f"{where}: policy_kwargs: **{source} is not supported; name each key")
+        if kw.arg == "activation_fn":
+            if source not in ZOO_ACTIVATIONS:
+                raise SpecError(
+                    f"{where}: policy_kwargs activation_fn={source}; valid: "
+                    f"{', '.join(ZOO_ACTIVATIONS)}"
+                )
+            out[kw.arg] = ZOO_ACTIVATIONS[source]
+            continue
+        try:
+            out[kw.arg] = ast.literal_eval(kw.value)
+        except ValueError:
+            raise SpecError(
+                f"{where}: policy_kwargs {kw.arg}={source} is not a literal (number, list, ...)"
+            ) from None
+    return out
+
+
+def from_zoo(section: Mapping[str, Any], where: str = "hyperparameters") -> dict[str, Any]:
+    """A section in RL Zoo's layout rewritten into the mapping layout (other keys unchanged):
+    ``policy_kwargs`` string -> mapping, ``learning_rate: "lin_<x>"`` -> ``learning_rate: x``
+    with ``lr_schedule: linear``."""
+    out = dict(section)
+    kwargs = out.get("policy_kwargs")
+    if isinstance(kwargs, str):
+        out["policy_kwargs"] = parse_policy_kwargs(kwargs, where)
+    lr = out.get("learning_rate")
+    if isinstance(lr, str):
+        if not lr.startswith(ZOO_LINEAR_PREFIX):
+            raise SpecError(
+                f"{where}: learning_rate {lr!r}; use a number or {ZOO_LINEAR_PREFIX}<initial> "
+                "(RL Zoo's linear schedule, e.g. lin_1e-3)"
+            )
+        try:
+            out["learning_rate"] = float(lr[len(ZOO_LINEAR_PREFIX) :])
+        except ValueError:
+            raise SpecError(
+                f"{where}: learning_rate {lr!r}: {lr[len(ZOO_LINEAR_PREFIX) :]!r} is not a number"
+            ) from None
+        if out.get("lr_schedule", "linear") != "linear":
+            raise SpecError(f"{where}: learning_rate {lr!r} is linear but lr_schedule is not")
+        out["lr_schedule"] = "linear"
+    return out
 
 
 def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -207,4 +297,6 @@ def load_hyperparams(
             f"no hyperparameters for {key!r} and no {DEFAULT_KEY!r} section; "
             f"sections: {', '.join(map(str, data))}"
         )
-    return PPOHyperparams.from_dict(_merge(section, overrides or {}), where=f"hyperparams[{key}]")
+    where = f"hyperparams[{key}]"
+    merged = _merge(from_zoo(section, where), from_zoo(overrides or {}, f"{where} overrides"))
+    return PPOHyperparams.from_dict(merged, where=where)

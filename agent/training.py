@@ -10,6 +10,10 @@ back. The run folder holds:
 * ``curve.csv`` — the training curve (timesteps, elapsed_s, episode_reward_mean, eval_reward),
 * ``sb3/`` — SB3's own logger output (so nothing lands in the temp dir).
 
+With ``tensorboard_log`` set, SB3's logger also writes TensorBoard event files into
+``<tensorboard_log>/<run folder name>/`` (``tensorboard --logdir <tensorboard_log>``); that
+needs the ``tensorboard`` package (``pip install tensorboard``, in the ``dev`` extra).
+
 :func:`load_run` reloads a folder as a :class:`TrainedPolicy` with VecNormalize in
 ``training=False`` mode.
 """
@@ -30,7 +34,8 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 from stable_baselines3 import PPO
-from stable_baselines3.common.logger import configure
+from stable_baselines3.common import logger as sb3_logger
+from stable_baselines3.common.logger import Logger, make_output_format
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from opsynth.agent.callbacks import CurvePoint, ProgressFn, TrainingMonitor, snapshot
@@ -57,7 +62,9 @@ class TrainingSpec:
     packaged ``agent/hyperparams/ppo.yml``); ``overrides`` are merged into it (same layout).
     Budgets: ``timesteps`` (env steps) and ``wall_time_s``; ``reward_threshold`` stops early
     when the deterministic evaluation (mean cumulative reward over ``eval_episodes`` scenarios
-    drawn with ``eval_seed``; one for a fixed scenario) reaches it.
+    drawn with ``eval_seed``; one for a fixed scenario) reaches it. ``tensorboard_log``
+    (a folder, None for none) is SB3's ``PPO(tensorboard_log=...)``: the run's TensorBoard
+    events go to ``<tensorboard_log>/<run folder name>/``.
     """
 
     env: EnvSpec
@@ -73,6 +80,7 @@ class TrainingSpec:
     eval_episodes: int = 16
     eval_seed: int = 1_000_003
     torch_threads: int = 1
+    tensorboard_log: str | None = None
 
     def __post_init__(self) -> None:
         if self.timesteps < 1:
@@ -81,6 +89,8 @@ class TrainingSpec:
             raise SpecError(f"training: wall_time_s must be > 0, got {self.wall_time_s}")
         if self.eval_episodes < 1 or self.eval_every < 1 or self.torch_threads < 1:
             raise SpecError("training: eval_episodes, eval_every and torch_threads must be >= 1")
+        if self.tensorboard_log is not None and not str(self.tensorboard_log).strip():
+            raise SpecError("training: tensorboard_log must be a folder path or null, got ''")
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -97,6 +107,7 @@ class TrainingSpec:
             "eval_episodes": self.eval_episodes,
             "eval_seed": self.eval_seed,
             "torch_threads": self.torch_threads,
+            "tensorboard_log": self.tensorboard_log,
         }
 
     @classmethod
@@ -104,7 +115,7 @@ class TrainingSpec:
         known = {
             "env", "run_dir", "timesteps", "seed", "hyperparams", "hyperparams_file",
             "overrides", "reward_threshold", "wall_time_s", "eval_every", "eval_episodes",
-            "eval_seed", "torch_threads",
+            "eval_seed", "torch_threads", "tensorboard_log",
         }  # fmt: skip
         unknown = sorted(set(d) - known)
         if unknown:
@@ -199,8 +210,33 @@ def _write_curve(path: Path, curve: list[CurvePoint]) -> None:
             )
 
 
+def tensorboard_dir(spec: TrainingSpec, run_dir: Path) -> Path | None:
+    """Where the run's TensorBoard events go (None without ``tensorboard_log``); raises
+    SpecError naming the fix if the tensorboard package is missing."""
+    if spec.tensorboard_log is None:
+        return None
+    if sb3_logger.SummaryWriter is None:
+        raise SpecError(
+            f"training: tensorboard_log={spec.tensorboard_log!r} needs the tensorboard package, "
+            "which is not installed: pip install tensorboard (it is in opsynth's dev extra), "
+            "or set tensorboard_log to null"
+        )
+    return Path(spec.tensorboard_log) / run_dir.name
+
+
+def build_logger(spec: TrainingSpec, run_dir: Path) -> Logger:
+    """SB3's logger: CSV into ``run_dir/sb3``, plus TensorBoard with ``tensorboard_log``."""
+    folder = str(run_dir / "sb3")
+    formats = [make_output_format("csv", folder)]
+    tb = tensorboard_dir(spec, run_dir)
+    if tb is not None:
+        formats.append(make_output_format("tensorboard", str(tb)))
+    return Logger(folder, formats)
+
+
 def build_model(spec: TrainingSpec, hp: PPOHyperparams, run_dir: Path) -> tuple[PPO, VecNormalize]:
     """The VecEnv stack (batched env → VecMonitor → VecNormalize) and a seeded PPO on it."""
+    sb3_log = build_logger(spec, run_dir)  # first: a missing tensorboard fails before any work
     venv = BatchedProcedureVecEnv(spec.env, hp.n_envs, seed=spec.seed)
     vecnorm = VecNormalize(
         VecMonitor(venv),
@@ -209,8 +245,15 @@ def build_model(spec: TrainingSpec, hp: PPOHyperparams, run_dir: Path) -> tuple[
         clip_obs=hp.clip_obs,
         gamma=hp.gamma,
     )
-    model = PPO(env=vecnorm, seed=spec.seed, verbose=0, device="cpu", **hp.ppo_kwargs())
-    model.set_logger(configure(str(run_dir / "sb3"), ["csv"]))
+    model = PPO(
+        env=vecnorm,
+        seed=spec.seed,
+        verbose=0,
+        device="cpu",
+        tensorboard_log=spec.tensorboard_log,
+        **hp.ppo_kwargs(),
+    )
+    model.set_logger(sb3_log)  # a custom logger: SB3 keeps it in learn()
     return model, vecnorm
 
 
@@ -286,6 +329,7 @@ def train(spec: TrainingSpec, progress: ProgressFn | None = None) -> TrainingRes
             "result": {k: v for k, v in result.to_dict().items() if k != "curve"},
         }
         (run_dir / CONFIG_FILE).write_text(json.dumps(config, indent=2, allow_nan=False))
+        model.logger.close()  # flushes the CSV and TensorBoard files
         vecnorm.close()
     finally:
         torch.set_num_threads(threads)

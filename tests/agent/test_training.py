@@ -107,3 +107,34 @@ def test_missing_run_files_are_named(tmp_path):
 
     with pytest.raises(RunError, match=r"missing model\.zip"):
         load_run(tmp_path)
+
+
+@pytest.mark.slow
+def test_tensorboard_log_writes_the_run_s_scalars(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    points = []
+    spec = _spec(tmp_path, timesteps=240, tensorboard_log=str(tmp_path / "tb"))
+    result = train(spec, progress=points.append)
+    events = list((tmp_path / "tb" / "run").glob("events.out.tfevents.*"))
+    assert len(events) == 1
+    acc = EventAccumulator(str(events[0]))
+    acc.Reload()
+    assert {"rollout/ep_rew_mean", "time/fps"} <= set(acc.Tags()["scalars"])
+    (logged,) = acc.Scalars("rollout/ep_rew_mean")
+    assert logged.step == result.timesteps == 240
+    assert logged.value == pytest.approx(points[-1]["episode_reward_mean"], rel=1e-5)
+    config = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert config["training"]["tensorboard_log"] == str(tmp_path / "tb")
+    assert load_run(result.run_dir).spec == spec_for(MAL03_STEP_ID)
+
+
+def test_tensorboard_log_without_tensorboard_is_a_clear_error(tmp_path, monkeypatch):
+    from stable_baselines3.common import logger as sb3_logger
+
+    monkeypatch.setattr(sb3_logger, "SummaryWriter", None)
+    with pytest.raises(SpecError, match=r"needs the tensorboard package.*pip install tensorboard"):
+        train(_spec(tmp_path, tensorboard_log=str(tmp_path / "tb")))
+    assert not (tmp_path / "tb").exists()
+    with pytest.raises(SpecError, match="tensorboard_log must be a folder path"):
+        _spec(tmp_path, tensorboard_log="")
