@@ -187,12 +187,13 @@ def _batched(columns: Mapping[str, Any], present: BoolArray) -> dict[str, Any]:
     ``present``) beside its ``_key`` mask, nested mappings likewise (what
     ``VectorEnv._add_info`` builds one sub-env at a time)."""
     out: dict[str, Any] = {}
+    everywhere = bool(present.all())
     for key, column in columns.items():
         if isinstance(column, Mapping):
             out[key] = _batched(column, present)
         else:
             arr = np.asarray(column)
-            out[key] = np.where(present, arr, np.zeros((), dtype=arr.dtype))
+            out[key] = arr if everywhere else np.where(present, arr, np.zeros((), arr.dtype))
         out[f"_{key}"] = present.copy()
     return out
 
@@ -277,6 +278,7 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._fixed: StartStates | None = None
         self._params_option: dict[str, float] | None = None
+        self._param_columns: dict[str, NDArray[np.float64]] | None = None
         self._returns = np.zeros(num_envs)
         self._autoreset = np.zeros(num_envs, dtype=bool)
         self._all = np.ones(num_envs, dtype=bool)
@@ -305,14 +307,24 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         params = [scenario.sample(self._rng(int(i)), 1)[0] for i in slots]
         return warm_up(scenario.name, params, self.model)
 
+    def _begin(self, batch: EpisodeBatch, starts: StartStates) -> None:
+        batch.begin(starts)
+        self._param_columns = None
+
+    def _restart(self, batch: EpisodeBatch, slots: NDArray[np.int64], starts: StartStates) -> None:
+        batch.restart(slots, starts)
+        self._param_columns = None
+
     # ----- info ---------------------------------------------------------------------------
     def _info(self, present: BoolArray) -> dict[str, Any]:
         """:class:`ProcedureEnv`'s info keys for the ``present`` sub-envs, batched."""
         batch = self._batch
-        names = list(batch.params[0]) if batch.params else []
+        if self._param_columns is None:  # the slots' parameters change at episode starts only
+            names = list(batch.params[0]) if batch.params else []
+            self._param_columns = {k: np.array([float(p[k]) for p in batch.params]) for k in names}
         columns = {
             "t_min": batch.steps.copy(),
-            "params": {k: np.array([float(p[k]) for p in batch.params]) for k in names},
+            "params": {k: v.copy() for k, v in self._param_columns.items()},
             "values": {e.tag: batch.values[:, j].copy() for j, e in enumerate(self.task.elements)},
             "target": np.asarray(batch.readings[self.task.objective.target], dtype=float),
             "tripped": batch.tripped,
@@ -345,7 +357,7 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
                 self._rngs[i] = seeding.np_random(s)[0]
         if options and "params" in options:
             self._params_option = get_scenario(self.task.scenario.name).resolve(options["params"])
-        self._batch.begin(self._starts(np.arange(self.num_envs)))
+        self._begin(self._batch, self._starts(np.arange(self.num_envs)))
         self._returns[:] = 0.0
         self._autoreset[:] = False
         return self._batch.observe(), self._info(self._all)
@@ -359,7 +371,7 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         a = np.asarray(actions, dtype=float).reshape(n, -1)
         restart = self._autoreset.copy()  # NEXT_STEP: episodes that ended at the last step
         if restart.all():
-            batch.begin(self._starts(np.arange(n)))
+            self._begin(batch, self._starts(np.arange(n)))
             self._returns[:] = 0.0
             self._autoreset[:] = False
             none = np.zeros(n, dtype=bool)
@@ -372,7 +384,7 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         self._returns += reward
         if restart.any():
             slots = np.flatnonzero(restart)
-            batch.restart(slots, self._starts(slots))
+            self._restart(batch, slots, self._starts(slots))
             reward[slots] = 0.0
             terminated[slots] = False
             truncated[slots] = False
@@ -390,9 +402,9 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         for i in slots:
             final_obs[i] = last_obs[i]
         if len(slots) == n:
-            batch.begin(self._starts(slots))
+            self._begin(batch, self._starts(slots))
         else:
-            batch.restart(slots, self._starts(slots))
+            self._restart(batch, slots, self._starts(slots))
         self._returns[slots] = 0.0
         info = self._info(self._all)
         info.update(

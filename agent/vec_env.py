@@ -33,20 +33,24 @@ from opsynth.simulator import FeedSectionModel
 logger = logging.getLogger(__name__)
 
 
-def unbatch_info(info: Mapping[str, Any], i: int) -> dict[str, Any]:
-    """Sub-env ``i``'s entries of a gymnasium vector info (keys whose ``_key`` mask is set)."""
-    out: dict[str, Any] = {}
+def unbatch_infos(info: Mapping[str, Any], indices: Sequence[int]) -> list[dict[str, Any]]:
+    """Sub-envs ``indices``' entries of a gymnasium vector info (keys whose ``_key`` mask is
+    set), one dict each, with numpy scalars as Python numbers."""
+    out: list[dict[str, Any]] = [{} for _ in indices]
     for key, value in info.items():
         if key.startswith("_"):
             continue
         mask = info.get(f"_{key}")
-        if mask is not None and not mask[i]:
-            continue
         if isinstance(value, Mapping):
-            out[key] = unbatch_info(value, i)
+            items: Sequence[Any] = unbatch_infos(value, indices)
+            picked: Sequence[int] = range(len(indices))
         else:
-            item = value[i]
-            out[key] = item.item() if isinstance(item, np.generic) else item
+            arr = np.asarray(value)
+            items = list(arr) if arr.dtype == object else arr.tolist()
+            picked = indices
+        for d, i, j in zip(out, indices, picked, strict=True):
+            if mask is None or mask[i]:
+                d[key] = items[j]
     return out
 
 
@@ -87,7 +91,7 @@ class SB3VecEnv(VecEnv):
         self._reset_options()
         obs, info = self.vector_env.reset(seed=seeds, options=options)  # type: ignore[arg-type]
         self.last_info = info
-        self.reset_infos = [unbatch_info(info, i) for i in range(self.num_envs)]
+        self.reset_infos = unbatch_infos(info, range(self.num_envs))
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -98,12 +102,11 @@ class SB3VecEnv(VecEnv):
         self.last_info = info
         done = np.logical_or(terminated, truncated)
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
-        ended = np.flatnonzero(done)
-        if len(ended):
+        ended = np.flatnonzero(done).tolist()
+        if ended:
             final_obs = info["final_obs"]
-            final_info = info.get("final_info", {})
-            for i in ended:
-                end = unbatch_info(final_info, int(i))
+            ends = unbatch_infos(info.get("final_info", {}), ended)
+            for i, end in zip(ended, ends, strict=True):
                 end["terminal_observation"] = final_obs[i]
                 end["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
                 infos[i] = end

@@ -1,10 +1,11 @@
 """agent/hyperparams/ppo.yml: RL Zoo loads it as it is, and our typed loader reads the same file."""
 
-import argparse
+import json
+import subprocess
+import sys
 from importlib import resources
 
 import pytest
-import torch.nn as nn
 import yaml
 
 from opsynth.agent import ENV_IDS, MAL03_RAMP_ID, MAL03_STEP_ID, SpecError
@@ -26,35 +27,62 @@ def test_the_file_is_in_rl_zoo_layout():
         assert "lr_schedule" not in section  # not a PPO argument: the Zoo would pass it on
 
 
-@pytest.mark.filterwarnings("ignore:You have specified a mini-batch size")  # 2 envs, not 16
+# rl_zoo3 patches gymnasium's TimeLimit process-wide when imported, so it runs in a child
+# process: the other tests keep gymnasium as it is.
+ZOO_SCRIPT = """
+import argparse, json, sys, warnings
+warnings.simplefilter("ignore")
+import torch.nn as nn
+from rl_zoo3.exp_manager import ExperimentManager
+import opsynth
+
+env_id, config, folder = sys.argv[1:4]
+manager = ExperimentManager(
+    argparse.Namespace(), "ppo", env_id, folder, config=config,
+    hyperparams={"n_envs": 2},  # the Zoo's --hyperparams override: 2 envs build quickly
+    n_timesteps=1, eval_freq=-1, device="cpu", verbose=0,
+)
+model, saved = manager.setup_experiment()
+print(json.dumps({
+    "saved": {k: v for k, v in saved.items() if isinstance(v, (int, float, str))},
+    "n_envs": model.n_envs, "n_steps": model.n_steps, "batch_size": model.batch_size,
+    "n_epochs": model.n_epochs, "gamma": model.gamma, "gae_lambda": model.gae_lambda,
+    "learning_rate": model.learning_rate(1.0),
+    "tanh": model.policy.activation_fn is nn.Tanh, "net_arch": model.policy.net_arch,
+    "log_std": float(model.policy.log_std.detach()[0]),
+    "normalize": manager.normalize, "normalize_kwargs": manager.normalize_kwargs,
+    "env": type(model.get_env()).__name__,
+}))
+"""
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_rl_zoo3_builds_ppo_from_the_file(env_id, tmp_path):
-    exp_manager = pytest.importorskip("rl_zoo3.exp_manager")  # in the dev extra
+    pytest.importorskip("rl_zoo3")  # in the dev extra
     hp = load_hyperparams(env_id)
-    manager = exp_manager.ExperimentManager(
-        argparse.Namespace(),
-        "ppo",
-        env_id,
-        str(tmp_path),
-        config=str(PPO_YML),
-        hyperparams={"n_envs": 2},  # the Zoo's --hyperparams override: 2 envs build quickly
-        n_timesteps=1,
-        eval_freq=-1,
-        device="cpu",
-        verbose=0,
+    out = subprocess.run(
+        [sys.executable, "-c", ZOO_SCRIPT, env_id, str(PPO_YML), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
-    model, saved = manager.setup_experiment()
-    assert saved["n_envs"] == model.n_envs == 2
-    assert saved["n_timesteps"] == hp.n_timesteps
-    assert manager.n_timesteps == 1
-    assert (model.n_steps, model.batch_size, model.n_epochs) == (30, 480, 10)
-    assert model.gamma == hp.gamma and model.gae_lambda == hp.gae_lambda
-    assert model.learning_rate(1.0) == pytest.approx(hp.learning_rate)
-    assert model.policy.activation_fn is nn.Tanh
-    assert model.policy.net_arch == list(hp.net_arch)
-    assert manager.normalize and manager.normalize_kwargs["clip_obs"] == hp.clip_obs
-    assert manager.normalize_kwargs["norm_reward"] is hp.norm_reward
-    model.get_env().close()
+    assert out.returncode == 0, out.stderr[-2000:]
+    built = json.loads(out.stdout.strip().splitlines()[-1])
+    assert built["saved"]["n_envs"] == built["n_envs"] == 2
+    assert built["saved"]["n_timesteps"] == hp.n_timesteps
+    assert (built["n_steps"], built["batch_size"], built["n_epochs"]) == (30, 480, 10)
+    assert built["gamma"] == hp.gamma and built["gae_lambda"] == hp.gae_lambda
+    assert built["learning_rate"] == pytest.approx(hp.learning_rate)
+    assert built["tanh"] and built["net_arch"] == list(hp.net_arch)
+    assert built["log_std"] == pytest.approx(hp.log_std_init)
+    assert built["normalize"] and built["env"] == "VecNormalize"
+    assert built["normalize_kwargs"] == {
+        "norm_obs": hp.norm_obs,
+        "norm_reward": hp.norm_reward,
+        "clip_obs": hp.clip_obs,
+        "gamma": hp.gamma,
+    }
 
 
 def test_our_loader_reads_the_zoo_strings_with_types():
