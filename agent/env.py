@@ -368,7 +368,14 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         """One simulated minute for every sub-env; actions (num_envs, k) in [-1, 1]."""
         n = self.num_envs
         batch = self._batch
-        a = np.asarray(actions, dtype=float).reshape(n, -1)
+        a = np.asarray(actions, dtype=float)
+        k = len(self.task.elements)
+        if a.size != n * k:
+            raise SpecError(
+                f"vector env: actions of shape {a.shape}; expected ({n}, {k}) = (num_envs, "
+                "elements), each in [-1, 1]"
+            )
+        a = a.reshape(n, k)
         restart = self._autoreset.copy()  # NEXT_STEP: episodes that ended at the last step
         if restart.all():
             self._begin(batch, self._starts(np.arange(n)))

@@ -1,5 +1,6 @@
 """agent/hyperparams/ppo.yml: RL Zoo loads it as it is, and our typed loader reads the same file."""
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -59,7 +60,8 @@ print(json.dumps({
 @pytest.mark.slow
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_rl_zoo3_builds_ppo_from_the_file(env_id, tmp_path):
-    pytest.importorskip("rl_zoo3")  # in the dev extra
+    if importlib.util.find_spec("rl_zoo3") is None:  # not imported here: see ZOO_SCRIPT
+        pytest.skip("rl_zoo3 is not installed (it is in the dev extra)")
     hp = load_hyperparams(env_id)
     out = subprocess.run(
         [sys.executable, "-c", ZOO_SCRIPT, env_id, str(PPO_YML), str(tmp_path)],

@@ -175,8 +175,12 @@ def test_bad_arguments_are_clear_errors():
         ProcedureVectorEnv(2, MAL03_STEP_ID, autoreset_mode=AutoresetMode.DISABLED)
     with pytest.raises(SpecError, match="unknown env id 'opsynth/Nope-v0'"):
         ProcedureVectorEnv(2, "opsynth/Nope-v0")
+    venv = ProcedureVectorEnv(2, MAL03_STEP_ID)
     with pytest.raises(SpecError, match="3 seeds for num_envs=2"):
-        ProcedureVectorEnv(2, MAL03_STEP_ID).reset(seed=[1, 2, 3])
+        venv.reset(seed=[1, 2, 3])
+    venv.reset(seed=0)
+    with pytest.raises(SpecError, match=r"actions of shape \(3, 1\); expected \(2, 1\)"):
+        venv.step(np.zeros((3, 1)))
     with pytest.raises(SpecError, match=r"needs AutoresetMode.SAME_STEP"):
         SB3VecEnv(gym.make_vec(MAL03_STEP_ID, num_envs=2, vectorization_mode="vector_entry_point"))
 
