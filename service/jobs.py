@@ -27,23 +27,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
+from opsynth.service.errors import PipelineError
 from opsynth.service.serialization import dump
 from opsynth.service.storage import AlreadyFinishedError, Status, Store
 
 logger = logging.getLogger(__name__)
-
-DEFAULT_PIPELINE = "opsynth.service.pipeline:run_pipeline"
-
-
-class PipelineError(Exception):
-    """A request that cannot be served (bad scenario, no plan, ...): the job fails with this
-    message, in plant terms, and the procedure is stored as failed, with ``partial`` (what the
-    reasoning found before it failed: a :class:`~opsynth.service.results.Partial`) as its
-    result."""
-
-    def __init__(self, message: str, partial: object = None) -> None:
-        super().__init__(message)
-        self.partial = partial
 
 
 @dataclass(frozen=True)
@@ -54,7 +42,9 @@ class JobSpec:
     request: dict[str, Any]
     database_url: str
     artifacts_dir: str
-    pipeline: str = DEFAULT_PIPELINE
+    # None runs run_pipeline; a "module:function" or "file.py:function" runs another pipeline
+    # (a test's, or a site's own), found by name in the worker since a spec crosses processes
+    pipeline: str | None = None
     knowledge_dir: str | None = None  # uploaded knowledge bases, beside the bundled ones
 
 
@@ -98,6 +88,18 @@ def _json(obj: object) -> Any:
     return obj if obj is None or isinstance(obj, dict) else dump(obj)
 
 
+def load_pipeline(path: str | None) -> Pipeline:
+    """The pipeline a spec names: None is :func:`opsynth.service.pipeline.run_pipeline`."""
+    if path is not None:
+        return resolve_pipeline(path)
+    # A plain import, done here rather than at the top so that the server and a worker that
+    # runs another pipeline (a test's) do not load torch; the pipeline imports nothing from
+    # this module at run time, so there is no cycle.
+    from opsynth.service.pipeline import run_pipeline
+
+    return run_pipeline
+
+
 def resolve_pipeline(path: str) -> Pipeline:
     """``package.module:function``, or ``/path/to/file.py:function`` for a pipeline that is
     not an installed module (a site's own pipeline, or a test's)."""
@@ -130,7 +132,7 @@ def execute(spec: JobSpec) -> None:
     try:
         kdir = Path(spec.knowledge_dir) if spec.knowledge_dir else None
         ctx = JobContext(workdir=workdir, knowledge_dir=kdir, store=store, procedure_id=pid)
-        result = resolve_pipeline(spec.pipeline)(spec.request, reporter, ctx)
+        result = load_pipeline(spec.pipeline)(spec.request, reporter, ctx)
     except AlreadyFinishedError:
         logger.info("procedure %s: finished elsewhere (cancelled?) while running", pid)
         return
@@ -319,7 +321,7 @@ class Dispatcher:
         backend: JobBackend,
         database_url: str,
         artifacts_dir: Path,
-        pipeline: str = DEFAULT_PIPELINE,
+        pipeline: str | None = None,
         interval_s: float = 0.2,
         knowledge_dir: Path | None = None,
     ) -> None:

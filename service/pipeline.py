@@ -6,7 +6,7 @@ train PPO â†’ extract the procedure (with PID alone and the oracle beside it) â†
 
 The result is a typed :class:`~opsynth.service.results.SynthesisResult` (plan, procedure with
 its KPIs, explanation, training, observations); the worker and the CLI serialise it. A
-request the knowledge cannot serve ends in :class:`~opsynth.service.jobs.PipelineError` with
+request the knowledge cannot serve ends in :class:`~opsynth.service.errors.PipelineError` with
 the planner's reason in plant terms and a :class:`~opsynth.service.results.Partial`.
 """
 
@@ -16,7 +16,7 @@ import json
 import logging
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from opsynth.agent.baselines import OracleResult, oracle
 from opsynth.agent.config import dump
@@ -26,14 +26,7 @@ from opsynth.agent.procedure import Procedure, hold_procedure, synthesize_proced
 from opsynth.agent.runs import CurvePoint
 from opsynth.agent.spec import Element, EnvSpec, Objective, ScenarioSpace
 from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
-from opsynth.knowledge import (
-    Direction,
-    KnowledgeBase,
-    KnowledgeError,
-    bundled_bases,
-    load_knowledge_base,
-)
-from opsynth.knowledge.loader import resolve_base
+from opsynth.knowledge import Direction, KnowledgeBase
 from opsynth.planner import (
     Plan,
     PlanningError,
@@ -45,7 +38,8 @@ from opsynth.planner import (
 )
 from opsynth.planner.explanation import Manipulation
 from opsynth.planner.request import PlanRequest
-from opsynth.service.jobs import JobContext, PipelineError
+from opsynth.service.errors import NotFoundError, PipelineError
+from opsynth.service.knowledge_bases import KnowledgeBaseRepository
 from opsynth.service.models import SynthesizeCreate
 from opsynth.service.results import (
     Candidate,
@@ -66,6 +60,9 @@ from opsynth.simulator import get_scenario
 from opsynth.simulator.run import prepare
 from opsynth.simulator.signals import SIGNALS_BY_TAG
 
+if TYPE_CHECKING:  # the jobs module runs this pipeline: imported for the annotation only
+    from opsynth.service.jobs import JobContext
+
 logger = logging.getLogger(__name__)
 
 # A malfunction shows no symptom at its onset. The planner reads the plant at the procedure
@@ -85,32 +82,13 @@ class Report(Protocol):
     def progress(self, data: Progress, force: bool = False) -> None: ...
 
 
-def base_path(name: str, knowledge_dir: Path | None) -> Path:
-    """Where base ``name`` lives: an uploaded one in ``knowledge_dir``, else a bundled one."""
-    if knowledge_dir is not None and (knowledge_dir / name / "base.yaml").is_file():
-        return knowledge_dir / name / "base.yaml"
-    if name in bundled_bases():
-        return resolve_base(name)
-    known = sorted({*bundled_bases(), *uploaded_bases(knowledge_dir)})
-    raise PipelineError(f"unknown knowledge base {name!r}; known: {', '.join(known)}")
-
-
-def uploaded_bases(knowledge_dir: Path | None) -> list[str]:
-    if knowledge_dir is None or not knowledge_dir.is_dir():
-        return []
-    return sorted(
-        p.name
-        for p in knowledge_dir.iterdir()
-        if not p.name.startswith(".") and (p / "base.yaml").is_file()
-    )
-
-
 def load_base(name: str, knowledge_dir: Path | None = None) -> KnowledgeBase:
-    """The knowledge base ``name``, its tags checked against the simulator's signal table."""
+    """The knowledge base ``name`` (bundled, or uploaded in ``knowledge_dir``), from the
+    repository; one that is unknown or does not load fails the job with the reason."""
     try:
-        return load_knowledge_base(base_path(name, knowledge_dir), known_tags=SIGNALS_BY_TAG)
-    except KnowledgeError as exc:
-        raise PipelineError(f"knowledge base {name!r}: {exc}") from exc
+        return KnowledgeBaseRepository(knowledge_dir).load(name)
+    except NotFoundError as exc:
+        raise PipelineError(str(exc)) from exc
 
 
 def observe(scenario: str, values: dict[str, float], kb: KnowledgeBase, target: str) -> Observed:

@@ -5,9 +5,12 @@ from __future__ import annotations
 import secrets
 from typing import Annotated
 
-from fastapi import Depends, Header, HTTPException, Request
+from fastapi import Depends, Request
+from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
 
+from opsynth.service.errors import UnauthorizedError
 from opsynth.service.jobs import Dispatcher
+from opsynth.service.knowledge_bases import KnowledgeBaseRepository
 from opsynth.service.settings import Settings
 from opsynth.service.storage import Store
 
@@ -27,25 +30,44 @@ def get_app_settings(request: Request) -> Settings:
     return settings
 
 
+def get_knowledge_bases(request: Request) -> KnowledgeBaseRepository:
+    repository: KnowledgeBaseRepository = request.app.state.knowledge_bases
+    return repository
+
+
 StoreDep = Annotated[Store, Depends(get_store)]
 DispatcherDep = Annotated[Dispatcher, Depends(get_dispatcher)]
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
+KnowledgeBasesDep = Annotated[KnowledgeBaseRepository, Depends(get_knowledge_bases)]
+
+# Both are optional (auto_error=False): with no OPSYNTH_API_TOKEN set, nothing is needed, and
+# the check below says which request lacked the token. OpenAPI shows both as security schemes.
+bearer = HTTPBearer(
+    auto_error=False,
+    scheme_name="bearer",
+    description="OPSYNTH_API_TOKEN as `Authorization: Bearer <token>` (writes only)",
+)
+api_token_header = APIKeyHeader(
+    name="X-API-Token",
+    auto_error=False,
+    scheme_name="apiToken",
+    description="OPSYNTH_API_TOKEN in the X-API-Token header (the same token, another header)",
+)
 
 
 def require_token(
     settings: SettingsDep,
-    authorization: Annotated[str | None, Header()] = None,
-    x_api_token: Annotated[str | None, Header()] = None,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)],
+    x_api_token: Annotated[str | None, Depends(api_token_header)],
 ) -> None:
-    """When OPSYNTH_API_TOKEN is set, writes need it (``Authorization: Bearer`` or X-API-Token)."""
+    """When OPSYNTH_API_TOKEN is set, writes need it (``Authorization: Bearer`` or X-API-Token);
+    raises :class:`UnauthorizedError` (401) otherwise."""
     expected = settings.api_token
     if expected is None:
         return
-    given = x_api_token
-    if authorization and authorization.lower().startswith("bearer "):
-        given = authorization[7:].strip()
+    given = credentials.credentials if credentials is not None else x_api_token
     if not given or not secrets.compare_digest(given.encode(), expected.encode()):
-        raise HTTPException(status_code=401, detail="this request needs the API token")
+        raise UnauthorizedError("this request needs the API token")
 
 
 TokenDep = Depends(require_token)

@@ -3,42 +3,34 @@
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from typing import Any
 
-from fastapi import FastAPI, Request
-from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi import FastAPI
+from fastapi.routing import APIRoute
 
+from opsynth.service.api.errors import register_error_handlers
 from opsynth.service.api.routes import docs, health, knowledge_bases, procedures, scenarios, web
-from opsynth.service.jobs import DEFAULT_PIPELINE, Dispatcher, make_backend
+from opsynth.service.jobs import Dispatcher, make_backend
+from opsynth.service.knowledge_bases import KnowledgeBaseRepository
 from opsynth.service.settings import Settings, get_settings
-from opsynth.service.storage import ProcedureNotFoundError, StorageError, Store
+from opsynth.service.storage import Store
 
 logger = logging.getLogger(__name__)
 
 
-def _json_safe(obj: Any) -> Any:
-    """JSON-safe copy: non-finite floats and unknown objects as strings."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else str(obj)
-    if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    if obj is None or isinstance(obj, str | int | bool):
-        return obj
-    return str(obj)
+def operation_id(route: APIRoute) -> str:
+    """An operation's OpenAPI id: its route's name (the endpoint function's name)."""
+    return route.name
 
 
 def create_app(
     settings: Settings | None = None,
-    pipeline: str = DEFAULT_PIPELINE,
+    pipeline: str | None = None,
     start_method: str = "spawn",
 ) -> FastAPI:
-    """The app for ``settings``; ``pipeline`` and ``start_method`` are seams for tests."""
+    """The app for ``settings``; ``pipeline`` (``module:function`` or ``file.py:function``,
+    None for the real pipeline) and ``start_method`` are seams for tests."""
     settings = settings or get_settings()
 
     @asynccontextmanager
@@ -58,6 +50,7 @@ def create_app(
         )
         app.state.settings = settings
         app.state.store = store
+        app.state.knowledge_bases = KnowledgeBaseRepository(settings.knowledge_dir)
         app.state.dispatcher = dispatcher
         dispatcher.start()
         logger.info("opsynth service up: database %s", store.engine.url.render_as_string())
@@ -75,21 +68,10 @@ def create_app(
         # /docs is routes/docs.py: Swagger UI from packaged files, not from a CDN
         docs_url=None,
         redoc_url=None,
+        generate_unique_id_function=operation_id,
     )
     for module in (procedures, scenarios, knowledge_bases, health, web, docs):
         app.include_router(module.router)
 
-    @app.exception_handler(RequestValidationError)
-    async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
-        # the errors echo the input, which may hold NaN or infinity: make them JSON-safe
-        return JSONResponse(status_code=422, content={"detail": _json_safe(exc.errors())})
-
-    @app.exception_handler(ProcedureNotFoundError)
-    async def _not_found(_request: Request, exc: ProcedureNotFoundError) -> JSONResponse:
-        return JSONResponse(status_code=404, content={"detail": str(exc)})
-
-    @app.exception_handler(StorageError)
-    async def _storage(_request: Request, exc: StorageError) -> JSONResponse:
-        return JSONResponse(status_code=409, content={"detail": str(exc)})
-
+    register_error_handlers(app)
     return app

@@ -3,33 +3,26 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Mapping
-from typing import TYPE_CHECKING
 
-from opsynth.knowledge import (
-    KnowledgeError,
-    bundled_bases,
-    lint_knowledge_base,
-    load_knowledge_base,
-    paired_simulator,
-)
 from opsynth.knowledge.files import json_schema
 from opsynth.service.cli.common import CliError, format_table, print_json
+from opsynth.service.knowledge_bases import KnowledgeBaseRepository, lint_source
+from opsynth.service.settings import get_settings
 
-if TYPE_CHECKING:
-    from opsynth.simulator.signals import Signal
 
-PAIRED_SIMULATOR = "vam-feed-section"
+def _repository() -> KnowledgeBaseRepository:
+    """The bundled bases and those uploaded to the service's data dir (OPSYNTH_DATA_DIR)."""
+    return KnowledgeBaseRepository(get_settings().knowledge_dir)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("kb", help="knowledge bases: lint, list, schema")
     kb_sub = p.add_subparsers(dest="kb_command", required=True, metavar="KB_COMMAND")
     lint = kb_sub.add_parser("lint", help="check a knowledge base (file and line per problem)")
-    lint.add_argument("path", help="bundled base name, base directory or base.yaml")
+    lint.add_argument("path", help="knowledge base id, base directory or base.yaml")
     lint.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     lint.set_defaults(handler=run_lint)
-    listing = kb_sub.add_parser("list", help="the bundled knowledge bases")
+    listing = kb_sub.add_parser("list", help="the bundled and uploaded knowledge bases")
     listing.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     listing.set_defaults(handler=run_list)
     schema = kb_sub.add_parser("schema", help="print the JSON Schema of the file format")
@@ -37,17 +30,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     schema.set_defaults(handler=run_schema)
 
 
-def _known_tags(path: str) -> Mapping[str, Signal] | None:
-    """The paired simulator's signal table if the base declares the pairing, else None."""
-    if paired_simulator(path) == PAIRED_SIMULATOR:
-        from opsynth.simulator.signals import SIGNALS_BY_TAG
-
-        return SIGNALS_BY_TAG
-    return None
-
-
 def run_lint(args: argparse.Namespace) -> int:
-    issues = lint_knowledge_base(args.path, _known_tags(args.path))
+    issues = lint_source(_repository().source(args.path))
     if issues and issues[0].code == "not-found":
         raise CliError(f"{args.path!r}: {issues[0].message}")
     if args.json:
@@ -70,30 +54,33 @@ def run_lint(args: argparse.Namespace) -> int:
 
 
 def run_list(args: argparse.Namespace) -> int:
-    rows = []
-    for name in bundled_bases():
-        try:
-            kb = load_knowledge_base(name)
-        except KnowledgeError as exc:
-            raise CliError(str(exc)) from None
-        rows.append(
-            {
-                "name": kb.name,
-                "title": kb.title,
-                "version": kb.version,
-                "paired_simulator": kb.paired_simulator,
-                "rules": len(kb.rules),
-                "malfunctions": len(kb.malfunctions),
-            }
-        )
+    rows = [
+        {
+            "name": info.id,
+            "title": info.title,
+            "version": info.version,
+            "origin": info.origin,
+            "paired_simulator": info.paired_simulator,
+            "rules": info.rules,
+            "malfunctions": info.malfunctions,
+        }
+        for info in _repository().list()
+    ]
     if args.json:
         print_json(rows)
     else:
         print(
             format_table(
-                ["name", "version", "rules", "malfunctions", "title"],
+                ["name", "origin", "version", "rules", "malfunctions", "title"],
                 [
-                    [r["name"], r["version"], r["rules"], r["malfunctions"], r["title"]]
+                    [
+                        r["name"],
+                        r["origin"],
+                        r["version"],
+                        r["rules"],
+                        r["malfunctions"],
+                        r["title"],
+                    ]
                     for r in rows
                 ],
             )

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-from opsynth.knowledge import KnowledgeBase, KnowledgeError, load_knowledge_base, paired_simulator
+from opsynth.knowledge import KnowledgeBase, KnowledgeError
 from opsynth.planner import (
     InvalidRequestError,
     Plan,
@@ -21,12 +19,10 @@ from opsynth.planner import (
     why_not,
 )
 from opsynth.service.cli.common import CliError, parse_key_values, print_json
+from opsynth.service.knowledge_bases import KnowledgeBaseRepository, load_source
 from opsynth.service.serialization import dump
+from opsynth.service.settings import get_settings
 
-if TYPE_CHECKING:
-    from opsynth.simulator.signals import Signal
-
-PAIRED_SIMULATOR = "vam-feed-section"
 OPTION_OF_FIELD = {
     "observations": "--observe",
     "goals": "--goal",
@@ -93,17 +89,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def load_base(name_or_path: str) -> KnowledgeBase:
-    """Load a base; bases paired with the simulator are checked against its signal table."""
-    known: Mapping[str, Signal] | None = None
-    if paired_simulator(name_or_path) == PAIRED_SIMULATOR:
-        from opsynth.simulator.signals import SIGNALS_BY_TAG
-
-        known = SIGNALS_BY_TAG
+    """A base by id (bundled, or uploaded to the service's data dir) or by path, with the
+    repository's tag-check rule (against the paired simulator's signal table)."""
     try:
-        kb = load_knowledge_base(name_or_path, known_tags=known)
+        return load_source(
+            KnowledgeBaseRepository(get_settings().knowledge_dir).source(name_or_path)
+        )
     except KnowledgeError as exc:
         raise CliError(f"--kb {name_or_path!r}: {exc}") from None
-    return kb
 
 
 def _readings(path: str) -> dict[str, float]:

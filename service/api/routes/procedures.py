@@ -8,13 +8,14 @@ import re
 from collections.abc import AsyncIterator
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Header, HTTPException, Query, Response, status
+from fastapi import APIRouter, Header, Query, Response, status
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
 from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
-from opsynth.service.api.deps import DispatcherDep, SettingsDep, StoreDep, TokenDep
-from opsynth.service.jobs import PipelineError
+from opsynth.service.api.deps import DispatcherDep, KnowledgeBasesDep, StoreDep, TokenDep
+from opsynth.service.api.errors import error_responses
+from opsynth.service.errors import ConflictError, InvalidInputError, NotFoundError
 from opsynth.service.models import (
     Accepted,
     ExplanationPublic,
@@ -26,11 +27,14 @@ from opsynth.service.models import (
     WhyNotTraining,
     stored_result,
 )
-from opsynth.service.pipeline import base_path, load_base
 from opsynth.service.results import Partial, SynthesisResult
 from opsynth.service.storage import Status
 
 router = APIRouter(tags=["procedures"])
+
+
+class ProcedureNotReadyError(ConflictError):
+    """Asked for something a procedure has only later (its explanation, its observations)."""
 
 
 @router.post(
@@ -39,27 +43,26 @@ router = APIRouter(tags=["procedures"])
     response_model=Accepted,
     dependencies=[TokenDep],
     summary="Ask for a procedure; the job runs in a worker process",
+    responses=error_responses(401, 422),
 )
 def synthesize(
     body: SynthesizeCreate,
     store: StoreDep,
     dispatcher: DispatcherDep,
-    settings: SettingsDep,
+    knowledge_bases: KnowledgeBasesDep,
     response: Response,
 ) -> Accepted:
     try:
-        base_path(body.knowledge_base, settings.knowledge_dir)
-    except PipelineError as exc:
-        raise HTTPException(
-            422, [{"loc": ["body", "knowledge_base"], "type": "value_error", "msg": str(exc)}]
-        ) from exc
+        knowledge_bases.resolve(body.knowledge_base)
+    except NotFoundError as exc:
+        raise InvalidInputError(("body", "knowledge_base"), str(exc)) from exc
     row = store.create(body.model_dump(mode="json"))
     dispatcher.wake()
     response.headers["Location"] = f"/procedures/{row['id']}"
     return Accepted(id=row["id"], status=Status(row["status"]))
 
 
-@router.get("/procedures", response_model=list[ProcedureSummary])
+@router.get("/procedures", response_model=list[ProcedureSummary], responses=error_responses(422))
 def list_procedures(
     store: StoreDep,
     limit: int = Query(50, ge=1, le=500),
@@ -78,7 +81,11 @@ def list_procedures(
     ]
 
 
-@router.get("/procedures/{procedure_id}", response_model=ProcedurePublic)
+@router.get(
+    "/procedures/{procedure_id}",
+    response_model=ProcedurePublic,
+    responses=error_responses(404, 422),
+)
 def get_procedure(procedure_id: str, store: StoreDep) -> ProcedurePublic:
     return ProcedurePublic.from_row(store.get(procedure_id))
 
@@ -88,6 +95,7 @@ def get_procedure(procedure_id: str, store: StoreDep) -> ProcedurePublic:
     response_model=ProcedurePublic,
     dependencies=[TokenDep],
     summary="Cancel a queued or running procedure (a finished one is left as it is)",
+    responses=error_responses(401, 404, 422),
 )
 def cancel_procedure(
     procedure_id: str, store: StoreDep, dispatcher: DispatcherDep
@@ -101,10 +109,50 @@ def _sse(event: dict[str, Any]) -> str:
     return f"id: {event['seq']}\nevent: {event['kind']}\ndata: {json.dumps(event)}\n\n"
 
 
+# What GET /procedures/{id}/events sends, for its OpenAPI description.
+EVENTS_DESCRIPTION = """\
+A `text/event-stream` (server-sent events). Each stored event of the procedure comes as
+
+```
+id: <seq>
+event: status | progress
+data: {"seq": <seq>, "kind": "status" | "progress", "data": {...}, "at": "<ISO 8601 time>"}
+```
+
+- `status`: `data.status` is the new status (`queued`, `planning`, `training`, `done`,
+  `failed`, `cancelled`), with `data.error` when it failed.
+- `progress`: what the pipeline reports while it runs, e.g. `{"oracle_reward", "elements"}`,
+  a training point (`timesteps`, `episode_reward_mean`, ...) or `{"stage": "extracting"}`.
+
+When the procedure has finished and every event has been sent, one last
+`event: end` with `data: {"status": "<final status>"}` closes the stream. A client that
+reconnects with `Last-Event-ID: <seq>` gets only the events after that one.
+"""
+
+SSE_EXAMPLE = (
+    'id: 1\nevent: status\ndata: {"seq": 1, "kind": "status", "data": {"status": "planning"}, '
+    '"at": "2026-12-16T14:00:00+00:00"}\n\n'
+    'event: end\ndata: {"status": "done"}\n\n'
+)
+
+
 @router.get(
     "/procedures/{procedure_id}/events",
     summary="Progress as server-sent events (status changes and training progress)",
+    description=EVENTS_DESCRIPTION,
     response_class=StreamingResponse,
+    responses={
+        200: {
+            "description": "the procedure's events, then `end`",
+            "content": {
+                "text/event-stream": {
+                    "schema": {"type": "string", "description": "server-sent events"},
+                    "example": SSE_EXAMPLE,
+                }
+            },
+        },
+        **error_responses(404, 422),
+    },
 )
 async def procedure_events(
     procedure_id: str,
@@ -137,6 +185,7 @@ async def procedure_events(
     response_model=ExplanationPublic,
     summary="Diagnosis, selection and ordering, rule chains with citations, alternatives, "
     "and the simulated evidence per step",
+    responses=error_responses(404, 409, 422),
 )
 def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
     row = store.get(procedure_id)
@@ -153,8 +202,8 @@ def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
             observations=partial.observations,
             planning=partial.planning,
         )
-    raise HTTPException(
-        409, f"procedure {procedure_id} is {st.value}; its explanation is ready when it is done"
+    raise ProcedureNotReadyError(
+        f"procedure {procedure_id} is {st.value}; its explanation is ready when it is done"
     )
 
 
@@ -163,36 +212,37 @@ def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
     response_model=WhyNotPublic,
     dependencies=[TokenDep],
     summary="The contrastive answer for one element: the plan re-solved with it forced",
+    responses=error_responses(401, 404, 409, 422),
 )
 def why_not_element(
     procedure_id: str,
     body: WhyNotCreate,
     store: StoreDep,
     dispatcher: DispatcherDep,
-    settings: SettingsDep,
+    knowledge_bases: KnowledgeBasesDep,
 ) -> WhyNotPublic:
     row = store.get(procedure_id)
     result = stored_result(row)
     seen = result.observations if result is not None else None
     if seen is None:
-        raise HTTPException(
-            409,
+        raise ProcedureNotReadyError(
             f"procedure {procedure_id} has no observations yet "
-            f"({row['status']}); ask again when it has been planned",
+            f"({row['status']}); ask again when it has been planned"
         )
     request = row["request"]
     kb_id = request.get("knowledge_base", "vam-feed")
     goals = [g.tag for g in result.plan.goals] if isinstance(result, SynthesisResult) else []
     goals = goals or [(request.get("objective") or {}).get("target", "PC130.PV")]
     try:
-        kb = load_base(kb_id, settings.knowledge_dir)
+        kb = knowledge_bases.load(kb_id)
+    except NotFoundError as exc:  # the procedure's base was removed or no longer loads
+        raise ConflictError(str(exc)) from exc
+    try:
         answer = why_not(make_request(kb, seen.qualified, goals), body.element)
     except InvalidRequestError as exc:
-        raise HTTPException(
-            422, [{"loc": ["body", "element"], "type": "value_error", "msg": str(exc)}]
-        ) from exc
-    except (PipelineError, PlanningError) as exc:
-        raise HTTPException(409, str(exc)) from exc
+        raise InvalidInputError(("body", "element"), str(exc)) from exc
+    except PlanningError as exc:
+        raise ConflictError(str(exc)) from exc
     training = None
     if body.train:
         if not answer.feasible:

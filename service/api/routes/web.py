@@ -14,9 +14,8 @@ from pathlib import Path
 from fastapi import APIRouter, HTTPException
 from fastapi.responses import FileResponse, HTMLResponse
 
-from opsynth.service.api.deps import SettingsDep
-from opsynth.service.jobs import PipelineError
-from opsynth.service.pipeline import load_base
+from opsynth.service.api.deps import KnowledgeBasesDep
+from opsynth.service.api.errors import error_responses
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, Signal
 
 WEB = Path(__file__).resolve().parents[2] / "web"
@@ -105,18 +104,10 @@ def signals() -> list[Signal]:
     response_class=HTMLResponse,
     tags=["knowledge bases"],
     summary="A reference document as a page, each section at its anchor",
+    responses=error_responses(404, 422),
 )
-def document_page(kb_id: str, doc_id: str, settings: SettingsDep) -> HTMLResponse:
-    try:
-        kb = load_base(kb_id, settings.knowledge_dir)
-    except PipelineError as exc:
-        raise HTTPException(404, str(exc)) from exc
-    doc = next((d for d in kb.documents if d.id == doc_id), None)
-    if doc is None:
-        known = ", ".join(d.id for d in kb.documents)
-        raise HTTPException(
-            404, f"knowledge base {kb_id!r} has no document {doc_id!r}; known: {known}"
-        )
+def document_page(kb_id: str, doc_id: str, knowledge_bases: KnowledgeBasesDep) -> HTMLResponse:
+    _kb, doc = knowledge_bases.document(kb_id, doc_id)
     title = html.escape(doc.title)
     parts = [
         "<!doctype html><html lang='en'><head><meta charset='utf-8'>",
