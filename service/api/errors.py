@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from fastapi import FastAPI, Request, status
+from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
@@ -70,15 +70,26 @@ _DESCRIPTIONS = {
 }
 
 
-def error_responses(*codes: int) -> dict[int | str, dict[str, Any]]:
-    """The ``responses=`` of an operation that can answer with these error statuses."""
-    return {
-        code: {
-            "model": ValidationErrorBody if code == 422 else ErrorBody,
-            "description": _DESCRIPTIONS[code],
-        }
-        for code in codes
-    }
+def error_responses(*codes: int, non_json_route: bool = False) -> dict[int | str, dict[str, Any]]:
+    """The ``responses=`` of an operation that can answer with these error statuses.
+
+    ``non_json_route``: the operation succeeds with another media type (the event stream, an
+    HTML page), under which FastAPI would file a ``model``; its errors are still JSON, so they
+    are given as ``application/json`` by reference (the models are in the schema through the
+    other operations).
+    """
+    out: dict[int | str, dict[str, Any]] = {}
+    for code in codes:
+        model = ValidationErrorBody if code == 422 else ErrorBody
+        if non_json_route:
+            ref = {"$ref": f"#/components/schemas/{model.__name__}"}
+            out[code] = {
+                "description": _DESCRIPTIONS[code],
+                "content": {"application/json": {"schema": ref}},
+            }
+        else:
+            out[code] = {"model": model, "description": _DESCRIPTIONS[code]}
+    return out
 
 
 def json_safe(obj: Any) -> Any:
@@ -109,16 +120,16 @@ def lint_problem(issue: LintIssue) -> FieldProblem:
 
 def _status_of(exc: Exception) -> int:
     if isinstance(exc, UnauthorizedError):
-        return status.HTTP_401_UNAUTHORIZED
+        return 401
     if isinstance(exc, NotFoundError | ProcedureNotFoundError):
-        return status.HTTP_404_NOT_FOUND
+        return 404
     if isinstance(exc, TooLargeError):
-        return status.HTTP_413_REQUEST_ENTITY_TOO_LARGE
+        return 413
     if isinstance(exc, InvalidInputError | LintFailedError):
-        return status.HTTP_422_UNPROCESSABLE_ENTITY
+        return 422
     if isinstance(exc, ConflictError | StorageError):
-        return status.HTTP_409_CONFLICT
-    return status.HTTP_500_INTERNAL_SERVER_ERROR  # a ServiceError kind nobody mapped
+        return 409
+    return 500  # a ServiceError kind nobody mapped
 
 
 def error_response(exc: Exception) -> JSONResponse:
@@ -133,7 +144,7 @@ def error_response(exc: Exception) -> JSONResponse:
         body = ValidationErrorBody(detail=[lint_problem(i) for i in exc.issues])
     else:
         body = ErrorBody(detail=str(exc))
-    headers = {"WWW-Authenticate": "Bearer"} if code == status.HTTP_401_UNAUTHORIZED else None
+    headers = {"WWW-Authenticate": "Bearer"} if code == 401 else None
     return JSONResponse(
         status_code=code, content=body.model_dump(mode="json", exclude_none=True), headers=headers
     )

@@ -2,6 +2,7 @@
 
 import json
 import time
+from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
@@ -260,3 +261,88 @@ def test_non_finite_numbers_are_422(tmp_path):
         raw = '{"scenario": {"name": "mal03"}, "objective": {"normal": NaN}}'
         r = client.post("/synthesize", content=raw, headers={"content-type": "application/json"})
         assert r.status_code == 422 and r.json()["detail"][0]["loc"][:2] == ["body", "objective"]
+
+
+VAM = Path(__file__).resolve().parents[2] / "knowledge" / "bases" / "vam-feed"
+
+
+def vam_upload(base_id, **changes):
+    text = (VAM / "base.yaml").read_text()
+    for old, new in changes.items():
+        text = text.replace(old, new, 1)
+    files = {"base.yaml": text}
+    for doc in (VAM / "docs").glob("*.md"):
+        files[f"docs/{doc.name}"] = doc.read_text()
+    return {"id": base_id, "files": files}
+
+
+def test_knowledge_bases_upload_list_show_and_documents(tmp_path):
+    with client_for(tmp_path, "quick", token="s3cret") as client:
+        auth = {"Authorization": "Bearer s3cret"}
+        ok = client.post("/knowledge-bases", json=vam_upload("vam-copy"), headers=auth)
+        assert ok.status_code == 201 and ok.headers["location"] == "/knowledge-bases/vam-copy"
+        assert ok.json() == {
+            "id": "vam-copy",
+            "title": client.get("/knowledge-bases/vam-feed").json()["title"],
+            "version": "1.0.0",
+            "origin": "uploaded",
+            "rules": len(client.get("/knowledge-bases/vam-feed").json()["rules"]),
+        }
+        listed = [(k["id"], k["origin"]) for k in client.get("/knowledge-bases").json()]
+        assert listed == [("vam-feed", "bundled"), ("vam-copy", "uploaded")]
+        page = client.get("/knowledge-bases/vam-copy/documents/manual")
+        assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
+        assert "<section id='" in page.text
+        missing = client.get("/knowledge-bases/vam-copy/documents/nope")
+        assert missing.status_code == 404
+        assert missing.json() == {
+            "detail": "knowledge base 'vam-copy' has no document 'nope'; known: manual, seed"
+        }
+        unknown = client.get("/knowledge-bases/nope/documents/manual")
+        assert (
+            unknown.status_code == 404 and "known: vam-feed, vam-copy" in unknown.json()["detail"]
+        )
+        again = client.post("/knowledge-bases", json=vam_upload("vam-copy"), headers=auth)
+        assert again.status_code == 409 and "exists already" in again.json()["detail"]
+
+
+def test_lint_problems_are_422_naming_file_line_and_field(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        body = vam_upload("vam-broken", **{"{tag: FI101.PV": "{tag: FI999.PV"})
+        r = client.post("/knowledge-bases", json=body)
+        assert r.status_code == 422
+        problem = next(p for p in r.json()["detail"] if "FI999.PV" in p["msg"])
+        assert problem["loc"] == ["body", "files", "base.yaml"]
+        assert (problem["type"], problem["code"]) == ("knowledge_base_lint", "not-in-simulator")
+        assert (problem["file"], problem["line"]) == ("base.yaml", 93)
+        assert problem["message"] == problem["msg"]
+
+
+def test_size_limits_of_uploads_are_413(tmp_path):
+    with client_for(tmp_path, "quick") as client:
+        many = {"base.yaml": "x", **{f"d{i}.md": "y" for i in range(64)}}
+        r = client.post("/knowledge-bases", json={"id": "many", "files": many})
+        assert r.status_code == 413
+        assert r.json() == {"detail": "files: at most 64 files per knowledge base"}
+        big = {"base.yaml": "x", "big.md": "y" * 2_000_001}
+        r = client.post("/knowledge-bases", json={"id": "big", "files": big})
+        assert r.status_code == 413 and r.json()["detail"].startswith("files['big.md']")
+
+
+def test_a_refused_token_says_bearer_and_either_header_works(tmp_path):
+    with client_for(tmp_path, "quick", token="s3cret") as client:
+        r = client.post("/synthesize", json=BODY, headers={"Authorization": "Bearer wrong"})
+        assert r.status_code == 401 and r.headers["www-authenticate"] == "Bearer"
+        assert r.json() == {"detail": "this request needs the API token"}
+        other_scheme = {"Authorization": "Basic eDp5", "X-API-Token": "s3cret"}
+        assert client.post("/synthesize", json=BODY, headers=other_scheme).status_code == 202
+
+
+def test_explanation_and_why_not_before_planning_are_409(tmp_path):
+    with client_for(tmp_path, "sleeps") as client:
+        pid = client.post("/synthesize", json=BODY).json()["id"]
+        e = client.get(f"/procedures/{pid}/explanation")
+        assert e.status_code == 409 and "ready when it is done" in e.json()["detail"]
+        w = client.post(f"/procedures/{pid}/why-not", json={"element": "PC130.MV"})
+        assert w.status_code == 409 and "has no observations yet" in w.json()["detail"]
+        client.delete(f"/procedures/{pid}")

@@ -151,7 +151,7 @@ SSE_EXAMPLE = (
                 }
             },
         },
-        **error_responses(404, 422),
+        **error_responses(404, 422, non_json_route=True),
     },
 )
 async def procedure_events(

@@ -104,7 +104,7 @@ def signals() -> list[Signal]:
     response_class=HTMLResponse,
     tags=["knowledge bases"],
     summary="A reference document as a page, each section at its anchor",
-    responses=error_responses(404, 422),
+    responses=error_responses(404, 422, non_json_route=True),
 )
 def document_page(kb_id: str, doc_id: str, knowledge_bases: KnowledgeBasesDep) -> HTMLResponse:
     _kb, doc = knowledge_bases.document(kb_id, doc_id)
