@@ -26,6 +26,10 @@ class ConflictError(ServiceError):
     """The request is valid but the state does not allow it (exists already, not ready yet)."""
 
 
+class NotReadyError(ConflictError):
+    """Asked for what a procedure has only later (its explanation, its observations)."""
+
+
 class InvalidInputError(ServiceError):
     """One field of the request is wrong; ``loc`` names it the way pydantic does, e.g.
     ``("body", "knowledge_base")``."""

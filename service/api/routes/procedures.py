@@ -15,7 +15,12 @@ from starlette.concurrency import run_in_threadpool
 from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
 from opsynth.service.api.deps import DispatcherDep, KnowledgeBasesDep, StoreDep, TokenDep
 from opsynth.service.api.errors import error_responses
-from opsynth.service.errors import ConflictError, InvalidInputError, NotFoundError
+from opsynth.service.errors import (
+    ConflictError,
+    InvalidInputError,
+    NotFoundError,
+    NotReadyError,
+)
 from opsynth.service.models import (
     Accepted,
     ExplanationPublic,
@@ -31,10 +36,6 @@ from opsynth.service.results import Partial, SynthesisResult
 from opsynth.service.storage import Status
 
 router = APIRouter(tags=["procedures"])
-
-
-class ProcedureNotReadyError(ConflictError):
-    """Asked for something a procedure has only later (its explanation, its observations)."""
 
 
 @router.post(
@@ -202,7 +203,7 @@ def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
             observations=partial.observations,
             planning=partial.planning,
         )
-    raise ProcedureNotReadyError(
+    raise NotReadyError(
         f"procedure {procedure_id} is {st.value}; its explanation is ready when it is done"
     )
 
@@ -225,7 +226,7 @@ def why_not_element(
     result = stored_result(row)
     seen = result.observations if result is not None else None
     if seen is None:
-        raise ProcedureNotReadyError(
+        raise NotReadyError(
             f"procedure {procedure_id} has no observations yet "
             f"({row['status']}); ask again when it has been planned"
         )
