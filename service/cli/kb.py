@@ -10,9 +10,13 @@ from opsynth.service.knowledge_bases import KnowledgeBaseRepository, lint_source
 from opsynth.service.settings import get_settings
 
 
-def _repository() -> KnowledgeBaseRepository:
+def repository() -> KnowledgeBaseRepository:
     """The bundled bases and those uploaded to the service's data dir (OPSYNTH_DATA_DIR)."""
-    return KnowledgeBaseRepository(get_settings().knowledge_dir)
+    try:
+        settings = get_settings()
+    except ValueError as exc:  # pydantic's ValidationError names the OPSYNTH_ variable
+        raise CliError(f"bad settings: {exc}") from exc
+    return KnowledgeBaseRepository(settings.knowledge_dir)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -31,7 +35,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_lint(args: argparse.Namespace) -> int:
-    issues = lint_source(_repository().source(args.path))
+    issues = lint_source(repository().source(args.path))
     if issues and issues[0].code == "not-found":
         raise CliError(f"{args.path!r}: {issues[0].message}")
     if args.json:
@@ -64,7 +68,7 @@ def run_list(args: argparse.Namespace) -> int:
             "rules": info.rules,
             "malfunctions": info.malfunctions,
         }
-        for info in _repository().list()
+        for info in repository().list()
     ]
     if args.json:
         print_json(rows)

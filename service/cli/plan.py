@@ -19,9 +19,9 @@ from opsynth.planner import (
     why_not,
 )
 from opsynth.service.cli.common import CliError, parse_key_values, print_json
-from opsynth.service.knowledge_bases import KnowledgeBaseRepository, load_source
+from opsynth.service.cli.kb import repository
+from opsynth.service.knowledge_bases import load_source
 from opsynth.service.serialization import dump
-from opsynth.service.settings import get_settings
 
 OPTION_OF_FIELD = {
     "observations": "--observe",
@@ -92,9 +92,7 @@ def load_base(name_or_path: str) -> KnowledgeBase:
     """A base by id (bundled, or uploaded to the service's data dir) or by path, with the
     repository's tag-check rule (against the paired simulator's signal table)."""
     try:
-        return load_source(
-            KnowledgeBaseRepository(get_settings().knowledge_dir).source(name_or_path)
-        )
+        return load_source(repository().source(name_or_path))
     except KnowledgeError as exc:
         raise CliError(f"--kb {name_or_path!r}: {exc}") from None
 

@@ -206,3 +206,11 @@ def test_the_cli_finds_uploaded_bases_by_id(data_dir: Path, capsys) -> None:
     args = ["plan", "--kb", "vam-copy", "--observe", "FI101.PV=up", "--observe", "PC130.PV=up"]
     assert cli([*args, "--goal", "PC130.PV=normal", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["manipulations"]
+
+
+def test_bad_settings_are_one_line_not_a_traceback(data_dir: Path, monkeypatch, capsys) -> None:
+    monkeypatch.setenv("OPSYNTH_WORKERS", "many")
+    get_settings.cache_clear()
+    assert cli(["kb", "list"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("opsynth kb: error: bad settings:") and "workers" in err
