@@ -12,12 +12,6 @@ API = SERVICE / "api"
 
 # `opsynth serve` is the command that runs the app: the one module outside api/ that needs it.
 RUNS_THE_APP = {("cli/serve.py", "opsynth.service.api.main")}
-# Until the request models move out of api/schemas.py (into service/models.py, issue 9 item 4,
-# another change): these must go then, and this test fails while a stale entry is listed.
-PENDING = {
-    ("pipeline.py", "opsynth.service.api.schemas"),
-    ("cli/synthesize.py", "opsynth.service.api.schemas"),
-}
 
 
 def parse(path: Path) -> ast.Module:
@@ -46,8 +40,7 @@ def test_nothing_outside_api_imports_the_api() -> None:
             # opsynth.service.api itself or one of its modules (not the names imported from it)
             if module.startswith("opsynth.service.api") and module.count(".") in (2, 3):
                 found.add((rel, module))
-    assert found - RUNS_THE_APP - PENDING == set()
-    assert found >= PENDING, f"no longer imported, remove from PENDING: {PENDING - found}"
+    assert found == RUNS_THE_APP
     assert len(list(SERVICE.rglob("*.py"))) > 10  # the walk saw the package
 
 
