@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import ast
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from opsynth.agent.config import load
 from opsynth.agent.errors import SpecError
 
 DEFAULT_KEY = "default"
@@ -122,67 +123,24 @@ class PPOHyperparams:
             },
         }
 
-    def to_dict(self) -> dict[str, Any]:
-        """The YAML layout (nested ``policy_kwargs`` and ``normalize``)."""
-        flat = asdict(self)
-        return {
-            "n_timesteps": self.n_timesteps,
-            **{
-                k: v
-                for k, v in flat.items()
-                if k
-                not in (
-                    "net_arch",
-                    "activation_fn",
-                    "log_std_init",
-                    "norm_obs",
-                    "norm_reward",
-                    "clip_obs",
-                    "n_timesteps",
-                )
-            },
-            "policy_kwargs": {
-                "net_arch": list(self.net_arch),
-                "activation_fn": self.activation_fn,
-                "log_std_init": self.log_std_init,
-            },
-            "normalize": {
-                "norm_obs": self.norm_obs,
-                "norm_reward": self.norm_reward,
-                "clip_obs": self.clip_obs,
-            },
-        }
 
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any], where: str = "hyperparameters") -> PPOHyperparams:
-        """From the YAML layout (RL Zoo's or the mapping form); unknown keys raise SpecError."""
-        flat: dict[str, Any] = {}
-        for key, value in from_zoo(d, where).items():
-            if key in ("policy_kwargs", "normalize"):
-                if not isinstance(value, Mapping):
-                    raise SpecError(f"{where}: {key} must be a mapping, got {value!r}")
-                flat.update(value)
-            else:
-                flat[key] = value
-        names = {f.name: f for f in fields(cls)}
-        unknown = sorted(set(flat) - set(names))
-        if unknown:
-            raise SpecError(f"{where}: unknown keys {unknown}; valid: {', '.join(names)}")
-        typed: dict[str, Any] = {}
-        for key, value in flat.items():
-            kind = type(getattr(cls(), key))
-            try:
-                if key == "net_arch":
-                    typed[key] = tuple(int(w) for w in value)
-                elif kind is bool:
-                    typed[key] = bool(value)
-                else:
-                    typed[key] = kind(value)
-            except (TypeError, ValueError):
-                raise SpecError(
-                    f"{where}: {key} = {value!r} is not a valid {kind.__name__}"
-                ) from None
-        return cls(**typed)
+def from_yaml_section(d: Mapping[str, Any], where: str = "hyperparameters") -> PPOHyperparams:
+    """A section of the YAML file (RL Zoo's layout or the mapping form: nested
+    ``policy_kwargs`` and ``normalize``) as typed hyperparameters; a SpecError names an
+    unknown key or a bad value."""
+    flat: dict[str, Any] = {}
+    for key, value in from_zoo(d, where).items():
+        if key in ("policy_kwargs", "normalize"):
+            if not isinstance(value, Mapping):
+                raise SpecError(f"{where}: {key} must be a mapping, got {value!r}")
+            flat.update(value)
+        else:
+            flat[key] = value
+    names = [f.name for f in fields(PPOHyperparams)]
+    unknown = sorted(set(flat) - set(names))
+    if unknown:
+        raise SpecError(f"{where}: unknown keys {unknown}; valid: {', '.join(names)}")
+    return load(PPOHyperparams, flat, where)
 
 
 def parse_policy_kwargs(text: str, where: str = "hyperparameters") -> dict[str, Any]:
@@ -299,4 +257,4 @@ def load_hyperparams(
         )
     where = f"hyperparams[{key}]"
     merged = _merge(from_zoo(section, where), from_zoo(overrides or {}, f"{where} overrides"))
-    return PPOHyperparams.from_dict(merged, where=where)
+    return from_yaml_section(merged, where=where)

@@ -256,7 +256,7 @@ def train(spec: TrainingSpec, progress: ProgressFn | None = None) -> TrainingRes
         )
         config = {
             "training": dump(spec),
-            "hyperparams": hp.to_dict(),
+            "hyperparams": dump(hp),
             "result": {k: v for k, v in dump(result).items() if k != "curve"},
         }
         (run_dir / CONFIG_FILE).write_text(json.dumps(config, indent=2, allow_nan=False))

@@ -368,7 +368,7 @@ class Dispatcher:
         with self._lock:
             for pid, code in self.backend.poll():
                 row = self.store.get(pid)
-                if not Status(row["status"]).finished:
+                if not row.status.finished:
                     _finish(
                         self.store,
                         pid,
@@ -384,7 +384,7 @@ class Dispatcher:
                 row = self.store.get(pid)
                 spec = JobSpec(
                     pid,
-                    row["request"],
+                    row.request,
                     self.database_url,
                     str(self.artifacts_dir),
                     self.pipeline,

@@ -8,6 +8,7 @@ dataclasses), so ``/docs`` shows the whole contract.
 from __future__ import annotations
 
 import logging
+from datetime import datetime
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -31,7 +32,7 @@ from opsynth.service.results import (
     SynthesisResult,
 )
 from opsynth.service.serialization import load
-from opsynth.service.storage import Status, UnreadableResultError
+from opsynth.service.storage import ProcedureRecord, Status, UnreadableResultError
 from opsynth.simulator import ScenarioError, get_scenario
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
 
@@ -179,51 +180,54 @@ class ProcedurePublic(BaseModel):
     )
     error: str | None = None
     attempts: int
-    created_at: str
-    updated_at: str
+    created_at: datetime
+    updated_at: datetime
 
     @classmethod
-    def from_row(cls, row: dict[str, Any]) -> ProcedurePublic:
+    def from_row(cls, row: ProcedureRecord) -> ProcedurePublic:
         try:
             result = stored_result(row)
         except UnreadableResultError as exc:  # kept as stored; this version cannot read it
             return cls(
-                **{k: row[k] for k in ("id", "status", "request", "attempts")},
+                id=row.id,
+                status=row.status,
+                request=row.request,
+                attempts=row.attempts,
                 error=str(exc),
-                created_at=row["created_at"],
-                updated_at=row["updated_at"],
+                created_at=row.created_at,
+                updated_at=row.updated_at,
             )
         done = result if isinstance(result, SynthesisResult) else None
         return cls(
-            id=row["id"],
-            status=row["status"],
-            request=row["request"],
+            id=row.id,
+            status=row.status,
+            request=row.request,
             plan=done.plan if done else None,
             procedure=done.procedure if done else None,
             kpis=done.kpis if done else None,
             reused=done.reused if done else None,
             candidates=list(done.candidates) if done and done.candidates else None,
-            error=row["error"],
-            attempts=row["attempts"],
-            created_at=row["created_at"],
-            updated_at=row["updated_at"],
+            error=row.error,
+            attempts=row.attempts,
+            created_at=row.created_at,
+            updated_at=row.updated_at,
         )
 
 
-def stored_result(row: dict[str, Any]) -> SynthesisResult | Partial | None:
+def stored_result(row: ProcedureRecord) -> SynthesisResult | Partial | None:
     """A row's stored result as the typed object it was made from: the whole result of a
     done procedure, what a failed one had found, or None."""
-    data = row.get("result")
+    data = row.result
     if not data:
         return None
     try:
-        if row["status"] == Status.DONE.value:
+        if row.status is Status.DONE:
             return load(SynthesisResult, data)
         return load(Partial, data)
     except ValidationError as exc:
-        logger.warning("procedure %s: stored result unreadable: %s", row["id"], exc)
+        logger.warning("procedure %s: stored result unreadable: %s", row.id, exc)
         raise UnreadableResultError(
-            f"procedure {row['id']}: the stored result cannot be read by this version of "
+            f"procedure {row.id}: the stored result cannot be read by this version of "
             f"opsynth ({exc.error_count()} validation error(s)); it is kept as stored"
         ) from None
 
@@ -233,7 +237,7 @@ class ProcedureSummary(BaseModel):
     status: Status
     scenario: dict[str, Any] | None
     error: str | None
-    created_at: str
+    created_at: datetime
     reused: bool = False
 
 

@@ -245,15 +245,11 @@ def _procedure_for(
     family = family_key(kb, name, elements, objective)
     stored = ctx.store.find_policy(family, values) if (ctx.store and t.reuse) else None
     if stored is not None:
-        report.progress(StageProgress("extracting", reused=stored["id"]), force=True)
-        policy = load_run(stored["run_dir"])
+        report.progress(StageProgress("extracting", reused=stored.id), force=True)
+        policy = load_run(stored.run_dir)
         procedure = synthesize_procedure(policy.spec, values, policy.act)
-        logger.info("procedure for %s %s from stored policy %s", name, values, stored["id"])
-        reused = Reused(
-            stored["id"],
-            {k: (float(lo), float(hi)) for k, (lo, hi) in stored["ranges"].items()},
-            stored["trained_by"],
-        )
+        logger.info("procedure for %s %s from stored policy %s", name, values, stored.id)
+        reused = Reused(stored.id, dict(stored.ranges), stored.trained_by)
         return procedure, None, reused
 
     ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in (t.ranges or {}).items()}

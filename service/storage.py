@@ -16,6 +16,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 from sqlalchemy import (
     JSON,
     DateTime,
@@ -70,9 +71,71 @@ def _now() -> datetime:
     return datetime.now(UTC)
 
 
-def _iso(t: datetime) -> str:
-    """ISO 8601 in UTC (SQLite hands back naive datetimes; they were written as UTC)."""
-    return (t if t.tzinfo else t.replace(tzinfo=UTC)).isoformat()
+def _utc(t: datetime) -> datetime:
+    """The time in UTC (SQLite hands back naive datetimes; they were written as UTC)."""
+    return t if t.tzinfo else t.replace(tzinfo=UTC)
+
+
+class _Record(BaseModel):
+    """What the store hands out: a frozen copy of a row, read from its attributes."""
+
+    model_config = ConfigDict(from_attributes=True, frozen=True)
+
+    @field_validator("created_at", "updated_at", "at", mode="after", check_fields=False)
+    @classmethod
+    def _in_utc(cls, t: datetime) -> datetime:
+        return _utc(t)
+
+
+class ProcedureRecord(_Record):
+    """One procedure request: its status, request, stored result (JSON) and error."""
+
+    id: str
+    status: Status
+    request: dict[str, Any]
+    result: dict[str, Any] | None
+    error: str | None
+    attempts: int
+    created_at: datetime
+    updated_at: datetime
+
+
+class ProcedureListing(_Record):
+    """A procedure in a listing: no result, but whether a stored policy answered it."""
+
+    id: str
+    status: Status
+    request: dict[str, Any]
+    error: str | None
+    created_at: datetime
+    reused: bool
+
+    @field_validator("reused", mode="before")
+    @classmethod
+    def _any_policy(cls, v: object) -> bool:
+        return bool(v)  # the stored result's "reused" (a policy, or null)
+
+
+class EventRecord(_Record):
+    """One progress event: ``seq`` orders a procedure's events; ``data`` is JSON."""
+
+    seq: int
+    kind: str
+    data: dict[str, Any]
+    at: datetime
+
+
+class PolicyRecord(_Record):
+    """A stored family policy: the scenario ranges it covers, its run folder, who trained it."""
+
+    id: str
+    scenario: str
+    fixed: dict[str, float]
+    ranges: dict[str, tuple[float, float]]
+    run_dir: str
+    trained_by: str = Field(validation_alias="procedure_id")
+    metrics: dict[str, Any]
+    created_at: datetime
 
 
 class Base(DeclarativeBase):
@@ -91,18 +154,6 @@ class ProcedureRow(Base):
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "id": self.id,
-            "status": self.status,
-            "request": self.request,
-            "result": self.result,
-            "error": self.error,
-            "attempts": self.attempts,
-            "created_at": _iso(self.created_at),
-            "updated_at": _iso(self.updated_at),
-        }
-
 
 class EventRow(Base):
     """One progress event of a procedure: a status change or a training progress report."""
@@ -116,9 +167,6 @@ class EventRow(Base):
     kind: Mapped[str] = mapped_column(String(32))
     data: Mapped[dict[str, Any]] = mapped_column(JSON)
     at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"seq": self.seq, "kind": self.kind, "data": self.data, "at": _iso(self.at)}
 
 
 class PolicyRow(Base):
@@ -151,18 +199,6 @@ class PolicyRow(Base):
                 return False
         return True
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "id": self.id,
-            "scenario": self.scenario,
-            "fixed": self.fixed,
-            "ranges": self.ranges,
-            "run_dir": self.run_dir,
-            "trained_by": self.procedure_id,
-            "metrics": self.metrics,
-            "created_at": _iso(self.created_at),
-        }
-
 
 def make_engine(url: str) -> Engine:
     """An engine for ``url``; SQLite files get their folder created, WAL and a busy timeout."""
@@ -194,21 +230,21 @@ class Store:
         with self._sessions.begin() as session:
             yield session
 
-    def create(self, request: dict[str, Any]) -> dict[str, Any]:
+    def create(self, request: dict[str, Any]) -> ProcedureRecord:
         row = ProcedureRow(id=str(uuid.uuid4()), status=Status.QUEUED.value, request=request)
         with self._session() as s:
             s.add(row)
         logger.info("procedure %s queued", row.id)
-        return row.to_dict()
+        return ProcedureRecord.model_validate(row)
 
-    def get(self, procedure_id: str) -> dict[str, Any]:
+    def get(self, procedure_id: str) -> ProcedureRecord:
         with self._session() as s:
             row = s.get(ProcedureRow, procedure_id)
             if row is None:
                 raise ProcedureNotFoundError(f"no procedure with id {procedure_id!r}")
-            return row.to_dict()
+            return ProcedureRecord.model_validate(row)
 
-    def recent(self, limit: int = 100, offset: int = 0) -> list[dict[str, Any]]:
+    def recent(self, limit: int = 100, offset: int = 0) -> list[ProcedureListing]:
         """Newest first, without the results (trajectories are large; a listing needs none):
         id, status, request, error, created_at and whether a stored policy answered."""
         with self._session() as s:
@@ -225,17 +261,7 @@ class Store:
                 .limit(limit)
                 .offset(offset)
             )
-            return [
-                {
-                    "id": r.id,
-                    "status": r.status,
-                    "request": r.request,
-                    "error": r.error,
-                    "created_at": _iso(r.created_at),
-                    "reused": bool(r.reused),
-                }
-                for r in rows
-            ]
+            return [ProcedureListing.model_validate(r) for r in rows]
 
     def claim(self, procedure_id: str) -> bool:
         """Atomically move a queued procedure to planning; False if someone else took it."""
@@ -310,7 +336,7 @@ class Store:
         run_dir: str,
         procedure_id: str,
         metrics: dict[str, Any],
-    ) -> dict[str, Any]:
+    ) -> PolicyRecord:
         row = PolicyRow(
             id=str(uuid.uuid4()),
             family=family,
@@ -324,9 +350,9 @@ class Store:
         with self._session() as s:
             s.add(row)
         logger.info("policy %s stored for %s %s", row.id, scenario, ranges)
-        return row.to_dict()
+        return PolicyRecord.model_validate(row)
 
-    def find_policy(self, family: str, values: dict[str, float]) -> dict[str, Any] | None:
+    def find_policy(self, family: str, values: dict[str, float]) -> PolicyRecord | None:
         """The newest stored policy of ``family`` whose ranges cover ``values``."""
         with self._session() as s:
             rows = s.scalars(
@@ -336,14 +362,14 @@ class Store:
             )
             for row in rows:
                 if row.covers(values) and Path(row.run_dir).is_dir():
-                    return row.to_dict()
+                    return PolicyRecord.model_validate(row)
         return None
 
     def add_event(self, procedure_id: str, kind: str, data: dict[str, Any]) -> None:
         with self._session() as s:
             s.add(EventRow(procedure_id=procedure_id, kind=kind, data=data))
 
-    def events(self, procedure_id: str, after: int = 0) -> list[dict[str, Any]]:
+    def events(self, procedure_id: str, after: int = 0) -> list[EventRecord]:
         """Events of a procedure with ``seq`` greater than ``after``, oldest first."""
         with self._session() as s:
             rows = s.scalars(
@@ -351,7 +377,7 @@ class Store:
                 .where(EventRow.procedure_id == procedure_id, EventRow.seq > after)
                 .order_by(EventRow.seq)
             )
-            return [r.to_dict() for r in rows]
+            return [EventRecord.model_validate(r) for r in rows]
 
     def update(
         self,
@@ -359,7 +385,7 @@ class Store:
         status: Status,
         result: dict[str, Any] | None = None,
         error: str | None = None,
-    ) -> dict[str, Any]:
+    ) -> ProcedureRecord:
         """Move a procedure to ``status``; raises AlreadyFinishedError on a finished one.
 
         The write is conditional on the row not being finished (one UPDATE ... WHERE), so two

@@ -51,7 +51,7 @@ def test_run_folder_holds_model_statistics_config_and_curve(tiny_run):
         assert (root / name).is_file(), name
     assert not new_sb3_dirs  # SB3's logger writes into the run folder
     config = json.loads((root / "config.json").read_text())
-    assert config["hyperparams"]["policy_kwargs"]["net_arch"] == [16]
+    assert config["hyperparams"]["net_arch"] == [16]
     assert config["result"]["timesteps"] == result.timesteps == 480
     assert result.stopped == "timesteps"
     json.dumps(dump(result), allow_nan=False)

@@ -44,19 +44,19 @@ def store(tmp_path):
 
 
 def spec_for(store, tmp_path, row, fn):
-    return JobSpec(row["id"], row["request"], str(store.engine.url), str(tmp_path), f"{HERE}:{fn}")
+    return JobSpec(row.id, row.request, str(store.engine.url), str(tmp_path), f"{HERE}:{fn}")
 
 
 def test_execute_stores_result_events_and_artifacts(store, tmp_path):
     row = store.create({"x": 1})
-    store.claim(row["id"])
+    store.claim(row.id)
     execute(spec_for(store, tmp_path, row, "quick"))
-    got = store.get(row["id"])
-    assert got["status"] == "done" and got["result"]["echo"] == {"x": 1}
-    kinds = [(e["kind"], e["data"].get("status")) for e in store.events(row["id"])]
+    got = store.get(row.id)
+    assert got.status == "done" and got.result["echo"] == {"x": 1}
+    kinds = [(e.kind, e.data.get("status")) for e in store.events(row.id)]
     assert kinds[0] == ("status", "planning") and kinds[-1] == ("status", "done")
     assert sum(k == "progress" for k, _ in kinds) == 3
-    assert (tmp_path / row["id"] / "artifact.txt").read_text() == "model"
+    assert (tmp_path / row.id / "artifact.txt").read_text() == "model"
 
 
 @pytest.mark.parametrize(
@@ -68,20 +68,20 @@ def test_execute_stores_result_events_and_artifacts(store, tmp_path):
 )
 def test_pipeline_errors_become_failed_procedures(store, tmp_path, fn, message):
     row = store.create({})
-    store.claim(row["id"])
+    store.claim(row.id)
     execute(spec_for(store, tmp_path, row, fn))
-    got = store.get(row["id"])
-    assert got["status"] == "failed" and got["error"] == message
+    got = store.get(row.id)
+    assert got.status == "failed" and got.error == message
 
 
 def run_until(store, dispatcher, ids, timeout=60.0):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         dispatcher.tick()
-        if all(Status(store.get(i)["status"]).finished for i in ids):
+        if all(Status(store.get(i).status).finished for i in ids):
             return
         time.sleep(0.05)
-    raise AssertionError([store.get(i)["status"] for i in ids])
+    raise AssertionError([store.get(i).status for i in ids])
 
 
 def make_dispatcher(store, tmp_path, fn, capacity=2):
@@ -91,48 +91,48 @@ def make_dispatcher(store, tmp_path, fn, capacity=2):
 
 def test_concurrent_submissions_all_finish_once_in_separate_processes(store, tmp_path):
     dispatcher = make_dispatcher(store, tmp_path, "quick", capacity=2)
-    ids = [store.create({"n": i})["id"] for i in range(5)]
+    ids = [store.create({"n": i}).id for i in range(5)]
     run_until(store, dispatcher, ids)
     rows = [store.get(i) for i in ids]
-    assert all(r["status"] == "done" and r["attempts"] == 1 for r in rows)
-    assert [r["result"]["echo"]["n"] for r in rows] == list(range(5))
-    assert len({r["result"]["pid"] for r in rows} | {os.getpid()}) == 6
+    assert all(r.status == "done" and r.attempts == 1 for r in rows)
+    assert [r.result["echo"]["n"] for r in rows] == list(range(5))
+    assert len({r.result["pid"] for r in rows} | {os.getpid()}) == 6
 
 
 def test_a_worker_that_dies_fails_its_procedure(store, tmp_path):
     dispatcher = make_dispatcher(store, tmp_path, "dies")
-    pid = store.create({})["id"]
+    pid = store.create({}).id
     run_until(store, dispatcher, [pid])
     got = store.get(pid)
-    assert got["status"] == "failed" and "exit code 3" in got["error"]
+    assert got.status == "failed" and "exit code 3" in got.error
 
 
 def test_cancel_stops_the_worker_and_keeps_the_row_cancelled(store, tmp_path):
     dispatcher = make_dispatcher(store, tmp_path, "slow")
-    pid = store.create({})["id"]
+    pid = store.create({}).id
     dispatcher.tick()
     end = time.monotonic() + 30
-    while store.get(pid)["status"] != "training" and time.monotonic() < end:
+    while store.get(pid).status != "training" and time.monotonic() < end:
         time.sleep(0.05)
     assert dispatcher.backend.active() == [pid]
     dispatcher.cancel(pid)
     assert dispatcher.backend.active() == []
     dispatcher.tick()
-    assert store.get(pid)["status"] == "cancelled"
+    assert store.get(pid).status == "cancelled"
 
 
 def test_jobs_left_running_by_a_dead_server_run_again(store, tmp_path):
-    pid = store.create({"n": 7})["id"]
+    pid = store.create({"n": 7}).id
     store.claim(pid)
     store.update(pid, Status.TRAINING)  # the server died here
     dispatcher = make_dispatcher(store, tmp_path, "quick")
     dispatcher.start()  # start-up requeues, the thread runs it
     try:
         end = time.monotonic() + 60
-        while store.get(pid)["status"] != "done" and time.monotonic() < end:
+        while store.get(pid).status != "done" and time.monotonic() < end:
             time.sleep(0.05)
     finally:
         dispatcher.stop()
     got = store.get(pid)
-    assert got["status"] == "done" and got["attempts"] == 2
-    assert any(e["data"].get("reason") == "requeued after a restart" for e in store.events(pid))
+    assert got.status == "done" and got.attempts == 2
+    assert any(e.data.get("reason") == "requeued after a restart" for e in store.events(pid))

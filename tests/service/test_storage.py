@@ -14,23 +14,23 @@ def url(tmp_path):
 def test_a_request_survives_a_restart(url):
     first = Store(url)
     row = first.create({"scenario": {"name": "mal03"}})
-    first.claim(row["id"])
-    first.update(row["id"], Status.TRAINING)
+    first.claim(row.id)
+    first.update(row.id, Status.TRAINING)
     again = Store(url)  # a new process would open the same file
-    got = again.get(row["id"])
-    assert got["status"] == "training" and got["attempts"] == 1
-    assert got["request"] == {"scenario": {"name": "mal03"}}
-    assert again.requeue_unfinished() == [row["id"]]
-    assert again.get(row["id"])["status"] == "queued"
+    got = again.get(row.id)
+    assert got.status == "training" and got.attempts == 1
+    assert got.request == {"scenario": {"name": "mal03"}}
+    assert again.requeue_unfinished() == [row.id]
+    assert again.get(row.id).status == "queued"
 
 
 def test_finished_rows_are_never_rewritten(url):
     store = Store(url)
     row = store.create({})
-    store.update(row["id"], Status.DONE, result={"kpis": {"proposed": {"reward": 27.0}}})
+    store.update(row.id, Status.DONE, result={"kpis": {"proposed": {"reward": 27.0}}})
     with pytest.raises(AlreadyFinishedError, match="never rewritten"):
-        store.update(row["id"], Status.FAILED, error="late")
-    assert store.get(row["id"])["result"] == {"kpis": {"proposed": {"reward": 27.0}}}
+        store.update(row.id, Status.FAILED, error="late")
+    assert store.get(row.id).result == {"kpis": {"proposed": {"reward": 27.0}}}
     assert store.requeue_unfinished() == []
 
 
@@ -41,8 +41,8 @@ def test_unknown_id_is_not_found(url):
 
 def test_list_is_newest_first(url):
     store = Store(url)
-    ids = [store.create({"n": i})["id"] for i in range(3)]
-    assert [r["id"] for r in store.recent()] == ids[::-1]
+    ids = [store.create({"n": i}).id for i in range(3)]
+    assert [r.id for r in store.recent()] == ids[::-1]
     assert len(store.recent(limit=2)) == 2
 
 
@@ -60,23 +60,23 @@ def test_settings_read_the_environment(monkeypatch, tmp_path):
 def test_a_result_arriving_after_a_cancel_does_not_overwrite_it(url):
     worker, server = Store(url), Store(url)
     row = worker.create({})
-    worker.claim(row["id"])
-    worker.update(row["id"], Status.TRAINING)
-    server.update(row["id"], Status.CANCELLED, error="cancelled by request")
+    worker.claim(row.id)
+    worker.update(row.id, Status.TRAINING)
+    server.update(row.id, Status.CANCELLED, error="cancelled by request")
     with pytest.raises(AlreadyFinishedError):
-        worker.update(row["id"], Status.DONE, result={"late": True})
-    got = server.get(row["id"])
-    assert got["status"] == "cancelled" and got["result"] is None
-    statuses = [e["data"]["status"] for e in server.events(row["id"]) if e["kind"] == "status"]
+        worker.update(row.id, Status.DONE, result={"late": True})
+    got = server.get(row.id)
+    assert got.status == "cancelled" and got.result is None
+    statuses = [e.data["status"] for e in server.events(row.id) if e.kind == "status"]
     assert statuses == ["planning", "training", "cancelled"]
 
 
 def test_a_job_that_killed_the_server_three_times_is_given_up(url):
     store = Store(url)
-    pid = store.create({})["id"]
+    pid = store.create({}).id
     for _ in range(3):
         store.claim(pid)
         store.update(pid, Status.TRAINING)
         store.requeue_unfinished()
     got = store.get(pid)
-    assert got["status"] == "failed" and "gave up after 3 attempts" in got["error"]
+    assert got.status == "failed" and "gave up after 3 attempts" in got.error

@@ -6,7 +6,7 @@ import asyncio
 import json
 import re
 from collections.abc import AsyncIterator
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import APIRouter, Header, Query, Response, status
 from fastapi.responses import StreamingResponse
@@ -33,7 +33,7 @@ from opsynth.service.models import (
     stored_result,
 )
 from opsynth.service.results import Partial, SynthesisResult
-from opsynth.service.storage import Status
+from opsynth.service.storage import EventRecord, Status
 
 router = APIRouter(tags=["procedures"])
 
@@ -59,8 +59,8 @@ def synthesize(
         raise InvalidInputError(("body", "knowledge_base"), str(exc)) from exc
     row = store.create(body.model_dump(mode="json"))
     dispatcher.wake()
-    response.headers["Location"] = f"/procedures/{row['id']}"
-    return Accepted(id=row["id"], status=Status(row["status"]))
+    response.headers["Location"] = f"/procedures/{row.id}"
+    return Accepted(id=row.id, status=row.status)
 
 
 @router.get("/procedures", response_model=list[ProcedureSummary], responses=error_responses(422))
@@ -71,12 +71,12 @@ def list_procedures(
 ) -> list[ProcedureSummary]:
     return [
         ProcedureSummary(
-            id=r["id"],
-            status=Status(r["status"]),
-            scenario=r["request"].get("scenario"),
-            error=r["error"],
-            created_at=r["created_at"],
-            reused=r["reused"],
+            id=r.id,
+            status=r.status,
+            scenario=r.request.get("scenario"),
+            error=r.error,
+            created_at=r.created_at,
+            reused=r.reused,
         )
         for r in store.recent(limit=limit, offset=offset)
     ]
@@ -106,8 +106,8 @@ def cancel_procedure(
     return ProcedurePublic.from_row(store.get(procedure_id))
 
 
-def _sse(event: dict[str, Any]) -> str:
-    return f"id: {event['seq']}\nevent: {event['kind']}\ndata: {json.dumps(event)}\n\n"
+def _sse(event: EventRecord) -> str:
+    return f"id: {event.seq}\nevent: {event.kind}\ndata: {event.model_dump_json()}\n\n"
 
 
 # What GET /procedures/{id}/events sends, for its OpenAPI description.
@@ -170,11 +170,11 @@ async def procedure_events(
         while True:
             events = await run_in_threadpool(store.events, procedure_id, seq)
             for e in events:
-                seq = e["seq"]
+                seq = e.seq
                 yield _sse(e)
             row = await run_in_threadpool(store.get, procedure_id)
-            if Status(row["status"]).finished and not events:
-                yield f"event: end\ndata: {json.dumps({'status': row['status']})}\n\n"
+            if row.status.finished and not events:
+                yield f"event: end\ndata: {json.dumps({'status': row.status.value})}\n\n"
                 return
             await asyncio.sleep(poll_s)
 
@@ -191,7 +191,7 @@ async def procedure_events(
 def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
     row = store.get(procedure_id)
     result = stored_result(row)
-    st = Status(row["status"])
+    st = row.status
     if isinstance(result, SynthesisResult):
         return ExplanationPublic(id=procedure_id, status=st, **vars(result.explanation))
     if st in (Status.FAILED, Status.CANCELLED):
@@ -199,7 +199,7 @@ def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
         return ExplanationPublic(
             id=procedure_id,
             status=st,
-            error=row["error"],
+            error=row.error,
             observations=partial.observations,
             planning=partial.planning,
         )
@@ -228,9 +228,9 @@ def why_not_element(
     if seen is None:
         raise NotReadyError(
             f"procedure {procedure_id} has no observations yet "
-            f"({row['status']}); ask again when it has been planned"
+            f"({row.status.value}); ask again when it has been planned"
         )
-    request = row["request"]
+    request = row.request
     kb_id = request.get("knowledge_base", "vam-feed")
     goals = [g.tag for g in result.plan.goals] if isinstance(result, SynthesisResult) else []
     goals = goals or [(request.get("objective") or {}).get("target", "PC130.PV")]
@@ -252,6 +252,6 @@ def why_not_element(
             forced = store.create({**request, "force_element": body.element})
             dispatcher.wake()
             training = WhyNotTraining(
-                started=True, procedure_id=forced["id"], location=f"/procedures/{forced['id']}"
+                started=True, procedure_id=forced.id, location=f"/procedures/{forced.id}"
             )
     return WhyNotPublic(id=procedure_id, **vars(answer), training=training)
