@@ -8,12 +8,23 @@ dataclasses), so ``/docs`` shows the whole contract.
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from datetime import datetime
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from opsynth.agent.procedure import Kpis, Procedure
+from opsynth.knowledge.model import (
+    Controller,
+    Manipulable,
+    Quantity,
+    Rule,
+    Section,
+    Tag,
+)
+from opsynth.knowledge.model import Element as KbElement
+from opsynth.knowledge.model import Malfunction as KbMalfunction
 from opsynth.planner import Plan
 from opsynth.planner.explanation import (
     Alternative,
@@ -324,3 +335,66 @@ class WhyNotPublic(BaseModel):
     cost_difference: dict[str, int]
     forced_plan: Plan | None = None
     training: WhyNotTraining | None = None
+
+
+class KnowledgeBaseSummary(BaseModel):
+    id: str
+    title: str
+    version: str
+    origin: str = Field(description="bundled | uploaded")
+    rules: int
+
+
+class KnowledgeBaseCreate(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "id": "tank-demo",
+                    "files": {"base.yaml": "format_version: 1\n...", "docs/manual.md": "# ..."},
+                }
+            ]
+        },
+    )
+
+    id: str = Field(description="lower-case id: letters, digits, - and _")
+    files: dict[str, str] = Field(
+        description="the base's files by relative path: base.yaml and its Markdown documents"
+    )
+
+
+class DocumentPublic(BaseModel):
+    """A reference document of a knowledge base, its sections in order."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    id: str
+    title: str
+    sections: list[Section]
+
+    @field_validator("sections", mode="before")
+    @classmethod
+    def _in_order(cls, v: object) -> object:
+        return list(v.values()) if isinstance(v, Mapping) else v
+
+
+class KnowledgeBasePublic(BaseModel):
+    """A knowledge base as the planner reads it: elements, quantities, tags, controllers,
+    manipulables, rules (each with its citations), malfunctions and the documents."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    name: str
+    title: str
+    version: str
+    description: str
+    paired_simulator: str | None
+    elements: list[KbElement]
+    quantities: list[Quantity]
+    tags: list[Tag]
+    controllers: list[Controller]
+    manipulables: list[Manipulable]
+    rules: list[Rule]
+    malfunctions: list[KbMalfunction]
+    documents: list[DocumentPublic]
