@@ -3,6 +3,12 @@ Playwright through Debian's `chromium` binary, and procedures to look at.
 
 Chromium runs with a fresh profile, no sandbox (CI runs as root) and every background service
 off: this machine's network is closed, and the page must need nothing but the service.
+
+Every wait is a Playwright `expect()` on a locator, which retries until its timeout: the page's
+strict CSP refuses the `eval` behind string predicates (`wait_for_function`), and a test that
+reads the page before it is in a known state passes or fails by timing. The client says when a
+procedure is fully on screen with `#content[data-shown=<id>]` and when its event stream has been
+replayed with `#progress-panel[data-replayed=<id>]`; page.evaluate only reads state after that.
 """
 
 import json
@@ -19,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from playwright.sync_api import BrowserContext, Page, sync_playwright
+from playwright.sync_api import BrowserContext, Page, expect, sync_playwright
 
 OPSYNTH = Path(sys.executable).parent / "opsynth"
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "web"
@@ -34,6 +40,12 @@ CHROMIUM_FLAGS = [
 ]
 DESKTOP = {"width": 1280, "height": 800}
 TABLET = {"width": 768, "height": 1024}
+# Seconds: how long an expect() keeps retrying. Generous, because two cores are shared by the
+# test workers and the service's training; a passing expect returns as soon as it holds.
+EXPECT_TIMEOUT_S = 30
+# Seconds: how long a procedure may take in the service (a few thousand PPO steps).
+RUN_TIMEOUT_S = 180
+expect.set_options(timeout=EXPECT_TIMEOUT_S * 1000)
 
 
 def chromium_path() -> str | None:
@@ -78,14 +90,19 @@ class Service:
         assert status == 202, accepted
         return str(accepted["id"])
 
-    def wait(self, pid: str, timeout: float = 120) -> dict[str, Any]:
+    def wait(self, pid: str, timeout: float = RUN_TIMEOUT_S) -> dict[str, Any]:
+        """Poll GET /procedures/{pid} (every 0.2 s, at most `timeout` s) until it finishes."""
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
+        while True:
             row = self.get(f"/procedures/{pid}")
             if row["status"] in ("done", "failed", "cancelled"):
                 return dict(row)
+            if time.monotonic() > deadline:
+                raise AssertionError(
+                    f"procedure {pid} still {row['status']} after {timeout} s; "
+                    f"log: {self.log_tail()}"
+                )
             time.sleep(0.2)
-        raise AssertionError(f"procedure {pid} still {row['status']}; log: {self.log_tail()}")
 
     def log_tail(self) -> str:
         return self.log.read_text(errors="replace")[-3000:] if self.log.exists() else ""
@@ -115,16 +132,18 @@ def service(tmp_path_factory: pytest.TempPathFactory, chromium: str):
             stderr=subprocess.STDOUT,
         )
     svc = Service(f"http://127.0.0.1:{port}", proc, log)
+    # readiness: GET /health answers once the app has started and reached its database
     deadline = time.monotonic() + 60
     while True:
         try:
-            svc.get("/health")
-            break
+            if svc.get("/health")["status"] == "ok":
+                break
         except OSError:
-            if proc.poll() is not None or time.monotonic() > deadline:
-                proc.kill()
-                raise AssertionError(f"the service did not start: {svc.log_tail()}") from None
-            time.sleep(0.2)
+            pass
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise AssertionError(f"the service did not start: {svc.log_tail()}")
+        time.sleep(0.1)
     yield svc
     proc.terminate()
     try:
@@ -225,19 +244,32 @@ def failed_pcv101(service: Service) -> dict[str, Any]:
     return row
 
 
+def wait_shown(page: Page, procedure_id: str, timeout_s: float = EXPECT_TIMEOUT_S) -> None:
+    """Wait (at most `timeout_s` s for each hook) until the client shows the procedure whole:
+    its result (or failure) and explanation rendered, and its event stream replayed into the
+    stages and the training curve."""
+    timeout = timeout_s * 1000
+    expect(page.locator("#content")).to_have_attribute("data-shown", procedure_id, timeout=timeout)
+    expect(page.locator("#progress-panel")).to_have_attribute(
+        "data-replayed", procedure_id, timeout=timeout
+    )
+
+
+@pytest.fixture
+def shown():
+    """`shown(page, id[, timeout_s])`: wait until the page shows procedure `id` whole."""
+    return wait_shown
+
+
 @pytest.fixture
 def open_client(page: Page, service: Service):
-    """Load the client (at a procedure, if given) and wait until it shows what it read."""
+    """Load the client (at a finished procedure, if given) and wait until it shows it whole."""
 
     def load(procedure_id: str | None = None) -> Page:
         page.goto(f"{service.url}/" + (f"#{procedure_id}" if procedure_id else ""))
-        page.wait_for_selector("body[data-ready='true']")
+        expect(page.locator("body")).to_have_attribute("data-ready", "true")
         if procedure_id:
-            page.wait_for_function(
-                "() => document.querySelector('#diagnosis h3')"
-                " || document.querySelector('#failure-details h3')"
-                " || document.querySelector('#failure-text').textContent"
-            )
+            wait_shown(page, procedure_id)
         return page
 
     return load

@@ -1,9 +1,11 @@
 """The request form: every scenario with its parameters bounded by their ranges, the knowledge
 base, and the server's 422 messages shown next to the field they name."""
 
+import re
 import urllib.request
 
 import pytest
+from playwright.sync_api import Route, expect
 
 
 def test_the_page_and_everything_it_loads_come_from_opsynth(page, service, open_client):
@@ -11,8 +13,9 @@ def test_the_page_and_everything_it_loads_come_from_opsynth(page, service, open_
         csp = r.headers["Content-Security-Policy"]
     assert "default-src 'self'" in csp
     open_client()
-    assert page.evaluate("typeof Chart === 'function' && Chart.version.startsWith('4.')")
-    assert page.locator("#notice").is_hidden()
+    # data-ready is set after the charts were set up: Chart.js ran under the CSP
+    assert page.evaluate("() => typeof Chart === 'function' && Chart.version.startsWith('4.')")
+    expect(page.locator("#notice")).to_be_hidden()
     page.watch.check()  # no script error, no CSP refusal, no request to another host
 
 
@@ -20,11 +23,13 @@ def test_every_scenario_has_its_parameters_bounded_by_their_ranges(page, service
     scenarios = service.get("/scenarios")
     open_client()
     options = page.locator("#scenario option")
-    assert options.evaluate_all("os => os.map(o => o.value)") == [s["name"] for s in scenarios]
+    expect(options).to_have_count(len(scenarios))
+    assert [o.get_attribute("value") for o in options.all()] == [s["name"] for s in scenarios]
     for sc in scenarios:
         page.select_option("#scenario", sc["name"])
-        inputs = page.locator("[data-param]")
-        assert inputs.count() == len(sc["params"])
+        # the description and the fields are drawn together: once one shows, both do
+        expect(page.locator("#scenario-description")).to_have_text(sc["description"])
+        expect(page.locator("[data-param]")).to_have_count(len(sc["params"]))
         for p in sc["params"]:
             field = page.locator(f"#param-{p['name']}")
             assert float(field.get_attribute("min")) == p["min"]
@@ -32,9 +37,8 @@ def test_every_scenario_has_its_parameters_bounded_by_their_ranges(page, service
             assert float(field.input_value()) == p["default"]
             label = page.locator(f"label[for='param-{p['name']}']").inner_text()
             assert p["name"] in label and p["unit"] in label
-        assert page.locator("#scenario-description").inner_text() == sc["description"]
     kbs = service.get("/knowledge-bases")
-    assert page.locator("#knowledge-base").input_value() == kbs[0]["id"]
+    expect(page.locator("#knowledge-base")).to_have_value(kbs[0]["id"])
     page.watch.check()
 
 
@@ -86,33 +90,35 @@ def test_a_bad_value_shows_the_servers_message_next_to_its_field(
     for selector, value in fill.items():
         page.fill(selector, value)
     page.click("#submit")
-    error = page.locator(f"#error-{field[1:]}")
-    error.wait_for(state="visible")
-    assert error.inner_text() == expected
-    assert page.locator(field).get_attribute("aria-invalid") == "true"
-    assert page.evaluate("document.activeElement.id") == field[1:]
-    assert page.locator("#error-form").is_hidden()  # nothing left over without a field
+    expect(page.locator(f"#error-{field[1:]}")).to_have_text(expected)
+    expect(page.locator(field)).to_have_attribute("aria-invalid", "true")
+    expect(page.locator(field)).to_be_focused()
+    expect(page.locator("#error-form")).to_be_hidden()  # nothing left over without a field
+    # the answer came back (the button is enabled again) and nothing was stored
+    expect(page.locator("#submit")).to_be_enabled()
     assert len(service.get("/procedures")) == before
     if field == "#param-magnitude":
         page.locator(".side").screenshot(path=artifacts / "form-bad-magnitude.png")
     # another scenario: the messages go with the old form
     page.select_option("#scenario", "pcv101_stuck")
-    assert page.locator(".field-error:visible").count() == 0
+    expect(page.locator(".field-error:visible")).to_have_count(0)
     page.watch.check(allow_http_errors=True)
 
 
-def test_an_unknown_knowledge_base_is_shown_next_to_its_select(page, open_client):
+def test_an_unknown_knowledge_base_is_shown_next_to_its_select(page, service, open_client):
+    # a knowledge base that vanished between loading the page and submitting: the page is
+    # told of one more base than the service has
+    def with_gone(route: Route) -> None:
+        response = route.fetch()
+        route.fulfill(response=response, json=[*response.json(), {"id": "gone", "title": "gone"}])
+
+    page.route(f"{service.url}/knowledge-bases", with_gone)
     open_client()
-    # a knowledge base that vanished between loading the page and submitting
-    page.evaluate(
-        "() => { const o = document.createElement('option'); o.value = 'gone'; o.text = 'gone';"
-        " document.querySelector('#knowledge-base').append(o); }"
-    )
     page.select_option("#knowledge-base", "gone")
     page.click("#submit")
     error = page.locator("#error-knowledge-base")
-    error.wait_for(state="visible")
-    assert "unknown knowledge base 'gone'" in error.inner_text()
+    expect(error).to_contain_text("unknown knowledge base 'gone'")
+    expect(page.locator("#knowledge-base")).to_have_attribute("aria-invalid", "true")
     page.watch.check(allow_http_errors=True)
 
 
@@ -125,7 +131,9 @@ def test_the_family_option_asks_for_the_scenarios_whole_ranges(page, service, op
     page.click("#more-options summary")
     page.check("#family")
     page.click("#submit")
-    page.wait_for_function("document.querySelector('#error-form').textContent.length > 0")
+    # the aborted request is reported on the form: by then it has been sent
+    expect(page.locator("#error-form")).to_have_text(re.compile(r"^Cannot send: "))
+    assert len(sent) == 1
     scenario = next(s for s in service.get("/scenarios") if s["name"] == "mal03")
     assert sent[0]["training"]["ranges"] == {
         p["name"]: [p["min"], p["max"]] for p in scenario["params"]

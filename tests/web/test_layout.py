@@ -1,7 +1,10 @@
 """Usable at 1280×800 and at a tablet's 768×1024, keyboard reachable with a visible focus, and
 readable in a control room: no small or low-contrast text, chart text as large as the page's."""
 
+import re
+
 import pytest
+from playwright.sync_api import expect
 
 DESKTOP = {"width": 1280, "height": 800}
 TABLET = {"width": 768, "height": 1024}
@@ -37,14 +40,15 @@ def test_nothing_overflows_sideways(
     assert page.evaluate(OVERFLOW) == []
     page.screenshot(path=artifacts / f"form-{size}.png")
     open_client(done_mal03["id"])
-    page.wait_for_function("() => !document.querySelector('#curve-box').hidden")
+    expect(page.locator("#curve-box")).to_be_visible()
     page.screenshot(path=artifacts / f"result-{size}-first-screen.png")
-    page.locator("#alternatives .why-not").first.click()
-    page.locator("#alternatives .why-not-answer strong").first.wait_for()
+    first = page.locator("#alternatives .alternative").first
+    first.locator(".why-not").click()
+    expect(first.locator(".why-not-answer strong")).to_be_visible()
     assert page.evaluate(OVERFLOW) == []
     page.screenshot(path=artifacts / f"result-{size}.png", full_page=True)
     open_client(failed_pcv101["id"])
-    page.wait_for_selector("#failure-details h3")
+    expect(page.locator("#failure-details h3").first).to_be_visible()
     assert page.evaluate(OVERFLOW) == []
     page.screenshot(path=artifacts / f"failed-{size}.png", full_page=True)
     page.watch.check()
@@ -68,8 +72,8 @@ def test_everything_is_reachable_by_keyboard_with_a_visible_focus(
 ):
     page.set_viewport_size(viewport)
     open_client(done_mal03["id"])
-    page.wait_for_function("() => !document.querySelector('#curve-box').hidden")
-    page.evaluate("document.activeElement.blur()")
+    expect(page.locator("#curve-box")).to_be_visible()
+    page.evaluate("() => document.activeElement.blur()")
     stops = []
     for _ in range(120):
         page.keyboard.press("Tab")
@@ -108,14 +112,14 @@ def test_everything_is_reachable_by_keyboard_with_a_visible_focus(
     assert stops[0]["cls"] == "skip"
     page.focus(".skip")
     page.keyboard.press("Enter")
-    assert page.evaluate("document.activeElement.id") == "content"
-    assert page.evaluate("location.hash") == f"#{done_mal03['id']}"
+    expect(page.locator("#content")).to_be_focused()
+    expect(page).to_have_url(re.compile(f"#{re.escape(done_mal03['id'])}$"))
 
     # keys act: Enter on a why-not button asks the planner
     page.locator("#alternatives .why-not[data-element='LC130.SV']").focus()
     page.keyboard.press("Enter")
     answer = "#alternatives .alternative[data-element='LC130.SV'] .why-not-answer strong"
-    page.locator(answer).wait_for()
+    expect(page.locator(answer)).to_be_visible()
     page.watch.check()
 
 
@@ -185,12 +189,13 @@ def test_text_is_large_and_dark_enough_for_a_control_room(
 ):
     for pid in (done_mal03["id"], failed_pcv101["id"]):
         open_client(pid)
-        page.wait_for_function("() => document.querySelector('#progress-text').textContent")
-        page.locator("details").evaluate_all("ds => ds.forEach(d => d.open = true)")
+        expect(page.locator("#progress-text")).not_to_be_empty()
+        page.locator("details").evaluate_all("ds => ds.forEach(d => { d.open = true; })")
+        expect(page.locator("details:not([open])")).to_have_count(0)
         found = page.evaluate(READABILITY)
         assert found["bad"] == [], found
     open_client(done_mal03["id"])
-    page.wait_for_function("() => !document.querySelector('#curve-box').hidden")
+    expect(page.locator("#curve-box")).to_be_visible()
     for chart in ("#trend-chart", "#curve-chart"):
         text = page.evaluate(CHART_TEXT, chart)
         assert min(text["base"], text["tick"], *text["own"]) >= 15, text

@@ -5,19 +5,31 @@ document links, history, export."""
 import csv
 import io
 import json
+import re
 from pathlib import Path
 
 import pytest
+from playwright.sync_api import expect
 
-# Records every stage the page's stage indicator shows, from the first paint on.
-STAGE_RECORDER = """
-window.__stages = [];
+# Seconds the run submitted through the form may take (4,096 PPO steps on a shared machine).
+RUN_TIMEOUT_S = 180
+
+# Records, from the first paint on, every stage the page's stage indicator shows and every value
+# the training progress bar shows while it is visible: what the page did while the run went on,
+# read after the run instead of caught in passing.
+PROGRESS_RECORDER = """
+window.__seen = { stages: [], bar: [] };
 document.addEventListener("DOMContentLoaded", () => {
   const stages = document.getElementById("stages");
   new MutationObserver(() => {
     const s = stages.dataset.stage;
-    if (s && window.__stages[window.__stages.length - 1] !== s) window.__stages.push(s);
+    const seen = window.__seen.stages;
+    if (s && seen[seen.length - 1] !== s) seen.push(s);
   }).observe(stages, { attributes: true, attributeFilter: ["data-stage"] });
+  const bar = document.getElementById("train-progress");
+  new MutationObserver(() => {
+    if (!bar.hidden) window.__seen.bar.push(bar.value);
+  }).observe(bar, { attributes: true, attributeFilter: ["hidden", "value"] });
 });
 """
 
@@ -30,34 +42,37 @@ CHART = """sel => {
 }"""
 
 
-def test_mal03_through_the_form_shows_progress_then_the_result(page, service, artifacts):
-    page.add_init_script(STAGE_RECORDER)
+def test_mal03_through_the_form_shows_progress_then_the_result(page, service, shown, artifacts):
+    page.add_init_script(PROGRESS_RECORDER)
     page.goto(f"{service.url}/")
-    page.wait_for_selector("body[data-ready='true']")
+    expect(page.locator("body")).to_have_attribute("data-ready", "true")
     page.select_option("#scenario", "mal03")
     page.fill("#param-magnitude", "1.2")
     page.fill("#timesteps", "4096")
     page.click("#submit")
 
-    # progress: the stage indicator moves, the training curve grows under the oracle's line
-    page.wait_for_selector("#progress-panel:not([hidden])")
-    page.wait_for_function(
-        "() => { const c = Chart.getChart(document.querySelector('#curve-chart'));"
-        " return c && c.data.datasets.length >= 3 && c.data.datasets[0].data.length >= 1"
-        " && c.data.datasets[2].data.length === 2; }",
-        timeout=90_000,
-    )
-    page.locator("#content").screenshot(path=artifacts / "progress.png")
-    pid = page.evaluate("location.hash.slice(1)")
-    page.wait_for_selector("#result:not([hidden])", timeout=90_000)
-    page.wait_for_selector("#diagnosis h3")
-    stages = page.evaluate("window.__stages")
+    # the page opens the new procedure and follows it until it is done
+    expect(page).to_have_url(re.compile(r"#[^#]+$"))
+    pid = page.url.rsplit("#", 1)[1]
+    expect(page.locator("#progress-panel")).to_be_visible()
+    shown(page, pid, timeout_s=RUN_TIMEOUT_S)
+    expect(page.locator("#result")).to_be_visible()
+    expect(page.locator("#diagnosis h3")).to_be_visible()
+    expect(page.locator("#progress-title")).to_have_text("How it was trained")
+    page.locator("#progress-panel").screenshot(path=artifacts / "progress.png")
+
+    # progress while it ran: the stages in order, the progress bar filling up
+    seen = page.evaluate("() => window.__seen")
+    stages = seen["stages"]
     assert stages[-1] == "done"
     assert {"planning", "training", "extracting"} <= set(stages), stages
     assert stages.index("planning") < stages.index("training") < stages.index("extracting")
+    assert seen["bar"] and all(0 < v <= 1 for v in seen["bar"]), seen["bar"]
+    assert seen["bar"] == sorted(seen["bar"]), seen["bar"]
 
     body = service.get(f"/procedures/{pid}")
     assert body["status"] == "done"
+    # the training curve drawn while it ran, under the oracle's line
     curve = {d["label"]: d for d in page.evaluate(CHART, "#curve-chart")}
     mean = curve["episode reward (mean)"]
     assert mean["x"] and all(x > 0 for x in mean["x"]) and mean["x"] == sorted(mean["x"])
@@ -83,27 +98,34 @@ def test_mal03_through_the_form_shows_progress_then_the_result(page, service, ar
 
     # the step list with the values the service computed
     steps = body["procedure"]["steps"]
+    assert steps[0]["element"] == "PC130.SV"
+    expect(page.locator("#steps tbody tr")).to_have_count(len(steps))
     first = page.locator("#steps tbody tr").first.locator("td")
-    assert first.nth(0).inner_text() == "t+0 min"
-    assert first.nth(1).inner_text() == "PC130.SV" == steps[0]["element"]
-    assert first.nth(2).inner_text() == f"{steps[0]['value']:.3f} MPaG"
-    assert page.locator("#steps tbody tr").count() == len(steps)
+    expect(first.nth(0)).to_have_text("t+0 min")
+    expect(first.nth(1)).to_have_text("PC130.SV")
+    expect(first.nth(2)).to_have_text(f"{steps[0]['value']:.3f} MPaG")
 
     # KPIs of the three runs
     rows = page.locator("#kpis tbody tr")
-    assert rows.count() == 3
+    expect(rows).to_have_count(3)
     for i, run in enumerate(("proposed", "pid", "oracle")):
         cells = rows.nth(i).locator("td")
-        assert cells.nth(0).inner_text().startswith(f"{body['kpis'][run]['reward']:.2f} of 30")
+        expect(cells.nth(0)).to_have_text(
+            re.compile("^" + re.escape(f"{body['kpis'][run]['reward']:.2f} of 30"))
+        )
         settle = body["kpis"][run]["settle_min"]
-        assert cells.nth(1).inner_text() == ("not settled" if settle is None else f"t+{settle} min")
+        expect(cells.nth(1)).to_have_text("not settled" if settle is None else f"t+{settle} min")
     page.screenshot(path=artifacts / "result-1280.png", full_page=True)
 
-    # another sensor
+    # another sensor: the caption and the chart are redrawn together
     page.select_option("#trend-tag", "FI101.PV")
+    fi101 = {s["tag"]: s for s in service.get("/signals")}["FI101.PV"]
+    expect(page.locator("#trend-caption")).to_contain_text(fi101["description"])
     trend = page.evaluate(CHART, "#trend-chart")
     assert next(d["y"] for d in trend if d["run"] == "pid") == traj["pid"]["signals"]["FI101.PV"]
-    y_title = "Chart.getChart(document.querySelector('#trend-chart')).options.scales.y.title.text"
+    y_title = (
+        "() => Chart.getChart(document.querySelector('#trend-chart')).options.scales.y.title.text"
+    )
     assert page.evaluate(y_title) == "FI101.PV [kmol/h]"
     page.watch.check()
 
@@ -132,9 +154,8 @@ def test_the_explanation_cites_its_documents_and_answers_why_not(
     doc = browser_context.new_page()
     doc.goto(f"{service.url}{href}")
     target = doc.locator(":target")
-    assert target.get_attribute("id") == citation["section"]
-    section_text = " ".join(target.inner_text().split())
-    assert " ".join(citation["excerpt"].split())[:40] in section_text
+    expect(target).to_have_attribute("id", citation["section"])
+    expect(target).to_contain_text(" ".join(citation["excerpt"].split())[:40])
     doc.screenshot(path=artifacts / "document-section.png")
     doc.close()
 
@@ -151,7 +172,7 @@ def test_the_explanation_cites_its_documents_and_answers_why_not(
         assert reason in block.inner_text()
         block.get_by_role("button", name=f"Why not {element}?").click()
         answer = block.locator(".why-not-answer")
-        answer.locator("strong").wait_for()
+        expect(answer.locator("strong")).to_have_text(expected.strip())
         _, planner = service.post(f"/procedures/{pid}/why-not", {"element": element})
         assert answer.inner_text().startswith(expected + planner["summary"])
         for r in planner["reasons"]:
@@ -161,7 +182,7 @@ def test_the_explanation_cites_its_documents_and_answers_why_not(
 
 
 def test_history_reopens_earlier_procedures_and_shows_why_one_failed(
-    page, service, open_client, done_mal03, failed_pcv101, artifacts
+    page, service, open_client, shown, done_mal03, failed_pcv101, artifacts
 ):
     open_client()
     history = page.locator("#history button")
@@ -173,26 +194,30 @@ def test_history_reopens_earlier_procedures_and_shows_why_one_failed(
     assert failed_pcv101["error"][:60] in failed.inner_text()
 
     failed.click()
-    page.wait_for_selector("#failure-panel:not([hidden])")
-    assert page.locator("#failure-text").inner_text() == failed_pcv101["error"]
-    page.wait_for_selector("#failure-details h3")
+    shown(page, failed_pcv101["id"])
+    expect(page.locator("#failure-panel")).to_be_visible()
+    expect(page.locator("#failure-text")).to_have_text(failed_pcv101["error"])
+    expect(page.locator("#failure-details h3").first).to_be_visible()
     core = service.get(f"/procedures/{failed_pcv101['id']}/explanation")["planning"]["core"]
+    assert core
     for condition in core:
-        assert condition in page.locator("#failure-details").inner_text()
-    assert page.locator("#result").is_hidden()
-    assert page.locator("#stages li.failed").inner_text().endswith("Planning")
-    assert failed.get_attribute("aria-current") == "true"
+        expect(page.locator("#failure-details")).to_contain_text(condition)
+    expect(page.locator("#result")).to_be_hidden()
+    expect(page.locator("#stages li.failed")).to_have_text(re.compile("Planning$"))
+    expect(failed).to_have_attribute("aria-current", "true")
     page.locator("#content").screenshot(path=artifacts / "failed.png")
 
     page.locator(f"#history button[data-id='{done_mal03['id']}']").click()
-    page.wait_for_selector("#result:not([hidden])")
-    page.wait_for_selector("#diagnosis h3")
-    assert page.locator("#failure-panel").is_hidden()
-    assert page.locator("#steps tbody tr").count() == len(done_mal03["procedure"]["steps"])
+    shown(page, done_mal03["id"])
+    expect(page.locator("#result")).to_be_visible()
+    expect(page.locator("#diagnosis h3")).to_be_visible()
+    expect(page.locator("#failure-panel")).to_be_hidden()
+    expect(page.locator("#steps tbody tr")).to_have_count(len(done_mal03["procedure"]["steps"]))
     # the address names the procedure: a reload shows it again
     page.reload()
-    page.wait_for_selector("#result:not([hidden])")
-    assert page.evaluate("location.hash") == f"#{done_mal03['id']}"
+    shown(page, done_mal03["id"])
+    expect(page.locator("#result")).to_be_visible()
+    expect(page).to_have_url(re.compile(f"#{re.escape(done_mal03['id'])}$"))
     page.watch.check()
 
 
@@ -240,11 +265,13 @@ def test_candidate_plans_and_a_reused_policy_are_shown(page, service, open_clien
     page.route(f"{service.url}/procedures/{pid}", with_extra)
     open_client(pid)
     note = page.locator("#reused-note")
-    assert note.is_visible() and "Reused policy" in note.inner_text()
-    assert "magnitude 0.9–1.2" in note.inner_text()
+    expect(note).to_be_visible()
+    expect(note).to_contain_text("Reused policy")
+    expect(note).to_contain_text("magnitude 0.9–1.2")
     rows = page.locator("#candidates tbody tr")
-    assert rows.count() == 2
-    assert "PC130.SV" in rows.nth(0).inner_text() and "chosen" in rows.nth(0).inner_text()
-    assert f"{kpis['reward']:.2f}" in rows.nth(0).inner_text()
-    assert "PC130.MV" in rows.nth(1).inner_text() and "3.50" in rows.nth(1).inner_text()
+    expect(rows).to_have_count(2)
+    for text in ("PC130.SV", "chosen", f"{kpis['reward']:.2f}"):
+        expect(rows.nth(0)).to_contain_text(text)
+    for text in ("PC130.MV", "3.50"):
+        expect(rows.nth(1)).to_contain_text(text)
     page.watch.check()

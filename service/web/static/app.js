@@ -451,6 +451,7 @@ function follow(p, following) {
   state.live = { id, following, budget: t.timesteps || 0, stopAt: t.stop_at ?? 0.99, segments: [], lastTimesteps: null,
     many: (t.candidates || 1) > 1 };
   state.lastSeq = 0;
+  delete $("#progress-panel").dataset.replayed;
   curveChart();
   const source = new EventSource(`/procedures/${encodeURIComponent(id)}/events`);
   state.source = source;
@@ -480,6 +481,8 @@ function follow(p, following) {
       loadHistory();
       openProcedure(id, { replayed: true });
     }
+    // the stream of this procedure has ended and what it brought is drawn (a hook for tests)
+    $("#progress-panel").dataset.replayed = id;
   });
   source.onerror = () => {
     if (state.current !== id || state.source !== source) return;
@@ -525,6 +528,12 @@ async function openProcedure(id, { replayed = false } = {}) {
   state.current = id;
   markCurrentInHistory();
   notice("");
+  // #content[data-shown] names the procedure once everything about it is on screen
+  const content = $("#content");
+  delete content.dataset.shown;
+  const shown = () => {
+    if (seq === state.openSeq) content.dataset.shown = id;
+  };
   let p;
   try {
     p = await api("GET", `/procedures/${encodeURIComponent(id)}`);
@@ -535,6 +544,7 @@ async function openProcedure(id, { replayed = false } = {}) {
     $("#failure-title").textContent = "Cannot open this procedure";
     $("#failure-text").textContent = err.message;
     fill($("#failure-details"));
+    shown();
     return;
   }
   if (seq !== state.openSeq) return;
@@ -567,6 +577,7 @@ async function openProcedure(id, { replayed = false } = {}) {
   if (p.status !== "done") {
     show("#failure-panel", "#progress-panel");
     await renderFailure(p, seq);
+    shown();
     return;
   }
   setStage("done");
@@ -578,6 +589,7 @@ async function openProcedure(id, { replayed = false } = {}) {
   } catch (err) {
     if (seq === state.openSeq) fill($("#diagnosis"), el("p", { class: "error", text: `Explanation unavailable: ${err.message}` }));
   }
+  shown();
 }
 
 async function renderFailure(p, seq) {
