@@ -44,7 +44,7 @@ $(TYPECHECK)/opsynth/__init__.py: opsynth/__init__.py
 test: $(STAMP) $(WEB_STAMP) chromium $(TYPECHECK)/opsynth/__init__.py
 	$(BIN)/ruff check .
 	$(BIN)/mypy -p opsynth
-	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup --no-loadscope-reorder
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -6,12 +6,13 @@ the per-example deadline and the too-slow health check, both wall-clock limits t
 correct test when the machine is busy, derandomizes the examples (the same examples on every run,
 so a run passes or fails for its code alone) and keeps no example database in the work tree.
 
-xdist: `make test` runs pytest with `-n 2 --dist loadgroup`. loadgroup sends every test of one
-xdist group to the same worker, and the hook below puts each module's tests in one group, so that
-a module-scoped fixture (a trained policy, a warm simulator, a Ray instance) is built once and not
-once per worker. The browser tests (tests/web) share one session-scoped service, one Chromium
-and the procedures they look at across their modules, so all of tests/web is one group. A test
-that names its own `xdist_group` keeps it.
+xdist: `make test` runs pytest with `-n 2 --dist loadgroup --no-loadscope-reorder`. loadgroup
+sends every test of one xdist group to the same worker, and the hook below puts each module's
+tests in one group, so that a module-scoped fixture (a trained policy, a warm simulator, a Ray
+instance) is built once and not once per worker. The browser tests (tests/web) share one
+session-scoped service, one Chromium and the procedures they look at across their modules, so
+all of tests/web is one group. A test that names its own `xdist_group` keeps it. The longest
+groups are handed out first (LONGEST_FIRST), so that none is left to run alone at the end.
 
 Nothing here makes tests depend on each other: every test still runs alone (`pytest path::name`)
 and in any order; the groups only decide where shared fixtures are built.
@@ -35,6 +36,9 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "opsynth"))
 TESTS = Path(__file__).resolve().parent
 # Folders under tests/ whose modules share session-scoped fixtures: one group each.
 SHARED_SESSION = ("web",)
+# The groups that take longest (each a minute or more of trainings and spawned servers): a
+# parallel run starts them first, so that no long group is left to run alone at the end.
+LONGEST_FIRST = ("web", "service/test_pipeline_api.py", "service/test_restart.py")
 
 
 def group_of(path: Path) -> str:
@@ -45,8 +49,18 @@ def group_of(path: Path) -> str:
     return relative.as_posix()
 
 
+def start_rank(item: pytest.Item) -> int:
+    """0, 1, ... for the groups in LONGEST_FIRST, then one rank for every other test."""
+    group = group_of(item.path)
+    return LONGEST_FIRST.index(group) if group in LONGEST_FIRST else len(LONGEST_FIRST)
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(group_of(item.path)))
+    # In an xdist worker (the scheduler hands out groups in this order, given
+    # --no-loadscope-reorder): the longest groups first, the rest in collection order.
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        items.sort(key=start_rank)

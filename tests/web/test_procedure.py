@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import expect
 
-# Seconds the run submitted through the form may take (4,096 PPO steps on a shared machine).
+# Seconds the run submitted through the form may take (2,560 PPO steps on a shared machine).
 RUN_TIMEOUT_S = 180
 
 # Records, from the first paint on, every stage the page's stage indicator shows and every value
@@ -48,7 +48,7 @@ def test_mal03_through_the_form_shows_progress_then_the_result(page, service, sh
     expect(page.locator("body")).to_have_attribute("data-ready", "true")
     page.select_option("#scenario", "mal03")
     page.fill("#param-magnitude", "1.2")
-    page.fill("#timesteps", "4096")
+    page.fill("#timesteps", "2560")
     page.click("#submit")
 
     # the page opens the new procedure and follows it until it is done
