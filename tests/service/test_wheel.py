@@ -182,6 +182,7 @@ def test_wheel_holds_opsynth_only_with_everything_the_service_serves(wheel):
     holds(ROOT / "knowledge", "opsynth/knowledge", "bases/*/docs/*.md")
     holds(ROOT / "knowledge", "opsynth/knowledge", "schema/*.json")
     holds(ROOT / "agent", "opsynth/agent", "hyperparams/*.yml")
+    holds(ROOT / "simulator", "opsynth/simulator", "data/vam_plant/*.json")
     holds(ROOT / "service", "opsynth/service", "web/static/*")
     assert "opsynth/service/web/static/swagger-init.js" in names
 
