@@ -32,6 +32,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--timesteps", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
     p.add_argument(
+        "--wall-time", type=float, default=None, metavar="S", help="training wall-time budget, s"
+    )
+    p.add_argument(
         "--range",
         action="append",
         metavar="NAME=LO:HI",
@@ -101,6 +104,8 @@ def submit(args: argparse.Namespace) -> int:
         training["timesteps"] = args.timesteps
     if args.seed is not None:
         training["seed"] = args.seed
+    if args.wall_time is not None:
+        training["wall_time_s"] = args.wall_time
     body = {
         "scenario": {
             "name": args.scenario,

@@ -108,6 +108,8 @@ def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path):
             "magnitude=1.2",
             "--timesteps",
             "60000",
+            "--wall-time",
+            "15",  # the run after the restart trains for 15 s at most
             "--json",
         )
         assert sub.returncode == 0, sub.stderr
