@@ -17,3 +17,7 @@ class SetpointError(SimulationError, ValueError):
 
 class IntegrationError(SimulationError):
     """The integration failed or left the physical domain; the message says when and where."""
+
+
+class InputError(SimulationError, ValueError):
+    """Operator inputs or a time step the plant cannot take: the message names the field."""

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from opsynth.simulator.errors import IntegrationError
+from opsynth.simulator.errors import InputError, IntegrationError
 from opsynth.simulator.malfunctions import DisturbanceSet, MalfunctionKind
 from opsynth.simulator.pid import PIParams, pi_scan
 from opsynth.simulator.properties import CondensableTable
@@ -147,8 +147,61 @@ class Inputs:
     man_l: FloatArray  # LC130 output in MAN, fraction
     hv: FloatArray  # HV130 steam valve opening, fraction
 
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise :class:`InputError` naming the field if an input is not a valid array.
+
+        Every field must be an array of shape (n,) with the same n; the mode fields booleans;
+        the others finite and inside the instrument span of the tag that writes them (signal
+        table), converted to internal units (kPa abs for ``sv_p``, fractions for the rest).
+        """
+        n = None
+        for f in fields(self):
+            a = getattr(self, f.name)
+            if not isinstance(a, np.ndarray) or a.ndim != 1:
+                raise InputError(f"Inputs.{f.name} must be a 1-d numpy array, got {a!r}")
+            if n is None:
+                n = len(a)
+            elif len(a) != n:
+                raise InputError(f"Inputs.{f.name} has {len(a)} entries, the other fields {n}")
+            if f.name in _MODE_FIELDS:
+                if a.dtype != np.bool_:
+                    raise InputError(f"Inputs.{f.name} must be booleans, got dtype {a.dtype}")
+                continue
+            if not np.issubdtype(a.dtype, np.number):
+                raise InputError(f"Inputs.{f.name} must be numbers, got dtype {a.dtype}")
+            lo, hi, tag, shown = _INPUT_RANGES[f.name]
+            bad = ~np.isfinite(a) | (a < lo) | (a > hi)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise InputError(
+                    f"Inputs.{f.name}[{i}] = {float(a[i])!r} is outside {lo:g}..{hi:g} "
+                    f"(internal unit; {tag} spans {shown})"
+                )
+
     def copy(self) -> Inputs:
         return Inputs(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
+
+
+_MODE_FIELDS = ("auto_p", "auto_l")
+
+
+def _input_ranges() -> dict[str, tuple[float, float, str, str]]:
+    """Each numeric ``Inputs`` field's valid range in internal units, from the instrument span
+    of the signal that writes it (the manual outputs from their controller's output tag)."""
+    p_atm = FeedSectionParams.p_atm
+    out: dict[str, tuple[float, float, str, str]] = {}
+    writes = {s.writes: s for s in SIGNALS_BY_TAG.values() if s.writes is not None}
+    for name, sig in writes.items():
+        lo = float(sig.scaling.to_internal(sig.lo, p_atm))
+        hi = float(sig.scaling.to_internal(sig.hi, p_atm))
+        out[name] = (lo, hi, sig.tag, f"{sig.lo:g}..{sig.hi:g} {sig.unit}")
+    return out
+
+
+_INPUT_RANGES = _input_ranges()
 
 
 @dataclass(frozen=True)

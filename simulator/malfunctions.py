@@ -8,6 +8,8 @@ so every plant of a batch may run its own scenario.
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
@@ -15,6 +17,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import NDArray
 
+from opsynth.simulator.errors import ScenarioError
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, Origin
 
 FloatArray = NDArray[np.float64]
@@ -43,6 +46,16 @@ FACTOR_KINDS = frozenset(
     }
 )
 VALVES = ("PCV101", "LCV130")
+# The range of ``magnitude`` per kind (low, high, unit): factors cannot be negative (a
+# factor above 2 is beyond any supply or reactor in this section), a stuck valve sits
+# between closed and fully open, a relative bias of -1 would read zero. Drift rates are in
+# the tag's display unit per minute and bounded only by being finite.
+MAGNITUDE_RANGES: dict[MalfunctionKind, tuple[float, float, str]] = {
+    **{k: (0.0, 2.0, "x normal") for k in FACTOR_KINDS},
+    MalfunctionKind.VALVE_STUCK: (0.0, 1.0, "fraction open"),
+    MalfunctionKind.SENSOR_BIAS: (-1.0, 1.0, "fraction of the reading"),
+    MalfunctionKind.SENSOR_DRIFT: (-math.inf, math.inf, "display unit per minute"),
+}
 # the transmitter tags of the signal table (the ones a sensor fault can hit)
 SENSORS = tuple(s.tag for s in FEED_SECTION_SIGNALS if s.read.origin is Origin.TRANSMITTER)
 
@@ -65,13 +78,43 @@ class Malfunction:
     element: str | None = None
 
     def __post_init__(self) -> None:
+        kinds = ", ".join(k.value for k in MalfunctionKind)
+        if not isinstance(self.kind, MalfunctionKind):
+            try:  # a plain string naming a kind is taken as that kind
+                object.__setattr__(self, "kind", MalfunctionKind(self.kind))
+            except ValueError:
+                raise ScenarioError(
+                    f"Malfunction.kind = {self.kind!r} is not a malfunction kind; valid: {kinds}"
+                ) from None
+        for name in ("magnitude", "onset_min", "ramp_min"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ScenarioError(f"Malfunction.{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ScenarioError(f"Malfunction.{name} must be finite, got {value!r}")
+        if self.ramp_min < 0:
+            raise ScenarioError(f"Malfunction.ramp_min must be >= 0 min, got {self.ramp_min}")
+        lo, hi, unit = MAGNITUDE_RANGES[self.kind]
+        if not lo <= self.magnitude <= hi:
+            raise ScenarioError(
+                f"Malfunction.magnitude = {self.magnitude:g} is outside the range {lo:g}..{hi:g} "
+                f"{unit} of {self.kind.value}"
+            )
         if self.kind is MalfunctionKind.VALVE_STUCK and self.element not in VALVES:
-            raise ValueError(f"valve_stuck needs element in {VALVES}, got {self.element!r}")
+            raise ScenarioError(
+                f"Malfunction.element: valve_stuck needs one of {', '.join(VALVES)}, "
+                f"got {self.element!r}"
+            )
         sensor_kinds = (MalfunctionKind.SENSOR_BIAS, MalfunctionKind.SENSOR_DRIFT)
         if self.kind in sensor_kinds and self.element not in SENSORS:
-            raise ValueError(f"{self.kind.value} needs element in {SENSORS}, got {self.element!r}")
-        if self.ramp_min < 0:
-            raise ValueError(f"ramp_min must be >= 0, got {self.ramp_min}")
+            raise ScenarioError(
+                f"Malfunction.element: {self.kind.value} needs one of {', '.join(SENSORS)}, "
+                f"got {self.element!r}"
+            )
+        if self.kind in FACTOR_KINDS and self.element is not None:
+            raise ScenarioError(
+                f"Malfunction.element: {self.kind.value} acts on no element, got {self.element!r}"
+            )
 
     @property
     def channel(self) -> tuple[MalfunctionKind, str | None]:

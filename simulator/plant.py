@@ -11,6 +11,8 @@ rows, in and out: the public way to save a plant and to restart single rows of a
 from __future__ import annotations
 
 import logging
+import math
+import numbers
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, fields, replace
 from enum import StrEnum
@@ -19,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from opsynth.simulator.errors import SetpointError
+from opsynth.simulator.errors import InputError, SetpointError
 from opsynth.simulator.feed_section import FeedSectionModel, Inputs, S
 from opsynth.simulator.malfunctions import DisturbanceSet, Malfunction
 from opsynth.simulator.signals import (
@@ -201,11 +203,25 @@ class Plant:
 
     # ----- time ---------------------------------------------------------------------
     def advance(self, minutes: float) -> None:
-        """Run ``minutes`` of simulation time (a whole number of scans)."""
+        """Run ``minutes`` of simulation time (a whole number of scans; 0 does nothing).
+
+        Raises :class:`InputError` if ``minutes`` is not a finite, non-negative multiple of
+        the scan ``dt``, or if an operator input (``self.inputs``, possibly written directly)
+        is outside its range.
+        """
         dt = self.model.params.dt
+        if isinstance(minutes, bool) or not isinstance(minutes, numbers.Real):
+            raise InputError(f"advance: minutes must be a number, got {minutes!r}")
+        if not math.isfinite(minutes) or minutes < 0:
+            raise InputError(f"advance: minutes must be finite and >= 0, got {minutes!r}")
         steps = round(minutes / dt)
-        if steps < 0 or abs(steps * dt - minutes) > 1e-9:
-            raise ValueError(f"minutes={minutes} is not a non-negative multiple of dt={dt}")
+        if abs(steps * dt - minutes) > 1e-9:
+            raise InputError(f"advance: minutes={minutes} is not a multiple of dt={dt} min")
+        if steps == 0:
+            return
+        self.inputs.validate()
+        if len(self.inputs.hv) != self.n:
+            raise InputError(f"Inputs has {len(self.inputs.hv)} plants, the Plant {self.n}")
         model, x, u, dist = self.model, self.x, self.inputs, self.dist
         t = self.t
         lo, hi = self._trip_level

@@ -8,7 +8,7 @@ import pytest
 from opsynth.simulator import FeedSectionModel, FeedSectionParams, IntegrationError, Malfunction
 from opsynth.simulator import MalfunctionKind as K
 from opsynth.simulator.feed_section import S
-from opsynth.simulator.malfunctions import DisturbanceSet
+from opsynth.simulator.malfunctions import Channel, DisturbanceSet
 from opsynth.simulator.reference import integrate_continuous
 
 
@@ -46,9 +46,18 @@ def test_error_shrinks_with_the_step(mal03_reference):
     assert errors[0] > errors[1] > errors[2]
 
 
+def _absurd_recycle(active: list[bool]) -> DisturbanceSet:
+    """Recycle gas x1e9 on the ``active`` rows: a channel built below the Malfunction level,
+    whose range check refuses such a magnitude, to make the integration fail."""
+    n = len(active)
+    z = np.zeros(n)
+    channel = Channel(K.RECYCLE_GAS, None, np.full(n, 1e9), z, z, np.array(active))
+    return DisturbanceSet(n, (channel,))
+
+
 def test_solver_failure_or_unphysical_result_raises():
     model = FeedSectionModel()
-    dist = DisturbanceSet.broadcast([Malfunction(K.RECYCLE_GAS, 1e9)], 1)
+    dist = _absurd_recycle([True])
     with pytest.raises(IntegrationError, match=r"solve_ivp|physical domain"):
         integrate_continuous(
             model,
@@ -62,6 +71,7 @@ def test_solver_failure_or_unphysical_result_raises():
 def test_fixed_step_failure_names_time_and_plant():
     from opsynth.simulator import Plant
 
-    plant = Plant(2, [[], [Malfunction(K.RECYCLE_GAS, 1e9)]])
+    plant = Plant(2)
+    plant.dist = _absurd_recycle([False, True])
     with pytest.raises(IntegrationError, match=r"t=.* min in plant 1 of 2"):
         plant.advance(10.0)
