@@ -90,6 +90,19 @@ class FeedSectionParams:
         "kc -, ti min, span fraction",
         "research note §6 (assumption)",
     )
+    level_dry: float = _p(
+        0.05,
+        "fraction",
+        "assumption: below this level the heater coil and the gas sparger uncover, so steam "
+        "duty, gas contact and evaporation shrink in proportion to the holdup; the coil and "
+        "vessel-bottom metal keep the heat capacity of this much liquid",
+    )
+    level_carryover: float = _p(
+        0.98,
+        "fraction",
+        "assumption: above this level liquid is entrained with the gas; at 100 % all liquid "
+        "the vessel cannot hold is carried over to the trim heater and vaporised into the loop",
+    )
     dt: float = _p(0.25, "min", "assumption: DCS scan and integration step (15 s)")
 
     @classmethod
@@ -130,6 +143,11 @@ class S(IntEnum):
     N_UPTAKE = 15  # integrated C2H4 uptake, kmol
     N_LIQ = 16  # integrated liquid feed, kmol
     N_EVAP = 17  # integrated evaporation, kmol
+    NC = (
+        18  # condensable vapour from V130 in the loop gas, not yet condensed at the separator, kmol
+    )
+    N_CARRY = 19  # integrated liquid carry-over from V130 into the gas, kmol
+    N_COND = 20  # integrated condensation of V130's vapour at the separator, kmol
 
 
 N_STATES = len(S)
@@ -146,6 +164,9 @@ class Inputs:
     man_p: FloatArray  # PC130 output in MAN, fraction
     man_l: FloatArray  # LC130 output in MAN, fraction
     hv: FloatArray  # HV130 steam valve opening, fraction
+    xv_gas: BoolArray  # trip valve XV101 on the fresh C2H4 (in series with PCV101) open
+    xv_liquid: BoolArray  # trip valve XV130 on the HAc liquid feed (with LCV130) open
+    xv_steam: BoolArray  # trip valve XV131 on the steam to the V130 heater open
 
     def __post_init__(self) -> None:
         self.validate()
@@ -153,9 +174,10 @@ class Inputs:
     def validate(self) -> None:
         """Raise :class:`InputError` naming the field if an input is not a valid array.
 
-        Every field must be an array of shape (n,) with the same n; the mode fields booleans;
-        the others finite and inside the instrument span of the tag that writes them (signal
-        table), converted to internal units (kPa abs for ``sv_p``, fractions for the rest).
+        Every field must be an array of shape (n,) with the same n; the mode and trip-valve
+        fields booleans; the others finite and inside the instrument span of the tag that
+        writes them (signal table), converted to internal units (kPa abs for ``sv_p``,
+        fractions for the rest).
         """
         n = None
         for f in fields(self):
@@ -185,7 +207,7 @@ class Inputs:
         return Inputs(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
 
 
-_MODE_FIELDS = ("auto_p", "auto_l")
+_MODE_FIELDS = ("auto_p", "auto_l", "xv_gas", "xv_liquid", "xv_steam")
 
 
 def _input_ranges() -> dict[str, tuple[float, float, str, str]]:
@@ -222,10 +244,18 @@ class Rates:
     dp: FloatArray
     dml: FloatArray
     dtl: FloatArray
+    dnc: FloatArray
     f101: FloatArray
     uptake: FloatArray
     f_liquid: FloatArray
     evap: FloatArray
+    carry: FloatArray  # liquid carried over from V130 into the gas
+    cond: FloatArray  # V130 vapour condensed out of the loop at the separator
+
+
+def hv_duty(hv: Any, steam: Any, xv_steam: Any) -> Any:
+    """Fraction of the maximum steam duty: HV130 opening x steam available x trip valve."""
+    return hv * steam * xv_steam
 
 
 class FeedSectionModel:
@@ -257,7 +287,13 @@ class FeedSectionModel:
         pc0 = float(self.pc_table(np.array([p.t_liquid]))[0])
         g_inert0 = self.g_recycle_inert + p.f_uptake
         self.eta = p.f_liquid / (g_inert0 * pc0 / (self.p_normal - pc0) - p.g_condensable)
-        self.holdup_normal = p.level_normal * p.c_liquid * p.v_work
+        self.holdup_full = p.c_liquid * p.v_work  # kmol at 100 % level
+        self.holdup_normal = p.level_normal * self.holdup_full
+        self.holdup_dry = p.level_dry * self.holdup_full
+        self.holdup_carryover = p.level_carryover * self.holdup_full
+        # The loop gas as one well-mixed inventory: V130's vapour leaves it at the separator
+        # at the rate it is carried there, NC / tau_loop, with the loop's residence time.
+        self.tau_loop = self.cap_gas * self.p_normal / (p.g_total + p.f_liquid)  # min
         sensible = p.f_liquid * p.cp_liquid * (p.t_liquid_in - p.t_liquid)
         sensible += p.g_total * p.cp_gas * (p.t_gas_in - p.t_liquid)
         self.q_normal = p.f_liquid * p.latent - sensible  # kcal/min
@@ -307,31 +343,55 @@ class FeedSectionModel:
                 values["uptake"] = ch.factor(t)
         return Hooks(**values)
 
-    def rates(self, x_p: Any, x_ml: Any, x_tl: Any, u_p: Any, u_l: Any, hv: Any, h: Hooks) -> Rates:
-        """Derivatives of pressure, holdup and temperature, and the flows behind them."""
+    def rates(
+        self,
+        x_p: Any,
+        x_ml: Any,
+        x_tl: Any,
+        x_nc: Any,
+        u_p: Any,
+        u_l: Any,
+        u: Inputs,
+        h: Hooks,
+    ) -> Rates:
+        """Derivatives of pressure, holdup, temperature and loop vapour, and the flows behind.
+
+        ``u_p``/``u_l`` are the valve stem positions, ``u`` supplies the steam valve and the
+        trip valves (a closed trip valve stops its flow whatever the control valve does).
+        """
         p = self.params
-        f101 = self.gas_valve_flow(h.p_supply, x_p, u_p)
+        f101 = self.gas_valve_flow(h.p_supply, x_p, u_p) * u.xv_gas
         uptake = p.f_uptake * h.uptake * (x_p / self.p_normal) ** p.alpha_uptake
-        f_liq = self.liquid_valve_flow(h.p_pump, x_p, u_l)
+        f_liq = self.liquid_valve_flow(h.p_pump, x_p, u_l) * u.xv_liquid
         g_inert = self.g_recycle_inert * h.recycle + f101
         g_cond = p.g_condensable * h.recycle
+        # wetted fraction of heater coil and gas contact: 1 above the dry level, -> 0 when empty
+        wet = np.clip(x_ml / self.holdup_dry, 0.0, 1.0)
         pc = self.pc_table(x_tl)
-        evap = self.eta * (g_inert * pc / np.maximum(x_p - pc, 1.0) - g_cond)
-        q = self.q_max * hv * h.steam
+        evap = wet * self.eta * (g_inert * pc / np.maximum(x_p - pc, 1.0) - g_cond)
+        # entrainment: the excess of feed over evaporation, in full once V130 is full
+        excess = np.maximum(f_liq - evap, 0.0)
+        entrained = (x_ml - self.holdup_carryover) / (self.holdup_full - self.holdup_carryover)
+        carry = excess * np.maximum(entrained, 0.0)
+        cond = x_nc / self.tau_loop
+        q = self.q_max * hv_duty(u.hv, h.steam, u.xv_steam)
         heat = (
-            q
+            wet * q
             + f_liq * p.cp_liquid * (p.t_liquid_in - x_tl)
-            + (g_inert + g_cond) * p.cp_gas * (p.t_gas_in - x_tl)
+            + wet * (g_inert + g_cond) * p.cp_gas * (p.t_gas_in - x_tl)
             - evap * p.latent
         )
         return Rates(
-            dp=(f101 - uptake) / self.cap_gas,
-            dml=f_liq - evap,
-            dtl=heat / (np.maximum(x_ml, 1e-6) * p.cp_liquid),
+            dp=(f101 - uptake + evap + carry - cond) / self.cap_gas,
+            dml=f_liq - evap - carry,
+            dtl=heat / (np.maximum(x_ml, self.holdup_dry) * p.cp_liquid),
+            dnc=evap + carry - cond,
             f101=f101,
             uptake=uptake,
             f_liquid=f_liq,
             evap=evap,
+            carry=carry,
+            cond=cond,
         )
 
     # ----- states --------------------------------------------------------------------
@@ -345,6 +405,9 @@ class FeedSectionModel:
             man_p=np.full(n, p.pc130.bias),
             man_l=np.full(n, p.lc130.bias),
             hv=np.full(n, p.hv_normal),
+            xv_gas=np.ones(n, dtype=bool),
+            xv_liquid=np.ones(n, dtype=bool),
+            xv_steam=np.ones(n, dtype=bool),
         )
 
     def normal_state(self, n: int = 1) -> FloatArray:
@@ -365,11 +428,12 @@ class FeedSectionModel:
         x[:, S.YFL] = p.f_liquid
         x[:, S.OUTP] = p.u_pcv101
         x[:, S.OUTL] = p.u_lcv130
+        x[:, S.NC] = p.f_liquid * self.tau_loop
         return x
 
     def level(self, holdup: Any) -> Any:
-        p = self.params
-        return holdup / (p.c_liquid * p.v_work)
+        """The V130 level (fraction 0-1) of a holdup (kmol)."""
+        return holdup / self.holdup_full
 
     # ----- measurements ----------------------------------------------------------------
     def measured(self, x: FloatArray, dist: DisturbanceSet, t: float) -> dict[str, FloatArray]:
@@ -390,12 +454,27 @@ class FeedSectionModel:
                 out[ch.element] = out[ch.element] + rate * ch.elapsed(t)
         return out
 
-    def process_values(self, u: Inputs, dist: DisturbanceSet, t: float) -> dict[str, Any]:
+    def process_values(
+        self, x: FloatArray, u: Inputs, dist: DisturbanceSet, t: float
+    ) -> dict[str, Any]:
         """Process values the state does not hold, internal units, arrays (n,) or scalars:
         ``p_supply`` the C2H4 supply pressure (kPa abs), ``steam_duty`` the steam duty into
-        V130 (kcal/min)."""
+        V130 (kcal/min, on the wetted part of the coil), ``level`` the true V130 level
+        (fraction), ``vapour`` the condensable vapour V130 sends into the loop (evaporation
+        plus liquid carry-over, kmol/min) and ``carryover`` the liquid carried over
+        (kmol/min)."""
         hooks = self.hooks(dist, t)
-        return {"p_supply": hooks.p_supply, "steam_duty": self.q_max * u.hv * hooks.steam}
+        r = self.rates(
+            x[:, S.P], x[:, S.ML], x[:, S.TL], x[:, S.NC], x[:, S.UP], x[:, S.UL], u, hooks
+        )
+        wet = np.clip(x[:, S.ML] / self.holdup_dry, 0.0, 1.0)
+        return {
+            "p_supply": hooks.p_supply,
+            "steam_duty": wet * self.q_max * hv_duty(u.hv, hooks.steam, u.xv_steam),
+            "level": self.level(x[:, S.ML]),
+            "vapour": r.evap + r.carry,
+            "carryover": r.carry,
+        }
 
     def _valve_targets(
         self, out_p: FloatArray, out_l: FloatArray, dist: DisturbanceSet, t: float
@@ -430,27 +509,45 @@ class FeedSectionModel:
         up1 = tgt_p + (up0 - tgt_p) * self.a_valve
         ul1 = tgt_l + (ul0 - tgt_l) * self.a_valve
         hooks = self.hooks(dist, t + 0.5 * dt)
-        pr0, ml0, tl0 = x[:, S.P], x[:, S.ML], x[:, S.TL]
-        k1 = self.rates(pr0, ml0, tl0, up0, ul0, u.hv, hooks)
+        ml0, tl0 = x[:, S.ML], x[:, S.TL]
+        pr0, nc0 = x[:, S.P], x[:, S.NC]
+        k1 = self.rates(pr0, ml0, tl0, nc0, up0, ul0, u, hooks)
         k2 = self.rates(
-            pr0 + dt * k1.dp, ml0 + dt * k1.dml, tl0 + dt * k1.dtl, up1, ul1, u.hv, hooks
+            pr0 + dt * k1.dp,
+            np.maximum(ml0 + dt * k1.dml, 0.0),
+            tl0 + dt * k1.dtl,
+            nc0 + dt * k1.dnc,
+            up1,
+            ul1,
+            u,
+            hooks,
         )
         h2 = 0.5 * dt
         new = np.empty_like(x)
         pr1 = pr0 + h2 * (k1.dp + k2.dp)
         ml1 = ml0 + h2 * (k1.dml + k2.dml)
         tl1 = tl0 + h2 * (k1.dtl + k2.dtl)
+        nc1 = nc0 + h2 * (k1.dnc + k2.dnc)
+        carry = h2 * (k1.carry + k2.carry)
+        # the vessel holds no more than full: what the trapezoid puts above goes over with the
+        # gas (into the loop as vapour), so the balances still close; it cannot go below empty
+        over = np.maximum(ml1 - self.holdup_full, 0.0)
+        ml1 = np.maximum(ml1 - over, 0.0)
+        carry = carry + over
+        pr1 = pr1 + over / self.cap_gas
+        nc1 = nc1 + over
         new[:, S.P] = pr1
         new[:, S.ML] = ml1
         new[:, S.TL] = tl1
+        new[:, S.NC] = nc1
         new[:, S.UP] = up1
         new[:, S.UL] = ul1
         new[:, S.IP] = i_p
         new[:, S.IL] = i_l
         new[:, S.OUTP] = out_p
         new[:, S.OUTL] = out_l
-        f101 = self.gas_valve_flow(hooks.p_supply, pr1, up1)
-        f_liq = self.liquid_valve_flow(hooks.p_pump, pr1, ul1)
+        f101 = self.gas_valve_flow(hooks.p_supply, pr1, up1) * u.xv_gas
+        f_liq = self.liquid_valve_flow(hooks.p_pump, pr1, ul1) * u.xv_liquid
         # transmitters (YP, YL, YF, YT, YFL are adjacent columns) lag the new values exactly
         measured = np.stack((pr1, self.level(ml1), f101, tl1, f_liq), axis=1)
         tx = slice(S.YP, S.YFL + 1)
@@ -460,6 +557,8 @@ class FeedSectionModel:
         k2f = np.stack((k2.f101, k2.uptake, k2.f_liquid, k2.evap), axis=1)
         acc = slice(S.N_F101, S.N_EVAP + 1)
         new[:, acc] = x[:, acc] + h2 * (k1f + k2f)
+        new[:, S.N_CARRY] = x[:, S.N_CARRY] + carry
+        new[:, S.N_COND] = x[:, S.N_COND] + h2 * (k1.cond + k2.cond)
         return new
 
     # ----- continuous right-hand side --------------------------------------------------
@@ -483,10 +582,13 @@ class FeedSectionModel:
             outs.append(np.where(auto, np.clip(loop.bias + loop.kc * (e + x[:, col]), 0, 1), man))
         tgt_p, tgt_l = self._valve_targets(outs[0], outs[1], dist, t)
         hooks = self.hooks(dist, t)
-        r = self.rates(x[:, S.P], x[:, S.ML], x[:, S.TL], x[:, S.UP], x[:, S.UL], u.hv, hooks)
+        r = self.rates(
+            x[:, S.P], x[:, S.ML], x[:, S.TL], x[:, S.NC], x[:, S.UP], x[:, S.UL], u, hooks
+        )
         dx[:, S.P] = r.dp
         dx[:, S.ML] = r.dml
         dx[:, S.TL] = r.dtl
+        dx[:, S.NC] = r.dnc
         dx[:, S.UP] = (tgt_p - x[:, S.UP]) / p.tau_valve
         dx[:, S.UL] = (tgt_l - x[:, S.UL]) / p.tau_valve
         tau = p.tau_transmitter
@@ -499,13 +601,15 @@ class FeedSectionModel:
         dx[:, S.N_UPTAKE] = r.uptake
         dx[:, S.N_LIQ] = r.f_liquid
         dx[:, S.N_EVAP] = r.evap
+        dx[:, S.N_CARRY] = r.carry
+        dx[:, S.N_COND] = r.cond
         return dx
 
     def check(self, x: FloatArray, t: float) -> None:
         """Raise :class:`IntegrationError` if any plant left the finite, physical domain."""
         bad = ~np.isfinite(x).all(axis=1)
         bad |= x[:, S.P] <= 0.0
-        bad |= x[:, S.ML] <= 0.0
+        bad |= (x[:, S.ML] < 0.0) | (x[:, S.ML] > self.holdup_full * (1.0 + 1e-9))
         bad |= (x[:, S.TL] < -50.0) | (x[:, S.TL] > 400.0)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])

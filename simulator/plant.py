@@ -25,15 +25,18 @@ from opsynth.simulator.errors import InputError, SetpointError
 from opsynth.simulator.feed_section import FeedSectionModel, Inputs, S
 from opsynth.simulator.malfunctions import DisturbanceSet, Malfunction
 from opsynth.simulator.signals import (
+    ALARM_LIMITS,
     CONTROLLERS,
     FEED_SECTION_SIGNALS,
     LOOPS_BY_CONTROLLER,
     SETTABLE_SIGNALS,
     SIGNALS_BY_TAG,
+    TRIPS,
     Loop,
     Origin,
     Signal,
     SignalKind,
+    Trip,
 )
 
 logger = logging.getLogger(__name__)
@@ -65,19 +68,30 @@ class PlantSnapshot:
     ``t`` is the plant's simulation time (minutes); ``x`` the state (n, N_STATES), which holds
     the controllers' integral terms and outputs; ``inputs`` the operator inputs and controller
     modes (arrays (n,)); ``malfunctions[i]`` plant i's malfunctions with onsets in the plant's
-    time; ``tripped`` and ``trip_time`` (minutes, NaN if none) the trip record, shape (n,).
+    time; ``trip_since`` (n, len(TRIPS)) when each trip fired and ``alarm_since``
+    (n, len(ALARM_LIMITS)) since when each alarm is active (minutes, NaN if not).
     """
 
     t: float
     x: FloatArray
     inputs: Inputs
     malfunctions: tuple[tuple[Malfunction, ...], ...]
-    tripped: BoolArray
-    trip_time: FloatArray
+    trip_since: FloatArray
+    alarm_since: FloatArray
 
     @property
     def n(self) -> int:
         return len(self.malfunctions)
+
+    @property
+    def tripped(self) -> BoolArray:
+        """Whether each plant has tripped, shape (n,)."""
+        return _any_time(self.trip_since)
+
+    @property
+    def trip_time(self) -> FloatArray:
+        """When each plant first tripped (minutes, NaN if never), shape (n,)."""
+        return _first_time(self.trip_since)
 
     def take(self, rows: Rows) -> PlantSnapshot:
         """The snapshot of ``rows`` (repeats allowed), at the same time ``t``."""
@@ -89,9 +103,34 @@ class PlantSnapshot:
             _frozen(self.x[idx]),
             _inputs_rows(self.inputs, idx, frozen=True),
             tuple(self.malfunctions[i] for i in idx),
-            _frozen(self.tripped[idx]),
-            _frozen(self.trip_time[idx]),
+            _frozen(self.trip_since[idx]),
+            _frozen(self.alarm_since[idx]),
         )
+
+
+def _any_time(since: FloatArray) -> BoolArray:
+    out: BoolArray = np.any(~np.isnan(since), axis=1, keepdims=False)
+    return out
+
+
+def _first_time(since: FloatArray) -> FloatArray:
+    first = np.where(np.isnan(since), np.inf, since).min(axis=1, initial=np.inf)
+    out: FloatArray = np.where(np.isinf(first), np.nan, first)
+    return out
+
+
+@dataclass(frozen=True)
+class LimitEvent:
+    """An active alarm or a trip that fired: in which plant (row), on which tag, which limit
+    (``alarm_lo``, ``alarm_hi``, ``trip_lo``, ``trip_hi``) at what value (the tag's display
+    unit), since when (minutes of simulation time) and, for a trip, what it did."""
+
+    plant: int
+    tag: str
+    limit: str
+    value: float
+    since_min: float
+    action: str | None = None
 
 
 def _inputs_rows(inputs: Inputs, rows: Any, frozen: bool = False) -> Inputs:
@@ -126,13 +165,80 @@ class Plant:
         else:
             per_plant = [tuple(malfunctions)] * n  # type: ignore[arg-type]
         self._set_malfunctions(per_plant)
-        self.tripped = np.zeros(n, dtype=bool)
-        self.trip_time = np.full(n, np.nan)
-        p_trip = SIGNALS_BY_TAG["V130.P"].trip_hi
-        lvl = SIGNALS_BY_TAG["LC130.PV"]
-        assert p_trip is not None and lvl.trip_lo is not None and lvl.trip_hi is not None
-        self._trip_p = SIGNALS_BY_TAG["V130.P"].scaling.to_internal(p_trip, self.model.params.p_atm)
-        self._trip_level = (lvl.trip_lo / 100.0, lvl.trip_hi / 100.0)
+        self.trip_since = np.full((n, len(TRIPS)), np.nan)
+        self.alarm_since = np.full((n, len(ALARM_LIMITS)), np.nan)
+        p_atm = self.model.params.p_atm
+        # limits in internal units, and whether exceeding means going above (hi) or below
+        self._trip_limits = np.array(
+            [SIGNALS_BY_TAG[tr.tag].scaling.to_internal(tr.limit, p_atm) for tr in TRIPS]
+        )
+        self._trip_hi = np.array([tr.side.value == "hi" for tr in TRIPS])
+        self._alarm_limits = np.array(
+            [SIGNALS_BY_TAG[a.tag].scaling.to_internal(a.limit, p_atm) for a in ALARM_LIMITS]
+        )
+        self._alarm_hi = np.array([a.side.value == "hi" for a in ALARM_LIMITS])
+        for a in ALARM_LIMITS:
+            if SIGNALS_BY_TAG[a.tag].read.origin is not Origin.TRANSMITTER:
+                raise ValueError(f"alarm on {a.tag}: alarms are judged on transmitter readings")
+
+    @property
+    def tripped(self) -> BoolArray:
+        """Whether each plant has tripped (any trip of ``TRIPS``), shape (n,)."""
+        return _any_time(self.trip_since)
+
+    @property
+    def trip_time(self) -> FloatArray:
+        """When each plant first tripped (minutes, NaN if never), shape (n,)."""
+        return _first_time(self.trip_since)
+
+    def trips(self) -> tuple[LimitEvent, ...]:
+        """Every trip that has fired (and still holds its trip valve shut), by plant row."""
+        out = []
+        for i, j in zip(*np.nonzero(~np.isnan(self.trip_since)), strict=True):
+            tr = TRIPS[j]
+            out.append(
+                LimitEvent(
+                    int(i),
+                    tr.tag,
+                    f"trip_{tr.side.value}",
+                    tr.limit,
+                    float(self.trip_since[i, j]),
+                    tr.action,
+                )
+            )
+        return tuple(out)
+
+    def alarms(self) -> tuple[LimitEvent, ...]:
+        """Every alarm active now (the reading beyond the limit at the last scan), by row."""
+        out = []
+        for i, j in zip(*np.nonzero(~np.isnan(self.alarm_since)), strict=True):
+            a = ALARM_LIMITS[j]
+            out.append(
+                LimitEvent(
+                    int(i), a.tag, f"alarm_{a.side.value}", a.limit, float(self.alarm_since[i, j])
+                )
+            )
+        return tuple(out)
+
+    def _trip_values(self, x: FloatArray) -> FloatArray:
+        """The true values the trips read (internal units), shape (n, len(TRIPS))."""
+        cols = [self._trip_value(tr, x) for tr in TRIPS]
+        return np.stack(cols, axis=1) if cols else np.zeros((len(x), 0))
+
+    def _trip_value(self, trip: Trip, x: FloatArray) -> FloatArray:
+        where = trip.reads
+        if where.origin is Origin.STATE:
+            return x[:, S[where.name]]
+        if where.origin is Origin.PROCESS and where.name == "level":
+            value: FloatArray = self.model.level(x[:, S.ML])
+            return value
+        raise ValueError(f"trip on {trip.tag}: cannot read {where}")
+
+    def _alarm_values(self, x: FloatArray, t: float) -> FloatArray:
+        """The readings the alarms judge (internal units), shape (n, len(ALARM_LIMITS))."""
+        measured = self.model.measured(x, self.dist, t)
+        cols = [measured[a.tag] for a in ALARM_LIMITS]
+        return np.stack(cols, axis=1) if cols else np.zeros((len(x), 0))
 
     def _set_malfunctions(self, per_plant: Sequence[tuple[Malfunction, ...]]) -> None:
         self._malfunctions = tuple(per_plant)
@@ -151,8 +257,8 @@ class Plant:
             _frozen(self.x),
             _inputs_rows(self.inputs, slice(None), frozen=True),
             self._malfunctions,
-            _frozen(self.tripped),
-            _frozen(self.trip_time),
+            _frozen(self.trip_since),
+            _frozen(self.alarm_since),
         )
         return snap if rows is None else snap.take(rows)
 
@@ -172,8 +278,8 @@ class Plant:
             self.t = snapshot.t
             self.x = np.array(snapshot.x, copy=True)
             self.inputs = _inputs_rows(snapshot.inputs, slice(None))
-            self.tripped = np.array(snapshot.tripped, copy=True)
-            self.trip_time = np.array(snapshot.trip_time, copy=True)
+            self.trip_since = np.array(snapshot.trip_since, copy=True)
+            self.alarm_since = np.array(snapshot.alarm_since, copy=True)
             self._set_malfunctions(snapshot.malfunctions)
             return
         idx = np.asarray(rows, dtype=np.int64).reshape(-1)
@@ -187,19 +293,21 @@ class Plant:
         self.x[idx] = snapshot.x
         for f in fields(self.inputs):
             getattr(self.inputs, f.name)[idx] = getattr(snapshot.inputs, f.name)
-        self.tripped[idx] = snapshot.tripped
-        self.trip_time[idx] = snapshot.trip_time + shift
+        self.trip_since[idx] = snapshot.trip_since + shift
+        self.alarm_since[idx] = snapshot.alarm_since + shift
         per_plant = list(self._malfunctions)
         for j, i in enumerate(idx.tolist()):
             per_plant[i] = _shift(snapshot.malfunctions[j], shift)
         self._set_malfunctions(per_plant)
 
     def clear_trips(self, rows: Rows | None = None) -> None:
-        """Forget the trip record of ``rows`` (all by default), e.g. when a new episode starts
-        on them; the state is untouched."""
+        """Reset the trips of ``rows`` (all by default), e.g. when a new episode starts on
+        them: the trip record is forgotten and the trip valves open again; the state is
+        untouched (a trip whose cause persists fires again at the next scan)."""
         idx = slice(None) if rows is None else np.asarray(rows, dtype=np.int64)
-        self.tripped[idx] = False
-        self.trip_time[idx] = np.nan
+        self.trip_since[idx] = np.nan
+        for tr in TRIPS:
+            getattr(self.inputs, tr.closes)[idx] = True
 
     # ----- time ---------------------------------------------------------------------
     def advance(self, minutes: float) -> None:
@@ -224,23 +332,41 @@ class Plant:
             raise InputError(f"Inputs has {len(self.inputs.hv)} plants, the Plant {self.n}")
         model, x, u, dist = self.model, self.x, self.inputs, self.dist
         t = self.t
-        lo, hi = self._trip_level
-        cap = self.model.params.c_liquid * self.model.params.v_work
         per_minute = max(1, round(1.0 / dt))
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             for k in range(steps):
                 x = model.step(x, u, dist, t)
                 t = self.t + (k + 1) * dt
-                p_hi = x[:, S.P] > self._trip_p
-                trip = p_hi | (x[:, S.ML] < lo * cap) | (x[:, S.ML] > hi * cap)
-                new = trip & ~self.tripped
-                if new.any():
-                    self.trip_time[new] = t
-                    self.tripped |= new
-                    logger.info("plants %s tripped at t=%.2f min", np.flatnonzero(new).tolist(), t)
+                self._judge_limits(x, t)
                 if (k + 1) % per_minute == 0 or k + 1 == steps:
                     model.check(x, t)
         self.x, self.t = x, t
+
+    def _judge_limits(self, x: FloatArray, t: float) -> None:
+        """After the scan ending at ``t``: fire the trips (their valves shut from the next scan
+        on) and start or end the alarms."""
+        v = self._trip_values(x)
+        beyond = np.where(self._trip_hi, v > self._trip_limits, v < self._trip_limits)
+        new = beyond & np.isnan(self.trip_since)
+        if new.any():
+            self.trip_since[new] = t
+            for j, tr in enumerate(TRIPS):
+                rows = new[:, j]
+                if rows.any():
+                    getattr(self.inputs, tr.closes)[rows] = False
+                    logger.info(
+                        "plants %s: trip %s %s at t=%.2f min: %s",
+                        np.flatnonzero(rows).tolist(),
+                        tr.tag,
+                        tr.side.value,
+                        t,
+                        tr.action,
+                    )
+        a = self._alarm_values(x, t)
+        on = np.where(self._alarm_hi, a > self._alarm_limits, a < self._alarm_limits)
+        self.alarm_since = np.where(
+            on, np.where(np.isnan(self.alarm_since), t, self.alarm_since), np.nan
+        )
 
     # ----- operator actions ---------------------------------------------------------
     def mode(self, controller: str) -> NDArray[np.str_]:
@@ -316,7 +442,7 @@ class Plant:
                 if o is Origin.TRANSMITTER:
                     values[o] = m.measured(x, self.dist, self.t)
                 elif o is Origin.PROCESS:
-                    values[o] = m.process_values(u, self.dist, self.t)
+                    values[o] = m.process_values(x, u, self.dist, self.t)
             return values[o]
 
         out: dict[str, FloatArray] = {}

@@ -354,6 +354,39 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
         scaling=FRACTION_TO_PERCENT,
     ),
     Signal(
+        "V130.L",
+        "true V130 level (what the level trip switches see; LC130.PV with a healthy transmitter)",
+        "%",
+        _H,
+        0.0,
+        100.0,
+        70.0,
+        read=_process("level"),
+        scaling=FRACTION_TO_PERCENT,
+    ),
+    Signal(
+        "V130.VAPOUR",
+        "condensable vapour (HAc, H2O, VAc) V130 sends into the gas loop, carry-over included",
+        "kmol/h",
+        _H,
+        0.0,
+        300.0,
+        131.5,
+        read=_process("vapour"),
+        scaling=PER_MIN_TO_PER_H,
+    ),
+    Signal(
+        "V130.CARRYOVER",
+        "liquid carried over from a full V130 into the gas (vaporised in the trim heater)",
+        "kmol/h",
+        _H,
+        0.0,
+        300.0,
+        0.0,
+        read=_process("carryover"),
+        scaling=PER_MIN_TO_PER_H,
+    ),
+    Signal(
         "V130.STEAM",
         "steam duty into V130",
         "Mcal/min",
@@ -367,6 +400,87 @@ FEED_SECTION_SIGNALS: tuple[Signal, ...] = (
 )
 
 SIGNALS_BY_TAG: dict[str, Signal] = {s.tag: s for s in FEED_SECTION_SIGNALS}
+
+
+class Side(StrEnum):
+    """Which side of a limit is the bad one."""
+
+    LO = "lo"
+    HI = "hi"
+
+
+@dataclass(frozen=True)
+class Trip:
+    """An interlock: when the true value behind ``tag`` (``reads``, a healthy trip sensor
+    independent of the control transmitter) passes the tag's ``trip_lo``/``trip_hi``, the
+    trip valve ``closes`` (an ``Inputs`` field) shuts and stays shut until the trip is reset.
+    """
+
+    tag: str
+    side: Side
+    reads: Location
+    closes: str
+    action: str
+    source: str
+
+    @property
+    def limit(self) -> float:
+        """The trip limit in the tag's display unit, from the signal table."""
+        sig = SIGNALS_BY_TAG[self.tag]
+        value = sig.trip_lo if self.side is Side.LO else sig.trip_hi
+        if value is None:
+            raise ValueError(f"{self.tag} has no trip_{self.side.value} in the signal table")
+        return value
+
+
+_TRIP_SOURCE = "limit: Luyben & Tyreus 1998 (S1); the trip valve and its action: ours"
+
+# PC130.PV carries the same 0.864 MPaG trip_hi as V130.P for the operator's faceplate; the
+# interlock reads the true pressure, so it is one trip (V130.P's).
+TRIPS: tuple[Trip, ...] = (
+    Trip(
+        "V130.P",
+        Side.HI,
+        _state("P"),
+        "xv_gas",
+        "XV101 shuts the fresh C2H4 feed (in series with PCV101)",
+        _TRIP_SOURCE,
+    ),
+    Trip(
+        "LC130.PV",
+        Side.LO,
+        _process("level"),
+        "xv_steam",
+        "XV131 shuts the steam to the V130 heater (the coil must not run dry)",
+        _TRIP_SOURCE,
+    ),
+    Trip(
+        "LC130.PV",
+        Side.HI,
+        _process("level"),
+        "xv_liquid",
+        "XV130 shuts the HAc liquid feed to V130 (in series with LCV130)",
+        _TRIP_SOURCE,
+    ),
+)
+
+
+@dataclass(frozen=True)
+class AlarmLimit:
+    """One alarm limit of the signal table: ``tag``'s ``alarm_lo`` or ``alarm_hi``, judged on
+    the reading the DCS shows (transmitter faults included)."""
+
+    tag: str
+    side: Side
+    limit: float  # display unit
+
+
+ALARM_LIMITS: tuple[AlarmLimit, ...] = tuple(
+    AlarmLimit(s.tag, side, value)
+    for s in FEED_SECTION_SIGNALS
+    for side, value in ((Side.LO, s.alarm_lo), (Side.HI, s.alarm_hi))
+    if value is not None
+)
 
 LOOPS: tuple[Loop, ...] = (
     Loop("PC130", auto="auto_p", manual="man_p", output="OUTP"),

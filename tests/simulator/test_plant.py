@@ -66,12 +66,21 @@ def test_each_plant_of_a_batch_behaves_as_if_alone():
             assert batch.read()[tag][i] == pytest.approx(v[0], rel=1e-12, abs=1e-12), tag
 
 
-def test_a_trip_is_reported_with_its_time():
+def test_a_trip_is_reported_with_its_time_and_acts():
     plant = Plant(1, [Malfunction(MalfunctionKind.VALVE_STUCK, 1.0, element="PCV101")])
-    plant.advance(30.0)
+    peak = 0.0
+    for _ in range(120):  # scan by scan
+        plant.advance(0.25)
+        peak = max(peak, plant.read(["V130.P"])["V130.P"][0])
     assert plant.tripped[0]
     assert 0.0 < plant.trip_time[0] < 30.0
-    assert plant.read()["V130.P"][0] > 0.864 - 0.01
+    (trip,) = plant.trips()
+    assert (trip.plant, trip.tag, trip.limit, trip.value) == (0, "V130.P", "trip_hi", 0.864)
+    assert trip.since_min == plant.trip_time[0] and "XV101" in (trip.action or "")
+    assert 0.864 < peak < 0.864 + 0.01  # the trip valve shut within one scan of the limit
+    readings = plant.read()
+    assert readings["FI101.PV"][0] == pytest.approx(0.0, abs=1e-6)  # no fresh C2H4 any more
+    assert readings["V130.P"][0] < 0.864  # the reactor draws the loop down
 
 
 def test_every_signal_location_and_setting_resolves_in_the_model():
@@ -88,7 +97,7 @@ def test_every_signal_location_and_setting_resolves_in_the_model():
         Origin.STATE: {s.name for s in S},
         Origin.INPUT: inputs,
         Origin.TRANSMITTER: set(model.measured(x, dist, 0.0)),
-        Origin.PROCESS: set(model.process_values(u, dist, 0.0)),
+        Origin.PROCESS: set(model.process_values(model.normal_state(1), u, dist, 0.0)),
     }
     for sig in FEED_SECTION_SIGNALS:
         assert sig.read.name in names[sig.read.origin], sig.tag

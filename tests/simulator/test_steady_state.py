@@ -30,7 +30,8 @@ def test_process_derivatives_vanish_at_the_normal_point():
     m = FeedSectionModel()
     x = m.normal_state(3)
     dx = m.rhs(0.0, x, m.normal_inputs(3), DisturbanceSet.broadcast([], 3))
-    process = [c for c in S if c not in (S.N_F101, S.N_UPTAKE, S.N_LIQ, S.N_EVAP)]
+    totals = (S.N_F101, S.N_UPTAKE, S.N_LIQ, S.N_EVAP, S.N_CARRY, S.N_COND)
+    process = [c for c in S if c not in totals]
     assert np.abs(dx[:, process]).max() < 1e-9
 
 
