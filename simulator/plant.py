@@ -2,7 +2,8 @@
 
 :class:`Plant` owns simulation time (minutes since the start of the run, never the wall
 clock), applies the malfunctions through the model's hooks, enforces the signal table's
-settable ranges and the controller modes, and reports trips. Readings and settings are loops
+settable ranges and the controller modes, acts on and reports trips (``Plant.trips``) and
+reports the active alarms (``Plant.alarms``). Readings and settings are loops
 over the signal table (``simulator.signals``), which says where each tag lives and how it
 scales. :meth:`Plant.snapshot` and :meth:`Plant.restore` copy a whole batch, or some of its
 rows, in and out: the public way to save a plant and to restart single rows of a batch.
