@@ -11,7 +11,9 @@ there): one lumped gas inventory for the whole recycle loop whose pressure PC130
 V130, the PCV101 gas valve in the IEC 60534-2-1 form with choked flow, a lumped liquid pool in
 V130 (holdup and temperature) whose evaporation saturates the carrier gas with the condensables
 (ideal vapour, Wilson liquid), the LCV130 liquid valve from the HAc feed pump, the steam hand
-valve HV130, actuator and transmitter lags, and the PI loops PC130 and LC130.
+valve HV130, actuator and transmitter lags, and the PI loops PC130 and LC130. V130's vapour
+joins the loop inventory and leaves it at the separator; V130 boils dry and fills up within
+its limits (docs/simulator.md, "What is modelled").
 
 Internal units: time min, pressure kPa absolute, flow kmol/min, energy kcal, openings and
 levels as fractions 0-1. The signal table (``simulator.signals``) gives display units.
