@@ -33,6 +33,7 @@ from opsynth.simulator.signals import (
     SETTABLE_SIGNALS,
     SIGNALS_BY_TAG,
     TRIPS,
+    Location,
     Loop,
     Origin,
     Signal,
@@ -173,11 +174,12 @@ class Plant:
         self._trip_limits = np.array(
             [SIGNALS_BY_TAG[tr.tag].scaling.to_internal(tr.limit, p_atm) for tr in TRIPS]
         )
-        self._trip_hi = np.array([tr.side.value == "hi" for tr in TRIPS])
+        # +1 where passing above the limit is bad, -1 below: beyond <=> (v - limit)·sign > 0
+        self._trip_sign = np.array([1.0 if tr.side.value == "hi" else -1.0 for tr in TRIPS])
         self._alarm_limits = np.array(
             [SIGNALS_BY_TAG[a.tag].scaling.to_internal(a.limit, p_atm) for a in ALARM_LIMITS]
         )
-        self._alarm_hi = np.array([a.side.value == "hi" for a in ALARM_LIMITS])
+        self._alarm_sign = np.array([1.0 if a.side.value == "hi" else -1.0 for a in ALARM_LIMITS])
         for a in ALARM_LIMITS:
             if SIGNALS_BY_TAG[a.tag].read.origin is not Origin.TRANSMITTER:
                 raise ValueError(f"alarm on {a.tag}: alarms are judged on transmitter readings")
@@ -223,7 +225,11 @@ class Plant:
 
     def _trip_values(self, x: FloatArray) -> FloatArray:
         """The true values the trips read (internal units), shape (n, len(TRIPS))."""
-        cols = [self._trip_value(tr, x) for tr in TRIPS]
+        seen: dict[Location, FloatArray] = {}
+        for tr in TRIPS:
+            if tr.reads not in seen:
+                seen[tr.reads] = self._trip_value(tr, x)
+        cols = [seen[tr.reads] for tr in TRIPS]
         return np.stack(cols, axis=1) if cols else np.zeros((len(x), 0))
 
     def _trip_value(self, trip: Trip, x: FloatArray) -> FloatArray:
@@ -347,8 +353,7 @@ class Plant:
         """After the scan ending at ``t``: fire the trips (their valves shut from the next scan
         on) and start or end the alarms."""
         v = self._trip_values(x)
-        beyond = np.where(self._trip_hi, v > self._trip_limits, v < self._trip_limits)
-        new = beyond & np.isnan(self.trip_since)
+        new = ((v - self._trip_limits) * self._trip_sign > 0.0) & np.isnan(self.trip_since)
         if new.any():
             self.trip_since[new] = t
             for j, tr in enumerate(TRIPS):
@@ -364,10 +369,10 @@ class Plant:
                         tr.action,
                     )
         a = self._alarm_values(x, t)
-        on = np.where(self._alarm_hi, a > self._alarm_limits, a < self._alarm_limits)
-        self.alarm_since = np.where(
-            on, np.where(np.isnan(self.alarm_since), t, self.alarm_since), np.nan
-        )
+        on = (a - self._alarm_limits) * self._alarm_sign > 0.0
+        since = self.alarm_since
+        since[~on] = np.nan
+        since[on & np.isnan(since)] = t
 
     # ----- operator actions ---------------------------------------------------------
     def mode(self, controller: str) -> NDArray[np.str_]:
