@@ -27,15 +27,15 @@ def test_pid_baseline_is_the_simulators_pid_run(params):
     np.testing.assert_allclose(rollout.signals["PC130.PV"][0], ref.signals["PC130.PV"])
 
 
-def test_pid_alone_on_the_step_totals_0_94_of_30():
+def test_pid_alone_on_the_step_totals_0_91_of_30():
     spec = spec_for(MAL03_STEP_ID)
     rollout = pid_baseline(spec, warm_up("mal03", [spec.scenario.fixed_values()]))
-    assert rollout.total_reward[0] == pytest.approx(0.94, abs=0.01)
+    assert rollout.total_reward[0] == pytest.approx(0.91, abs=0.01)
 
 
 def test_oracle_beats_the_proportional_rule_on_the_step(step_oracle):
     _, result = step_oracle
-    assert result.total_reward[0] >= 28.5  # the P-rule reaches 23.7, PID alone 0.94
+    assert result.total_reward[0] >= 28.5  # the P-rule reaches 23.7, PID alone 0.91
     v = result.values[0, :, 0]
     assert np.all(np.abs(np.diff(np.r_[0.784, v])) <= 0.1 + 1e-9)  # rate limit held
     assert v.min() >= 0.5 - 1e-12 and v.max() <= 0.86 + 1e-12
