@@ -19,7 +19,8 @@ T = TypeVar("T")
 _ADAPTERS: dict[Any, TypeAdapter[Any]] = {}
 
 
-def _adapter(tp: Any) -> TypeAdapter[Any]:
+def adapter(tp: Any) -> TypeAdapter[Any]:
+    """The (cached) TypeAdapter of ``tp``."""
     if tp not in _ADAPTERS:
         _ADAPTERS[tp] = TypeAdapter(tp)
     return _ADAPTERS[tp]
@@ -27,13 +28,13 @@ def _adapter(tp: Any) -> TypeAdapter[Any]:
 
 def dump(obj: object) -> Any:
     """The JSON-safe form of a dataclass (tuples as lists, enums as values)."""
-    return _adapter(type(obj)).dump_python(obj, mode="json")
+    return adapter(type(obj)).dump_python(obj, mode="json")
 
 
 def load(tp: type[T], data: object, where: str | None = None) -> T:
     """``data`` validated into ``tp``; a SpecError names the first bad field and why."""
     try:
-        value: T = _adapter(tp).validate_python(data)
+        value: T = adapter(tp).validate_python(data)
     except ValidationError as exc:
         first = exc.errors(include_url=False)[0]
         loc = ".".join(str(p) for p in first["loc"])

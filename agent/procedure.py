@@ -28,6 +28,7 @@ from opsynth.agent.episodes import StartStates, warm_up
 from opsynth.agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy, run_values
 from opsynth.agent.spec import Element, EnvSpec, Objective
 from opsynth.simulator import get_scenario
+from opsynth.simulator.run import RewardSeries, ScenarioValues
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG
 
 logger = logging.getLogger(__name__)
@@ -58,14 +59,6 @@ class ProcedureStep:
     value: float
     change: float
     unit: str
-
-
-@dataclass(frozen=True)
-class RewardSeries:
-    """The objective's reward after each minute and its sum."""
-
-    per_step: tuple[float, ...]
-    total: float
 
 
 @dataclass(frozen=True)
@@ -248,14 +241,6 @@ def extract_steps(
 
 
 @dataclass(frozen=True)
-class ScenarioRef:
-    """The scenario a procedure is for, with its resolved parameters."""
-
-    name: str
-    params: dict[str, float]
-
-
-@dataclass(frozen=True)
 class Procedure:
     """The synthesized procedure for one scenario, with its evidence.
 
@@ -264,7 +249,7 @@ class Procedure:
     (None for :func:`hold_procedure`); ``note`` says why there are no steps, if there are none.
     """
 
-    scenario: ScenarioRef
+    scenario: ScenarioValues
     objective: Objective
     steps: tuple[ProcedureStep, ...]
     trajectories: dict[str, Trajectory]
@@ -292,7 +277,7 @@ def _procedure(
 ) -> Procedure:
     kpis = {k: compute_kpis(spec.objective, t) for k, t in trajectories.items()}
     return Procedure(
-        scenario=ScenarioRef(spec.scenario.name, dict(values)),
+        scenario=ScenarioValues(spec.scenario.name, dict(values)),
         elements=spec.elements,
         objective=spec.objective,
         steps=steps,

@@ -9,18 +9,9 @@ from __future__ import annotations
 
 from typing import Any, TypeVar
 
-from pydantic import TypeAdapter
+from opsynth.agent.config import adapter
 
 T = TypeVar("T")
-
-_ADAPTERS: dict[Any, TypeAdapter[Any]] = {}
-
-
-def adapter(tp: Any) -> TypeAdapter[Any]:
-    """The (cached) TypeAdapter of ``tp``."""
-    if tp not in _ADAPTERS:
-        _ADAPTERS[tp] = TypeAdapter(tp)
-    return _ADAPTERS[tp]
 
 
 def dump(obj: object, exclude: set[str] | None = None) -> Any:

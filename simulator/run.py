@@ -35,9 +35,9 @@ class ScenarioValues:
 
 @dataclass(frozen=True)
 class RewardSeries:
-    """The seed reward after each minute and its sum."""
+    """A reward after each minute and its sum."""
 
-    per_step: list[float]
+    per_step: tuple[float, ...]
     total: float
 
 
@@ -127,7 +127,7 @@ def simulate(
         scenario=ScenarioValues(name, values),
         t_min=t_min,
         signals=series,
-        reward=RewardSeries(reward, float(sum(reward))),
+        reward=RewardSeries(tuple(reward), float(sum(reward))),
         tripped=bool(plant.tripped[0]),
         trip_min=None if np.isnan(trip) else float(trip - values["start_min"]),
         history=history,

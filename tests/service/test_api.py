@@ -22,13 +22,13 @@ def quick_result():
         Procedure,
         ProcedureStep,
         RewardSeries,
-        ScenarioRef,
         Trajectory,
     )
     from opsynth.agent.spec import Element, Objective
     from opsynth.planner import make_request, plan
     from opsynth.service.pipeline import explanation, load_base
     from opsynth.service.results import Observed, SynthesisResult
+    from opsynth.simulator.run import ScenarioValues
 
     qualified = {"FI101.PV": "up", "PC130.PV": "up"}
     the_plan = plan(make_request(load_base("vam-feed"), qualified, ["PC130.PV"]))
@@ -43,7 +43,7 @@ def quick_result():
 
     rewards = {"proposed": 27.0, "pid": 0.9, "oracle": 28.0}
     procedure = Procedure(
-        scenario=ScenarioRef("mal03", {"magnitude": 1.2, "ramp_min": 0.0, "start_min": 0.0}),
+        scenario=ScenarioValues("mal03", {"magnitude": 1.2, "ramp_min": 0.0, "start_min": 0.0}),
         objective=Objective(),
         steps=(ProcedureStep(0, "PC130.SV", 0.70, -0.084, "MPaG"),),
         trajectories={k: run(k, r) for k, r in rewards.items()},
