@@ -153,14 +153,29 @@ def _finish(store: Store, pid: str, status: Status, **kw: Any) -> None:
         logger.info("procedure %s: already finished; %s result dropped", pid, status.value)
 
 
-def _exit_with_parent(parent: int, interval_s: float = 0.5) -> None:
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # a process of another user took the number: ours is gone
+        return False
+    return True
+
+
+def _exit_with_parent(server: int, interval_s: float = 0.5) -> None:
     """A worker must not outlive its server: a killed server's jobs are run again at restart,
-    and an orphan finishing the same job beside the new worker would run it twice."""
+    and an orphan finishing the same job beside the new worker would run it twice.
+
+    A spawned worker's parent is the server; a forked one's is the server's fork server,
+    which exits with the server. Either way the worker exits when its parent changes (it
+    was re-parented: the parent died) or the server is gone."""
+    parent = os.getppid()
 
     def watch() -> None:
         while True:
-            if os.getppid() != parent:
-                logger.warning("server %d is gone; worker %d exits", parent, os.getpid())
+            if os.getppid() != parent or not _alive(server):
+                logger.warning("server %d is gone; worker %d exits", server, os.getpid())
                 os._exit(3)
             time.sleep(interval_s)
 
@@ -191,13 +206,28 @@ class JobBackend(Protocol):
     def shutdown(self) -> None: ...
 
 
-class LocalProcessBackend:
-    """One worker process per job, at most ``capacity`` at once (``spawn`` by default)."""
+# What a fork server imports once, so that a job forked from it starts in milliseconds
+# instead of importing torch and SB3 (seconds) itself.
+FORKSERVER_PRELOAD = ("opsynth.service.pipeline",)
 
-    def __init__(self, capacity: int, start_method: str = "spawn") -> None:
+
+class LocalProcessBackend:
+    """One worker process per job, at most ``capacity`` at once.
+
+    ``forkserver`` (the default) starts a fork server that imports the pipeline once; each
+    job is a fresh fork of it (no state is shared between jobs: the fork server itself runs
+    nothing). ``spawn`` starts each job from a new interpreter."""
+
+    def __init__(self, capacity: int, start_method: str = "forkserver") -> None:
         self.capacity = capacity
         self._ctx = multiprocessing.get_context(start_method)
         self._procs: dict[str, multiprocessing.process.BaseProcess] = {}
+        if start_method == "forkserver":
+            from multiprocessing import forkserver
+
+            self._ctx.set_forkserver_preload(list(FORKSERVER_PRELOAD))
+            # start it now, so that its imports run while the server waits for its first job
+            forkserver.ensure_running()
 
     def submit(self, spec: JobSpec) -> None:
         proc = self._ctx.Process(  # type: ignore[attr-defined]
@@ -302,7 +332,7 @@ class RayBackend:
 
 
 def make_backend(
-    kind: str, capacity: int, ray_address: str | None = None, start_method: str = "spawn"
+    kind: str, capacity: int, ray_address: str | None = None, start_method: str = "forkserver"
 ) -> JobBackend:
     """The backend a setting names: ``local`` (worker processes) or ``ray``."""
     if kind == "local":

@@ -27,6 +27,13 @@ class Settings(BaseSettings):
         None, description="Ray cluster address for backend=ray; unset starts a local instance"
     )
     api_token: str | None = Field(None, description="when set, POST and DELETE need it")
+    start_method: Literal["forkserver", "spawn"] = Field(
+        "forkserver",
+        description=(
+            "how local worker processes start: forkserver imports the pipeline (torch, SB3) "
+            "once and forks each job from it; spawn starts each job from a fresh interpreter"
+        ),
+    )
 
     @field_validator("api_token")
     @classmethod

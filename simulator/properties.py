@@ -8,6 +8,7 @@ liquid: Wilson activity coefficients, so ``y_i·P = x_i·γ_i·P_i^s(T)``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,9 +112,8 @@ class CondensableTable:
 
     @classmethod
     def build(cls, t_lo: float = 20.0, t_hi: float = 220.0, dt: float = 0.25) -> CondensableTable:
-        grid = np.arange(t_lo, t_hi + dt / 2, dt)
-        values = np.array([np.log(condensable_pressure_kpa(float(t))) for t in grid])
-        return cls(t0=t_lo, dt=dt, ln_pc=values)
+        """The table on this grid; built once per process (every model shares it read-only)."""
+        return _condensable_table(t_lo, t_hi, dt)
 
     def __call__(self, t_c: NDArray[np.float64]) -> NDArray[np.float64]:
         """p_c in kPa at temperatures ``t_c`` (degC, any shape); clamped to the grid's ends."""
@@ -124,3 +124,11 @@ class CondensableTable:
         frac = pos - i
         lo = self.ln_pc[i]
         return np.asarray(np.exp(lo + (self.ln_pc[i + 1] - lo) * frac))
+
+
+@functools.cache
+def _condensable_table(t_lo: float, t_hi: float, dt: float) -> CondensableTable:
+    grid = np.arange(t_lo, t_hi + dt / 2, dt)
+    values = np.array([np.log(condensable_pressure_kpa(float(t))) for t in grid])
+    values.flags.writeable = False
+    return CondensableTable(t0=t_lo, dt=dt, ln_pc=values)

@@ -24,13 +24,9 @@ def operation_id(route: APIRoute) -> str:
     return route.name
 
 
-def create_app(
-    settings: Settings | None = None,
-    pipeline: str | None = None,
-    start_method: str = "spawn",
-) -> FastAPI:
+def create_app(settings: Settings | None = None, pipeline: str | None = None) -> FastAPI:
     """The app for ``settings``; ``pipeline`` (``module:function`` or ``file.py:function``,
-    None for the real pipeline) and ``start_method`` are seams for tests."""
+    None for the real pipeline) is a seam for tests."""
     settings = settings or get_settings()
 
     @asynccontextmanager
@@ -38,7 +34,10 @@ def create_app(
         settings.data_dir.mkdir(parents=True, exist_ok=True)
         store = Store(settings.resolved_database_url)
         backend = make_backend(
-            settings.backend, settings.workers, settings.ray_address, start_method=start_method
+            settings.backend,
+            settings.workers,
+            settings.ray_address,
+            start_method=settings.start_method,
         )
         dispatcher = Dispatcher(
             store,

@@ -12,6 +12,7 @@ BENCHMARKS = {
     "planner": "opsynth.benchmarks.bench_planner",
     "mal03": "opsynth.benchmarks.bench_mal03",
     "vec": "opsynth.benchmarks.bench_vec",
+    "jobs": "opsynth.benchmarks.bench_jobs",
 }
 
 
