@@ -78,10 +78,18 @@ def cli(*args):
 
 
 def worker_pids(server_pid):
-    out = subprocess.run(
-        ["ps", "-o", "pid=", "--ppid", str(server_pid)], capture_output=True, text=True
-    ).stdout
-    return [int(x) for x in out.split()]
+    """Every process below the server: its workers, and the fork server they fork from."""
+    out = subprocess.run(["ps", "-e", "-o", "pid=,ppid="], capture_output=True, text=True).stdout
+    children = {}
+    for line in out.splitlines():
+        pid, ppid = map(int, line.split())
+        children.setdefault(ppid, []).append(pid)
+    found, todo = [], [server_pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.append(child)
+            todo.append(child)
+    return found
 
 
 def alive(pid):
@@ -116,7 +124,7 @@ def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path):
         pid = json.loads(sub.stdout)["id"]
         wait_progress(tmp_path / "opsynth.db", pid)  # inside PPO's training loop
         workers = worker_pids(server.pid)
-        assert workers
+        assert len(workers) >= 2  # the fork server and the job's worker
     finally:
         server.send_signal(signal.SIGKILL)
         server.wait(10)
