@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from opsynth.simulator.errors import InputError, SetpointError
 from opsynth.simulator.feed_section import FeedSectionModel, Inputs, S
 from opsynth.simulator.malfunctions import DisturbanceSet, Malfunction
+from opsynth.simulator.plants import LimitEvent
 from opsynth.simulator.signals import (
     ALARM_LIMITS,
     CONTROLLERS,
@@ -121,20 +122,6 @@ def _first_time(since: FloatArray) -> FloatArray:
     return out
 
 
-@dataclass(frozen=True)
-class LimitEvent:
-    """An active alarm or a trip that fired: in which plant (row), on which tag, which limit
-    (``alarm_lo``, ``alarm_hi``, ``trip_lo``, ``trip_hi``) at what value (the tag's display
-    unit), since when (minutes of simulation time) and, for a trip, what it did."""
-
-    plant: int
-    tag: str
-    limit: str
-    value: float
-    since_min: float
-    action: str | None = None
-
-
 def _inputs_rows(inputs: Inputs, rows: Any, frozen: bool = False) -> Inputs:
     take = _frozen if frozen else np.copy
     return Inputs(**{f.name: take(getattr(inputs, f.name)[rows]) for f in fields(inputs)})
@@ -183,6 +170,16 @@ class Plant:
         for a in ALARM_LIMITS:
             if SIGNALS_BY_TAG[a.tag].read.origin is not Origin.TRANSMITTER:
                 raise ValueError(f"alarm on {a.tag}: alarms are judged on transmitter readings")
+
+    @property
+    def state(self) -> FloatArray:
+        """The state array ``x``, shape (n, N_STATES) (``feed_section.S`` names the columns)."""
+        return self.x
+
+    @property
+    def dt(self) -> float:
+        """The DCS scan and integration step, minutes."""
+        return self.model.params.dt
 
     @property
     def tripped(self) -> BoolArray:
@@ -255,6 +252,37 @@ class Plant:
     def malfunctions(self) -> tuple[tuple[Malfunction, ...], ...]:
         """Every plant's malfunctions, onsets in the plant's time (minutes)."""
         return self._malfunctions
+
+    def set_malfunctions(
+        self,
+        malfunctions: Sequence[Malfunction] | Sequence[Sequence[Malfunction]],
+        plants: Rows | None = None,
+    ) -> None:
+        """Replace the malfunctions of ``plants`` (all rows by default): one sequence for every
+        selected row, or one sequence per selected row. Onsets are in the plant's time, so a
+        malfunction with ``onset_min`` below ``t`` is already under way. The other rows and
+        the state are untouched."""
+        rows = (
+            list(range(self.n))
+            if plants is None
+            else np.asarray(plants, dtype=np.int64).reshape(-1).tolist()
+        )
+        if any(not 0 <= i < self.n for i in rows) or len(set(rows)) != len(rows):
+            raise IndexError(f"plants {rows} must be distinct rows of 0..{self.n - 1}")
+        if malfunctions and not isinstance(malfunctions[0], Malfunction):
+            lists = [tuple(m) for m in malfunctions]  # type: ignore[arg-type]
+            if len(lists) != len(rows):
+                raise ValueError(f"{len(lists)} malfunction lists for {len(rows)} plants")
+        else:
+            lists = [tuple(malfunctions)] * len(rows)  # type: ignore[arg-type]
+        for ms in lists:
+            for m in ms:
+                if not isinstance(m, Malfunction):
+                    raise InputError(f"set_malfunctions: {m!r} is not a Malfunction")
+        per_plant = list(self._malfunctions)
+        for i, ms in zip(rows, lists, strict=True):
+            per_plant[i] = ms
+        self._set_malfunctions(per_plant)
 
     # ----- snapshot and restore ---------------------------------------------------------
     def snapshot(self, rows: Rows | None = None) -> PlantSnapshot:
