@@ -29,6 +29,7 @@ called without arguments). :func:`available_plants` lists the ids, :func:`get_pl
 
 from __future__ import annotations
 
+import sys
 import threading
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -255,10 +256,18 @@ class PlantEntry:
 
 
 _cache: dict[tuple[str, str], PlantDefinition] = {}
+_scanned: tuple[tuple[str, ...], dict[str, list[PlantEntry]]] | None = None
 _lock = threading.Lock()
 
 
 def _entries() -> dict[str, list[PlantEntry]]:
+    """The declared plants by id: the entry points of every distribution on ``sys.path``
+    (scanned again whenever ``sys.path`` changes), then the built-in ones not declared."""
+    global _scanned
+    path = tuple(sys.path)
+    scanned = _scanned
+    if scanned is not None and scanned[0] == path:
+        return scanned[1]
     found: dict[str, list[PlantEntry]] = {}
     for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
         dist = ep.dist.name if ep.dist is not None else None
@@ -269,12 +278,14 @@ def _entries() -> dict[str, list[PlantEntry]]:
     for pid, target in BUILTIN_PLANTS.items():
         if pid not in found:
             found[pid] = [PlantEntry(pid, target, None)]
+    _scanned = (path, found)
     return found
 
 
 def plant_entries() -> tuple[PlantEntry, ...]:
     """Every declared plant, by id (an id declared twice appears twice)."""
-    return tuple(e for pid in sorted(_entries()) for e in _entries()[pid])
+    entries = _entries()
+    return tuple(e for pid in sorted(entries) for e in entries[pid])
 
 
 def available_plants() -> tuple[str, ...]:

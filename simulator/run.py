@@ -9,8 +9,7 @@ from typing import Any
 import numpy as np
 
 from opsynth.simulator.feed_section import FeedSectionModel
-from opsynth.simulator.plant import Plant
-from opsynth.simulator.scenarios import get_scenario
+from opsynth.simulator.plants import PlantDefinition, RunningPlant, resolve_plant
 
 SEED_NORMAL_MPAG = 0.784  # PC130.PV normal value (seed paper)
 SEED_SCALE = 50.0  # the seed's reward scale a, 1/MPa
@@ -62,30 +61,51 @@ class SimulationResult:
         return self.reward.total
 
 
+def _definition(
+    plant: PlantDefinition | str | None, model: FeedSectionModel | None
+) -> PlantDefinition:
+    if model is None:
+        return resolve_plant(plant)
+    from opsynth.simulator.feed_plant import FeedSectionDefinition
+
+    definition = FeedSectionDefinition(model=model)
+    if plant is not None and resolve_plant(plant).id != definition.id:
+        raise ValueError(f"model= is a feed-section model; plant {plant!r} takes none")
+    return definition
+
+
 def prepare(
-    name: str, params: Mapping[str, Any] | None = None, model: FeedSectionModel | None = None
-) -> tuple[Plant, dict[str, float], dict[str, list[float]]]:
+    name: str,
+    params: Mapping[str, Any] | None = None,
+    model: FeedSectionModel | None = None,
+    *,
+    plant: PlantDefinition | str | None = None,
+) -> tuple[RunningPlant[Any], dict[str, float], dict[str, list[float]]]:
     """A plant brought from the malfunction's onset to the procedure start under PID alone.
 
-    Returns the plant, the resolved parameters and the per-minute history before the start.
+    ``plant`` is a plant id or definition (default the feed section); ``model`` a feed-section
+    model with its own parameters. Returns the plant, the resolved parameters and the
+    per-minute history before the start. Raises ``PlantError`` for an unknown plant id and
+    ``ScenarioError`` for an unknown scenario or a parameter outside its range.
     """
-    scenario = get_scenario(name)
+    definition = _definition(plant, model)
+    scenario = definition.scenario(name)
     values = scenario.resolve(params)
-    plant = Plant(1, scenario.build(values), model=model)
+    running = definition.plant(1, scenario.malfunctions(values))
     start = values["start_min"]
     history: dict[str, list[float]] = {"t_min": []}
     whole = int(start)
     for k in range(whole):
-        _record(history, plant, float(k - start))
-        plant.advance(1.0)
+        _record(history, running, float(k - start))
+        running.advance(1.0)
     rest = start - whole
     if rest > 0:
-        _record(history, plant, float(whole - start))
-        plant.advance(round(rest / plant.model.params.dt) * plant.model.params.dt)
-    return plant, values, history
+        _record(history, running, float(whole - start))
+        running.advance(round(rest / running.dt) * running.dt)
+    return running, values, history
 
 
-def _record(into: dict[str, list[float]], plant: Plant, t: float) -> None:
+def _record(into: dict[str, list[float]], plant: RunningPlant[Any], t: float) -> None:
     into.setdefault("t_min", []).append(t)
     for tag, v in plant.read().items():
         into.setdefault(tag, []).append(float(v[0]))
@@ -97,38 +117,45 @@ def simulate(
     minutes: int = 30,
     policy: Policy | None = None,
     model: FeedSectionModel | None = None,
+    *,
+    plant: PlantDefinition | str | None = None,
 ) -> SimulationResult:
-    """Run scenario ``name`` for ``minutes`` after the procedure start.
+    """Run scenario ``name`` of ``plant`` (default the feed section) for ``minutes`` after the
+    procedure start.
 
     Without ``policy`` the plant's PID runs alone with set points held at normal. With one,
-    ``policy(t, readings)`` is asked once a minute for the values to set.
+    ``policy(t, readings)`` is asked once a minute for the values to set. The reward is the
+    seed's on the plant's ``reward_tag`` around that tag's normal value.
     """
     if minutes < 1:
         raise ValueError(f"minutes must be >= 1, got {minutes}")
-    plant, values, history = prepare(name, params, model)
+    definition = _definition(plant, model)
+    reward_tag = definition.reward_tag
+    normal = definition.signal(reward_tag).normal
+    running, values, history = prepare(name, params, plant=definition)
     series: dict[str, list[float]] = {}
     t_min: list[float] = []
     reward: list[float] = []
     for k in range(minutes + 1):
-        readings = {tag: float(v[0]) for tag, v in plant.read().items()}
+        readings = {tag: float(v[0]) for tag, v in running.read().items()}
         t_min.append(float(k))
         for tag, v in readings.items():
             series.setdefault(tag, []).append(v)
         if k > 0:
-            reward.append(float(seed_reward(readings["PC130.PV"])))
+            reward.append(float(seed_reward(readings[reward_tag], normal)))
         if k == minutes:
             break
         if policy is not None:
             for tag, value in policy(k, readings).items():
-                plant.set(tag, value)
-        plant.advance(1.0)
-    trip = plant.trip_time[0]
+                running.set(tag, value)
+        running.advance(1.0)
+    trip = running.trip_time[0]
     return SimulationResult(
         scenario=ScenarioValues(name, values),
         t_min=t_min,
         signals=series,
         reward=RewardSeries(tuple(reward), float(sum(reward))),
-        tripped=bool(plant.tripped[0]),
+        tripped=bool(running.tripped[0]),
         trip_min=None if np.isnan(trip) else float(trip - values["start_min"]),
         history=history,
     )
