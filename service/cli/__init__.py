@@ -7,10 +7,20 @@ import sys
 from collections.abc import Sequence
 from importlib import metadata
 
-from opsynth.service.cli import bench, client, kb, plan, scenarios, serve, simulate, synthesize
+from opsynth.service.cli import (
+    bench,
+    client,
+    kb,
+    plan,
+    plants,
+    scenarios,
+    serve,
+    simulate,
+    synthesize,
+)
 from opsynth.service.cli.common import CliError
 
-COMMAND_MODULES = (simulate, scenarios, plan, kb, synthesize, serve, client, bench)
+COMMAND_MODULES = (plants, simulate, scenarios, plan, kb, synthesize, serve, client, bench)
 
 
 def _version() -> str:

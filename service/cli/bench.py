@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from opsynth.service.cli.common import print_json
+from opsynth.service.cli.common import CliError, add_plant_option, plant_from, print_json
+from opsynth.simulator.plants import DEFAULT_PLANT
 
 BENCHMARKS = {
     "simulator": "opsynth.benchmarks.bench_simulator",
@@ -18,11 +19,22 @@ BENCHMARKS = {
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("bench", help="run a benchmark (JSON figures)")
     p.add_argument("name", choices=sorted(BENCHMARKS), help="what to measure")
+    add_plant_option(p)
     p.add_argument("--json", action="store_true", help="machine-readable output (the default)")
     p.set_defaults(handler=run)
 
 
+# the benchmarks that run on any plant (the others are the feed section's MAL03 experiment)
+PLANT_BENCHMARKS = frozenset({"simulator"})
+
+
 def run(args: argparse.Namespace) -> int:
+    plant = plant_from(args)
     module = importlib.import_module(BENCHMARKS[args.name])
+    if args.name in PLANT_BENCHMARKS:
+        print_json(module.run(plant=plant))
+        return 0
+    if plant.id != DEFAULT_PLANT:
+        raise CliError(f"--plant {args.plant!r}: `bench {args.name}` runs on {DEFAULT_PLANT} only")
     print_json(module.run())
     return 0

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from collections.abc import Iterable, Sequence
 from typing import Any
+
+from opsynth.simulator.plants import DEFAULT_PLANT, PlantDefinition, PlantError, get_plant
 
 
 class CliError(Exception):
@@ -53,3 +56,21 @@ def parse_ranges(items: Sequence[str] | None) -> dict[str, list[float]]:
         except ValueError:
             raise CliError(f"--range {name}={value}: expected NAME=LO:HI with numbers") from None
     return out
+
+
+def add_plant_option(p: argparse.ArgumentParser) -> None:
+    """``--plant ID``: which plant model (see ``opsynth plants``), default the feed section."""
+    p.add_argument(
+        "--plant",
+        default=DEFAULT_PLANT,
+        metavar="ID",
+        help=f"plant model id (see `opsynth plants`; default {DEFAULT_PLANT})",
+    )
+
+
+def plant_from(args: argparse.Namespace) -> PlantDefinition:
+    """The plant ``--plant`` names; a CliError naming the option and the known ids if none."""
+    try:
+        return get_plant(args.plant)
+    except PlantError as exc:
+        raise CliError(f"--plant {args.plant!r}: {exc}") from exc

@@ -1,11 +1,13 @@
 """The plant protocol and the plant registry (entry-point group ``opsynth.plants``)."""
 
+import json
 import sys
 import textwrap
 
 import numpy as np
 import pytest
 
+from opsynth.service.cli import main
 from opsynth.simulator import Malfunction, MalfunctionKind, Plant
 from opsynth.simulator.feed_plant import FEED_SECTION
 from opsynth.simulator.plants import (
@@ -208,3 +210,61 @@ def test_an_id_two_packages_declare_differently_is_ambiguous(site):
             get_plant("toy-plant")
     finally:
         sys.path.remove(str(site / "other"))
+
+
+# ----- the command line ---------------------------------------------------------------------
+def test_opsynth_plants_lists_the_feed_section_and_a_plugged_in_plant(site, capsys):
+    _install(
+        site,
+        "toy_plant_cli",
+        "toy_plant",
+        "toy-plant = toy_plant:TOY\ntoy-bad = toy_plant:NOWHERE",
+        TOY,
+    )
+    assert main(["plants", "--json"]) == 0
+    out = {p["id"]: p for p in json.loads(capsys.readouterr().out)}
+    feed = out["vam-feed-section"]
+    assert feed["package"] == "opsynth" and feed["default_scenario"] == "mal03"
+    assert "mal03" in feed["scenarios"] and feed["controllers"] == ["PC130", "LC130"]
+    assert out["toy-plant"]["package"] == "toy_plant_cli"
+    assert "does not load" in out["toy-bad"]["error"]
+    assert main(["plants"]) == 0
+    table = capsys.readouterr().out
+    assert table.startswith("id ") and "vam-feed-section" in table and "toy-plant" in table
+
+
+def test_plant_option_picks_the_plugged_in_plant(site, capsys):
+    _install(site, "toy_plant_opt", "toy_plant", "toy-plant = toy_plant:TOY", TOY)
+    assert (
+        main(
+            ["simulate", "--plant", "toy-plant", "--scenario", "mal03", "--minutes", "2", "--json"]
+        )
+        == 0
+    )
+    toy = json.loads(capsys.readouterr().out)
+    assert main(["simulate", "--scenario", "mal03", "--minutes", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == toy  # the toy is the feed section renamed
+    assert main(["scenarios", "--plant", "toy-plant", "--json"]) == 0
+    assert "mal03" in {s["name"] for s in json.loads(capsys.readouterr().out)}
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--scenario", "mal03"],
+        ["scenarios"],
+        ["bench", "simulator"],
+    ],
+)
+def test_an_unknown_plant_is_one_clear_line_naming_the_option(capsys, argv):
+    assert main([*argv, "--plant", "nope", "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert "--plant 'nope': unknown plant 'nope'; known plants: vam-feed-section" in captured.err
+    assert "Traceback" not in captured.err
+
+
+def test_feed_section_only_benchmarks_refuse_another_plant(site, capsys):
+    _install(site, "toy_plant_bench", "toy_plant", "toy-plant = toy_plant:TOY", TOY)
+    assert main(["bench", "mal03", "--plant", "toy-plant"]) == 2
+    assert "runs on vam-feed-section only" in capsys.readouterr().err
