@@ -38,7 +38,7 @@ from opsynth.service.errors import (
     NotFoundError,
     TooLargeError,
 )
-from opsynth.simulator.signals import SIGNALS_BY_TAG
+from opsynth.simulator.plants import PlantError, available_plants, get_plant
 
 logger = logging.getLogger(__name__)
 
@@ -47,9 +47,12 @@ ID_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]{0,62}")  # used with fullmatch
 MAX_FILES = 64  # files per upload
 MAX_FILE_CHARS = 2_000_000  # characters per uploaded file
 
-# The simulators this installation runs, by the id a base names in ``paired_simulator``,
-# each with the tags of its signal table.
-SIMULATOR_TAGS: Mapping[str, frozenset[str]] = {"vam-feed-section": frozenset(SIGNALS_BY_TAG)}
+
+def simulator_tags(simulator: str) -> frozenset[str]:
+    """The tags of the signal table of the plant registered as ``simulator`` (the id a base
+    names in ``paired_simulator``); :class:`~opsynth.simulator.plants.PlantError` if there is
+    no such plant or it does not load."""
+    return frozenset(s.tag for s in get_plant(simulator).signals)
 
 
 class UnknownKnowledgeBaseError(NotFoundError):
@@ -101,20 +104,24 @@ def known_tags_for(source: str | Path) -> frozenset[str] | None:
     simulator = paired_simulator(source)
     if simulator is None:
         return None
-    tags = SIMULATOR_TAGS.get(simulator)
-    if tags is None:
-        known = ", ".join(sorted(SIMULATOR_TAGS))
+    try:
+        return simulator_tags(simulator)
+    except PlantError as exc:
+        known = ", ".join(available_plants())
+        reason = (
+            f"is not a simulator of this installation; known: {known}"
+            if simulator not in available_plants()
+            else f"does not load: {exc}"
+        )
         raise UnknownSimulatorError(
             [
                 LintIssue(
                     "unknown-simulator",
-                    f"paired_simulator {simulator!r} is not a simulator of this installation; "
-                    f"known: {known}",
+                    f"paired_simulator {simulator!r} {reason}",
                     str(resolve_base(source)),
                 )
             ]
-        )
-    return tags
+        ) from exc
 
 
 def load_source(source: str | Path) -> KnowledgeBase:
@@ -304,7 +311,7 @@ def _upload_issues(staging: Path) -> tuple[LintIssue, ...]:
     except KnowledgeError as exc:  # unreadable upload
         return exc.issues
     if not issues and paired_simulator(base) is None:
-        known = ", ".join(sorted(SIMULATOR_TAGS))
+        known = ", ".join(available_plants())
         return (
             LintIssue(
                 "not-paired",

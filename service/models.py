@@ -45,6 +45,7 @@ from opsynth.service.results import (
 from opsynth.service.serialization import load
 from opsynth.service.storage import ProcedureRecord, Status, UnreadableResultError
 from opsynth.simulator import ScenarioError, get_scenario
+from opsynth.simulator.plants import PlantDefinition
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
 
 logger = logging.getLogger(__name__)
@@ -281,6 +282,49 @@ class ScenarioPublic(BaseModel):
     title: str
     description: str
     params: list[ScenarioParamPublic]
+
+
+class ControllerPublic(BaseModel):
+    """A controller an operator can switch, with its PV, SV and MV tags."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    id: str
+    modes: list[str]
+    pv: str | None
+    sv: str | None
+    mv: str | None
+
+
+class PlantPublic(BaseModel):
+    """A plant model: what it is, its scenarios, controllers and settable elements (its
+    scenarios and signal table in full: GET /scenarios?plant=ID, GET /signals?plant=ID)."""
+
+    id: str = Field(examples=["vam-feed-section"])
+    title: str
+    description: str
+    package: str | None = Field(description="the Python package that declares it")
+    default_scenario: str
+    scenarios: list[str]
+    signals: int = Field(description="number of tags in its signal table")
+    settable: list[str]
+    controllers: list[ControllerPublic]
+    reward_tag: str
+
+    @classmethod
+    def of(cls, plant: PlantDefinition, package: str | None) -> PlantPublic:
+        return cls(
+            id=plant.id,
+            title=plant.title,
+            description=plant.description,
+            package=package,
+            default_scenario=plant.default_scenario,
+            scenarios=list(plant.scenarios),
+            signals=len(plant.signals),
+            settable=[s.tag for s in plant.settable()],
+            controllers=[ControllerPublic.model_validate(c) for c in plant.controllers],
+            reward_tag=plant.reward_tag,
+        )
 
 
 class ExplanationPublic(BaseModel):

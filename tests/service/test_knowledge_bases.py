@@ -3,6 +3,8 @@
 import json
 import os
 import shutil
+import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -214,3 +216,46 @@ def test_bad_settings_are_one_line_not_a_traceback(data_dir: Path, monkeypatch, 
     assert cli(["kb", "list"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("opsynth kb: error: bad settings:") and "workers" in err
+
+
+TANK_PLANT = """
+    from dataclasses import dataclass, replace
+    from opsynth.simulator.feed_plant import FeedSectionDefinition
+    from opsynth.simulator.signals import FEED_SECTION_SIGNALS
+
+    TAGS = ("FC1.MV", "FC1.SV", "FI1.PV", "FI2.PV", "LC1.MV", "LC1.PV", "LC1.SV")
+
+    @dataclass(frozen=True)
+    class Tank(FeedSectionDefinition):
+        id: str = "toy-tank"
+
+        @property
+        def signals(self):
+            return tuple(replace(FEED_SECTION_SIGNALS[0], tag=t) for t in TAGS)
+
+    TANK = Tank()
+"""
+
+
+def test_a_plugged_in_plant_pairs_a_base_with_its_own_signal_table(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The tag rule asks the plant registry: a plant package on the path (a dist-info with an
+    ``opsynth.plants`` entry point) makes the tank base's tags known."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "toy_tank_plant.py").write_text(textwrap.dedent(TANK_PLANT))
+    info = site / "toy_tank_plant-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: toy_tank_plant\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text(
+        "[opsynth.plants]\ntoy-tank = toy_tank_plant:TANK\ntoy-broken = toy_tank_plant:NOPE\n"
+    )
+    monkeypatch.syspath_prepend(str(site))
+    monkeypatch.delitem(sys.modules, "toy_tank_plant", raising=False)
+    paired = write_base(tmp_path / "tank", "toy-tank")
+    assert "FI1.PV" in (known_tags_for(paired) or ())
+    assert lint_source(paired) == () and load_source(paired).name == "tank"
+    broken = write_base(tmp_path / "broken", "toy-broken")
+    with pytest.raises(UnknownSimulatorError, match="'toy-broken' does not load"):
+        known_tags_for(broken)

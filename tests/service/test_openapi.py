@@ -22,6 +22,7 @@ OPERATIONS = {
     ("get", "/knowledge-bases/{kb_id}/documents/{doc_id}"): "document_page",
     ("get", "/health"): "health",
     ("get", "/signals"): "signals",
+    ("get", "/plants"): "list_plants",
 }
 
 # The error statuses each operation documents (beyond its success).
@@ -33,13 +34,14 @@ ERRORS = {
     "procedure_events": {404, 422},
     "get_explanation": {404, 409, 422},
     "why_not_element": {401, 404, 409, 422},
-    "list_scenarios": set(),
+    "list_scenarios": {422},
     "list_knowledge_bases": set(),
     "upload_knowledge_base": {401, 409, 413, 422},
     "get_knowledge_base": {404, 422},
     "document_page": {404, 422},
     "health": set(),
-    "signals": set(),
+    "signals": {422},
+    "list_plants": set(),
 }
 
 

@@ -16,7 +16,6 @@ from fastapi.responses import FileResponse, HTMLResponse
 
 from opsynth.service.api.deps import KnowledgeBasesDep
 from opsynth.service.api.errors import error_responses
-from opsynth.simulator.signals import FEED_SECTION_SIGNALS, Signal
 
 WEB = Path(__file__).resolve().parents[2] / "web"
 STATIC = WEB / "static"
@@ -92,11 +91,6 @@ def vendor_file(name: str) -> FileResponse:
     # LICENSE/NOTICE files have no suffix
     media_type = VENDOR_TYPES.get(path.suffix, "text/plain; charset=utf-8")
     return FileResponse(path, media_type=media_type, headers=PAGE_HEADERS)
-
-
-@router.get("/signals", tags=["scenarios"], summary="The simulator's signal table")
-def signals() -> list[Signal]:
-    return list(FEED_SECTION_SIGNALS)
 
 
 @router.get(
