@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from opsynth.simulator.feed_section import FeedSectionModel
 from opsynth.simulator.malfunctions import (
@@ -77,11 +78,11 @@ def _controllers() -> tuple[ControllerInfo, ...]:
 class FeedSectionDefinition:
     """The feed section (vaporizer V130, PC130 -> PCV101, LC130 -> LCV130) as a plant.
 
-    ``model`` carries the model parameters every plant it starts runs with (default
-    :class:`FeedSectionModel`'s normal parameters).
+    ``model`` is the model every plant it starts runs on (None: :class:`FeedSectionModel` with
+    its normal parameters, built on first use, since its calibration takes a moment).
     """
 
-    model: FeedSectionModel = field(default_factory=FeedSectionModel, compare=False)
+    model: FeedSectionModel | None = field(default=None, compare=False, repr=False)
     id: str = "vam-feed-section"
     title: str = "VAM raw-material feed section (vaporizer V130)"
     description: str = (
@@ -99,6 +100,11 @@ class FeedSectionDefinition:
         "LC130.MV",
         "TI130.PV",
     )
+
+    @cached_property
+    def section_model(self) -> FeedSectionModel:
+        """The model the plants run on (``model`` or the normal one), shared by them all."""
+        return self.model or FeedSectionModel()
 
     @property
     def signals(self) -> tuple[Signal, ...]:
@@ -136,7 +142,7 @@ class FeedSectionDefinition:
         n: int = 1,
         malfunctions: Sequence[Malfunction] | Sequence[Sequence[Malfunction]] = (),
     ) -> Plant:
-        return Plant(n, malfunctions, model=self.model)
+        return Plant(n, malfunctions, model=self.section_model)
 
 
 FEED_SECTION = FeedSectionDefinition()
