@@ -4,6 +4,13 @@ from opsynth.simulator.errors import IntegrationError, ScenarioError, SetpointEr
 from opsynth.simulator.feed_section import FeedSectionModel, FeedSectionParams
 from opsynth.simulator.malfunctions import Malfunction, MalfunctionKind
 from opsynth.simulator.plant import Mode, Plant, PlantSnapshot
+from opsynth.simulator.plants import (
+    PlantDefinition,
+    PlantError,
+    RunningPlant,
+    available_plants,
+    get_plant,
+)
 from opsynth.simulator.run import SimulationResult, prepare, seed_reward, simulate
 from opsynth.simulator.scenarios import SCENARIOS, Scenario, get_scenario
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, Signal, SignalKind
@@ -19,7 +26,10 @@ __all__ = [
     "MalfunctionKind",
     "Mode",
     "Plant",
+    "PlantDefinition",
+    "PlantError",
     "PlantSnapshot",
+    "RunningPlant",
     "Scenario",
     "ScenarioError",
     "SetpointError",
@@ -27,6 +37,8 @@ __all__ = [
     "SignalKind",
     "SimulationError",
     "SimulationResult",
+    "available_plants",
+    "get_plant",
     "get_scenario",
     "prepare",
     "seed_reward",
