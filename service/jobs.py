@@ -207,8 +207,10 @@ class JobBackend(Protocol):
 
 
 # What a fork server imports once, so that a job forked from it starts in milliseconds
-# instead of importing torch and SB3 (seconds) itself.
-FORKSERVER_PRELOAD = ("opsynth.service.pipeline",)
+# instead of importing torch and SB3 (seconds) itself. torch imports its compiler stack
+# (torch._dynamo, ~2 s) lazily, when the first optimiser is built: in training, so it is
+# named here too. Neither starts a thread, so forking after them is safe.
+FORKSERVER_PRELOAD = ("opsynth.service.pipeline", "torch._dynamo")
 
 
 class LocalProcessBackend:
