@@ -1,0 +1,283 @@
+"""Thermodynamics of the VAM plant: Antoine, Wilson, enthalpies, densities, bubble point, flash.
+
+Sources: W1 §3 pp.869-870 (Eqs. 5-6, Tables 1-3), W2 §a p.4, W3 ``ccode/enthalpy_7.c``,
+``enthalpy_3.c``, ``gamma_wilson_7.c``, ``gamma_wilson_3.c``, ``bubpt_column.c``,
+``Beta_Separator.c``, ``Vaporizer.c``; research note ``docs/research/vam-plant-model.md`` §3.1, §4.
+
+Everything is batched over leading axes; the last axis holds the components. By default that is
+all seven (O2, CO2, C2H4, C2H6, VAc, H2O, HAc). Functions that take ``comps`` also work on a
+subset, e.g. ``comps=LIQUIDS`` = (4, 5, 6) for the column's VAc/H2O/HAc arrays: the constants
+(and the Wilson matrix, W3 ``gamma_wilson_3.c``) are then restricted to that subset.
+
+Wilson (W3 ``gamma_wilson_7.c``): Lambda_ij = (V_j/V_i) exp(-a_ij/(R (t + 273.16))). The a_ij of
+the light gases are zero but their molar-volume ratios are not, so W3's gases do NOT get
+gamma = 1; we follow W3 (its steady state was computed that way).
+
+Iterations are a FIXED number of steps with no data-dependent control flow: the same inputs
+give the same outputs bit for bit.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from opsynth.simulator.vam import constants as c
+
+FloatArray = NDArray[np.float64]
+Comps = tuple[int, ...] | None
+LIQUIDS = c.LIQUIDS
+
+
+class _Props(NamedTuple):
+    mw: FloatArray
+    spg: FloatArray
+    hvap: FloatArray
+    cpl_a: FloatArray
+    cpl_b: FloatArray
+    cpv_a: FloatArray
+    cpv_b: FloatArray
+    ant_a: FloatArray
+    ant_b: FloatArray
+    ant_c: FloatArray
+    vr: FloatArray
+    a: FloatArray
+
+
+@lru_cache(maxsize=8)
+def _props(comps: Comps) -> _Props:
+    idx = np.arange(7) if comps is None else np.asarray(comps, dtype=np.intp)
+    return _Props(
+        c.MW[idx],
+        c.SPG[idx],
+        c.HVAP[idx],
+        c.CPL_A[idx],
+        c.CPL_B[idx],
+        c.CPV_A[idx],
+        c.CPV_B[idx],
+        c.ANT_A[idx],
+        c.ANT_B[idx],
+        c.ANT_C[idx],
+        c.WILSON_VR[np.ix_(idx, idx)],
+        c.WILSON_A[np.ix_(idx, idx)],
+    )
+
+
+def _f(a: ArrayLike) -> FloatArray:
+    return np.asarray(a, dtype=np.float64)
+
+
+# --------------------------------------------------------------------------- pure properties
+def vapour_pressure(T: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Antoine vapour pressures (..., k) in psia at T (...,) degC: ln Ps = A + B/(T + C) (W1
+    Table 3)."""
+    p = _props(comps)
+    t = _f(T)[..., None]
+    return np.exp(p.ant_a + p.ant_b / (t + p.ant_c))
+
+
+def gamma_wilson(x: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Wilson activity coefficients (..., k) of liquid x (..., k) at T (...,) degC (W1 Eq. 5).
+
+    ln g_i = 1 - ln S_i - sum_k x_k L_ki / S_k, S_i = sum_j L_ij x_j,
+    L_ij = (V_j/V_i) exp(-a_ij / (R (T + 273.16))) (W3 ``gamma_wilson_7.c``).
+    """
+    p = _props(comps)
+    xx = _f(x)
+    tk = _f(T)[..., None, None] + c.T_REF_K
+    lam = p.vr * np.exp(-p.a / (c.R_GAS * tk))
+    s = np.einsum("...ij,...j->...i", lam, xx)
+    w = xx / s
+    term = np.einsum("...k,...ki->...i", w, lam)
+    result: FloatArray = np.exp(1.0 - np.log(s) - term)
+    return result
+
+
+def k_values(x: ArrayLike, T: ArrayLike, P: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Equilibrium ratios K_i = g_i(x, T) Ps_i(T) / P (..., k); ideal vapour (W1 p.869)."""
+    return gamma_wilson(x, T, comps) * vapour_pressure(T, comps) / _f(P)[..., None]
+
+
+def bubble_pressure(
+    x: ArrayLike, T: ArrayLike, comps: Comps = None
+) -> tuple[FloatArray, FloatArray]:
+    """Bubble pressure P = sum x g Ps (psia) and vapour y = x g Ps / P at a known T (W2 Eq. 5;
+    W3 ``Vaporizer.c``). Explicit: no iteration."""
+    xx = _f(x)
+    pp = xx * gamma_wilson(xx, T, comps) * vapour_pressure(T, comps)
+    P = pp.sum(axis=-1)
+    return P, pp / P[..., None]
+
+
+def liquid_enthalpy(x: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Liquid mixture enthalpy, kcal/kmol, reference liquid at 0 degC:
+    sum x_i MW_i (a_i T + b_i T^2/2) (W1 Eq. 6; W3 ``enthalpy_7.c``)."""
+    p = _props(comps)
+    t = _f(T)[..., None]
+    h = p.mw * (p.cpl_a * t + 0.5 * p.cpl_b * t * t)
+    return np.einsum("...i,...i->...", _f(x), h)
+
+
+def vapour_enthalpy(y: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Vapour mixture enthalpy, kcal/kmol: sum y_i (dHvap_i + MW_i (a_i T + b_i T^2/2)) (W1
+    Eq. 6; W3 ``enthalpy_7.c``)."""
+    p = _props(comps)
+    t = _f(T)[..., None]
+    h = p.hvap + p.mw * (p.cpv_a * t + 0.5 * p.cpv_b * t * t)
+    return np.einsum("...i,...i->...", _f(y), h)
+
+
+def liquid_heat_capacity(x: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Liquid molar heat capacity sum x_i MW_i (a_i + b_i T), kcal/(kmol degC) (W3
+    ``Vaporizer.c``)."""
+    p = _props(comps)
+    t = _f(T)[..., None]
+    return np.einsum("...i,...i->...", _f(x), p.mw * (p.cpl_a + p.cpl_b * t))
+
+
+def vapour_heat_capacity(y: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Vapour molar heat capacity sum y_i MW_i (a_i + b_i T), kcal/(kmol degC)."""
+    p = _props(comps)
+    t = _f(T)[..., None]
+    return np.einsum("...i,...i->...", _f(y), p.mw * (p.cpv_a + p.cpv_b * t))
+
+
+def liquid_molar_density(x: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Liquid molar density 999 / sum x_i MW_i / SG_i, kmol/m3 (W3 ``Vaporizer.c``; water at
+    0 degC taken as 999 kg/m3)."""
+    p = _props(comps)
+    return c.DENSITY_WATER / np.einsum("...i,...i->...", _f(x), p.mw / p.spg)
+
+
+def molar_mass(x: ArrayLike, comps: Comps = None) -> FloatArray:
+    """Mixture molar mass sum x_i MW_i, kg/kmol."""
+    return np.einsum("...i,...i->...", _f(x), _props(comps).mw)
+
+
+# --------------------------------------------------------------------------- T from enthalpy
+def _quadratic_root(a2: FloatArray, a1: FloatArray, c0: FloatArray) -> FloatArray:
+    """Root T of a2 T^2 + a1 T + c0 = 0 that tends to -c0/a1 as a2 -> 0.
+
+    This is W3's (-a1 + sqrt(a1^2 - 4 a2 c0)) / (2 a2), written as -2 c0 / (a1 + sqrt(D)) so
+    that it stays finite for a2 = 0; a negative discriminant (where W3 only prints an error)
+    is clamped to 0 [ours].
+    """
+    disc = np.maximum(a1 * a1 - 4.0 * a2 * c0, 0.0)
+    return -2.0 * c0 / (a1 + np.sqrt(disc))
+
+
+def vapour_temperature_from_enthalpy(y: ArrayLike, H: ArrayLike, comps: Comps = None) -> FloatArray:
+    """T (degC) with vapour_enthalpy(y, T) = H: the quadratic of W3 ``VAModel.c`` (heater and
+    compressor cooler outlets), closed form and guarded."""
+    p = _props(comps)
+    yy = _f(y)
+    a2 = np.einsum("...i,...i->...", yy, 0.5 * p.cpv_b * p.mw)
+    a1 = np.einsum("...i,...i->...", yy, p.cpv_a * p.mw)
+    c0 = np.einsum("...i,...i->...", yy, p.hvap) - _f(H)
+    return _quadratic_root(a2, a1, c0)
+
+
+def liquid_temperature_from_enthalpy(x: ArrayLike, h: ArrayLike, comps: Comps = None) -> FloatArray:
+    """T (degC) with liquid_enthalpy(x, T) = h (closed-form quadratic, guarded)."""
+    p = _props(comps)
+    xx = _f(x)
+    a2 = np.einsum("...i,...i->...", xx, 0.5 * p.cpl_b * p.mw)
+    a1 = np.einsum("...i,...i->...", xx, p.cpl_a * p.mw)
+    return _quadratic_root(a2, a1, -_f(h))
+
+
+# --------------------------------------------------------------------------- bubble point
+class BubblePoint(NamedTuple):
+    T: FloatArray
+    """(...,) bubble temperature, degC."""
+    y: FloatArray
+    """(..., k) vapour x g Ps / P at T (not renormalised: sums to 1 + residual)."""
+    residual: FloatArray
+    """(...,) sum(y) - 1 at T: the health signal of the fixed-step solve."""
+
+
+def bubble_point_temperature(
+    x: ArrayLike,
+    P: ArrayLike,
+    T0: ArrayLike,
+    iterations: int = 6,
+    comps: Comps = LIQUIDS,
+    max_step: float = 40.0,
+) -> BubblePoint:
+    """Bubble temperature at pressure P (psia) by a FIXED number of Newton steps from T0.
+
+    As W3 ``bubpt_column.c``: f(T) = sum x g(x, T) Ps(T) - P, slope from the Antoine part only
+    (d Ps/dT = -B Ps/(T + C)^2, g's T-dependence ignored), with g re-evaluated each step. W3
+    iterates to |sum y - 1| < 1e-10 (at most 100 passes); here ``iterations`` steps from a warm
+    start (research note §4), each step limited to +-max_step degC [ours], then one evaluation
+    at the final T for y and the residual. Default components: the column's VAc/H2O/HAc.
+    """
+    p = _props(comps)
+    xx = _f(x)
+    Pa = _f(P)
+    T = np.array(np.broadcast_to(_f(T0), xx.shape[:-1]), dtype=np.float64)
+    for _ in range(iterations):
+        ps = vapour_pressure(T, comps)
+        pp = xx * gamma_wilson(xx, T, comps) * ps
+        f = pp.sum(axis=-1) - Pa
+        slope = -(p.ant_b * pp / (T[..., None] + p.ant_c) ** 2).sum(axis=-1)
+        T = T - np.clip(f / slope, -max_step, max_step)
+    pp = xx * gamma_wilson(xx, T, comps) * vapour_pressure(T, comps)
+    y = pp / Pa[..., None]
+    return BubblePoint(T, y, y.sum(axis=-1) - 1.0)
+
+
+# --------------------------------------------------------------------------- flash
+class Flash(NamedTuple):
+    beta: FloatArray
+    """(...,) vapour fraction of the feed, in [0, 1]."""
+    x: FloatArray
+    """(..., k) liquid z / (1 + beta (K - 1))."""
+    y: FloatArray
+    """(..., k) vapour K x."""
+    residual: FloatArray
+    """(...,) sum(x) - sum(y) at the final beta and K (W3 ``Beta_Separator.c``'s error)."""
+
+
+def flash(
+    z: ArrayLike,
+    T: ArrayLike,
+    P: ArrayLike,
+    beta0: ArrayLike,
+    outer: int = 2,
+    inner: int = 4,
+    x0: ArrayLike | None = None,
+    comps: Comps = None,
+) -> Flash:
+    """Isothermal flash of feed z (..., k) at T (degC) and P (psia): FIXED steps.
+
+    K = g(x, T) Ps(T) / P (W3 ``Beta_Separator.c``). ``outer`` updates of g (at the current
+    liquid x, first at ``x0``, default z), each followed by ``inner`` Newton steps on the
+    Rachford-Rice function f(b) = sum z (K-1)/(1 + b (K-1)), f' = -sum z (K-1)^2/(1+b(K-1))^2,
+    with b clamped to [0, 1] after every step (research note §4; W3 instead iterates
+    b <- b - 0.1 (sum x - sum y) to 1e-10 with no bound). Because f is decreasing, a feed
+    below its bubble point is driven to b = 0 and one above its dew point to b = 1.
+
+    x and y are not renormalised: (1 - b) x + b y = z holds exactly for any b, so the flash
+    conserves every component even when not fully converged; sum x - sum y is the residual.
+    """
+    zz = _f(z)
+    Tt = _f(T)
+    beta = np.clip(np.array(np.broadcast_to(_f(beta0), zz.shape[:-1]), dtype=np.float64), 0.0, 1.0)
+    ps = vapour_pressure(Tt, comps) / _f(P)[..., None]
+    x = zz if x0 is None else _f(x0)
+    K = ps
+    for _ in range(outer):
+        K = gamma_wilson(x, Tt, comps) * ps
+        km1 = K - 1.0
+        for _ in range(inner):
+            den = 1.0 + beta[..., None] * km1
+            f = (zz * km1 / den).sum(axis=-1)
+            df = -(zz * km1 * km1 / (den * den)).sum(axis=-1)
+            beta = np.clip(beta - f / df, 0.0, 1.0)
+        x = zz / (1.0 + beta[..., None] * km1)
+    y = K * x
+    return Flash(beta, x, y, x.sum(axis=-1) - y.sum(axis=-1))
