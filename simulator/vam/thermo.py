@@ -79,21 +79,42 @@ def vapour_pressure(T: ArrayLike, comps: Comps = None) -> FloatArray:
     return np.exp(p.ant_a + p.ant_b / (t + p.ant_c))
 
 
+def _wilson(
+    x: FloatArray, T: FloatArray, comps: Comps, slope: bool
+) -> tuple[FloatArray, FloatArray | None]:
+    p = _props(comps)
+    tk = T[..., None, None] + c.T_REF_K
+    lam = p.vr * np.exp(-p.a / (c.R_GAS * tk))
+    s = np.einsum("...ij,...j->...i", lam, x)
+    w = x / s
+    term = np.einsum("...k,...ki->...i", w, lam)
+    g: FloatArray = np.exp(1.0 - np.log(s) - term)
+    if not slope:
+        return g, None
+    # d/dT: dL_ij/dT = L_ij a_ij / (R T_K^2)
+    dlam = lam * p.a / (c.R_GAS * tk * tk)
+    ds = np.einsum("...ij,...j->...i", dlam, x)
+    dterm = np.einsum("...k,...ki->...i", w, dlam) - np.einsum("...k,...ki->...i", w * ds / s, lam)
+    dlng: FloatArray = -ds / s - dterm
+    return g, dlng
+
+
 def gamma_wilson(x: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
     """Wilson activity coefficients (..., k) of liquid x (..., k) at T (...,) degC (W1 Eq. 5).
 
     ln g_i = 1 - ln S_i - sum_k x_k L_ki / S_k, S_i = sum_j L_ij x_j,
     L_ij = (V_j/V_i) exp(-a_ij / (R (T + 273.16))) (W3 ``gamma_wilson_7.c``).
     """
-    p = _props(comps)
-    xx = _f(x)
-    tk = _f(T)[..., None, None] + c.T_REF_K
-    lam = p.vr * np.exp(-p.a / (c.R_GAS * tk))
-    s = np.einsum("...ij,...j->...i", lam, xx)
-    w = xx / s
-    term = np.einsum("...k,...ki->...i", w, lam)
-    result: FloatArray = np.exp(1.0 - np.log(s) - term)
-    return result
+    return _wilson(_f(x), _f(T), comps, slope=False)[0]
+
+
+def gamma_wilson_dT(
+    x: ArrayLike, T: ArrayLike, comps: Comps = None
+) -> tuple[FloatArray, FloatArray]:
+    """Wilson g (..., k) and d ln g / dT (..., k) in 1/degC, analytic [ours]."""
+    g, dlng = _wilson(_f(x), _f(T), comps, slope=True)
+    assert dlng is not None
+    return g, dlng
 
 
 def k_values(x: ArrayLike, T: ArrayLike, P: ArrayLike, comps: Comps = None) -> FloatArray:
@@ -206,14 +227,17 @@ def bubble_point_temperature(
     iterations: int = 6,
     comps: Comps = LIQUIDS,
     max_step: float = 40.0,
+    w3_slope: bool = False,
 ) -> BubblePoint:
     """Bubble temperature at pressure P (psia) by a FIXED number of Newton steps from T0.
 
-    As W3 ``bubpt_column.c``: f(T) = sum x g(x, T) Ps(T) - P, slope from the Antoine part only
-    (d Ps/dT = -B Ps/(T + C)^2, g's T-dependence ignored), with g re-evaluated each step. W3
-    iterates to |sum y - 1| < 1e-10 (at most 100 passes); here ``iterations`` steps from a warm
-    start (research note §4), each step limited to +-max_step degC [ours], then one evaluation
-    at the final T for y and the residual. Default components: the column's VAc/H2O/HAc.
+    As W3 ``bubpt_column.c``: f(T) = sum x g(x, T) Ps(T) - P with g re-evaluated each step.
+    W3's slope uses the Antoine part only (d Ps/dT = -B Ps/(T + C)^2) and iterates to
+    |sum y - 1| < 1e-10 (at most 100 passes). Here the slope by default also carries the
+    analytic d ln g/dT [ours], so that a FIXED ``iterations`` Newton steps from a warm start
+    reach W3's tolerance (the root is the same; ``w3_slope=True`` restores W3's slope). Each
+    step is limited to +-max_step degC [ours]; then one evaluation at the final T gives y and
+    the residual. Default components: the column's VAc/H2O/HAc.
     """
     p = _props(comps)
     xx = _f(x)
@@ -221,9 +245,13 @@ def bubble_point_temperature(
     T = np.array(np.broadcast_to(_f(T0), xx.shape[:-1]), dtype=np.float64)
     for _ in range(iterations):
         ps = vapour_pressure(T, comps)
-        pp = xx * gamma_wilson(xx, T, comps) * ps
+        g, dlng = _wilson(xx, T, comps, slope=not w3_slope)
+        pp = xx * g * ps
         f = pp.sum(axis=-1) - Pa
-        slope = -(p.ant_b * pp / (T[..., None] + p.ant_c) ** 2).sum(axis=-1)
+        dln = -p.ant_b / (T[..., None] + p.ant_c) ** 2
+        if dlng is not None:
+            dln = dln + dlng
+        slope = (pp * dln).sum(axis=-1)
         T = T - np.clip(f / slope, -max_step, max_step)
     pp = xx * gamma_wilson(xx, T, comps) * vapour_pressure(T, comps)
     y = pp / Pa[..., None]
