@@ -1,0 +1,530 @@
+"""Azeotropic distillation column, reboiler, condenser and decanter of the VAM plant.
+
+Sources: W2 §j p.9 (column, decanter) and Table 2 p.20 (equipment), W1 §5.5 p.876 (the
+quasi-steady vapour energy balance), W3 ``ccode/Column.c``, ``bubpt_column.c``,
+``enthalpy_3.c``, ``gamma_wilson_3.c``; research note ``docs/research/vam-plant-model.md``
+§3.9 and §4. The HAc tank, which W3 ``Column.c`` also integrates, is not here (its own module).
+
+The column carries only VAc, H2O and HAc (W2 assumption (1) p.3): its 3-component arrays use
+index 0..2 = VAc, H2O, HAc, and H2O is always 1 - VAc - HAc. The plant-level streams it takes
+and returns are 7-wide (O2 .. HAc), with zeros for the light gases.
+
+States (n, 69), W3's within-unit order (``VAModel.c`` states 166-234):
+
+====== ============================================================================
+0-19   x_VAc on trays 1..20 (counted from the bottom)
+20-39  x_HAc on trays 1..20
+40-59  liquid holdup M on trays 1..20, kmol
+60-62  column base (reboiler sump): x_VAc, x_HAc, level (fraction of 5.66 m3)
+63-65  decanter organic phase: x_VAc, x_HAc, level (fraction of 1.7 m3)
+66-68  decanter aqueous phase: x_VAc, x_HAc, level (fraction of 1.7 m3)
+====== ============================================================================
+
+The decanter temperature (W3 state 243, one of the first-order lags) is passed separately and
+its derivative returned as ``dlag_decanter``.
+
+Equations (W3 ``Column.c``; W2 §j):
+
+- Tray pressures are fixed, P_i = 29.4 - 0.6 i psia (i = 0 the bottom tray, 18 psia at the
+  top); the reboiler is at 30 psia. T_i and y_i follow from the bubble point at (P_i, x_i),
+  3-component Wilson (W3 ``bubpt_column.c``, ``gamma_wilson_3.c``), here by a FIXED number of
+  Newton steps warm-started from the previous call's temperatures (``T_guess``, (n, 21): the 20
+  trays bottom to top, then the base), all 21 bubble points of all n plants in one array. W3
+  starts every call from one fixed profile and iterates to 1e-10.
+- Tray hydraulics: L_i = L0_i + (M_i - M0)/tau, tau = 0.1 min, M0 = 2.3 kmol, L0 = 8.7947
+  kmol/min on trays 1-15 and 4.9741 above (W2 Table 2; W3 ``VAModel.c``).
+- Vapour flows from the quasi-steady energy balance (dU/dt ignored, W1 p.876):
+  H_B V_B = Q_R + h_1 L_1 - h_B L_B and H_n V_n = h_{n+1} L_{n+1} + H_{n-1} V_{n-1} - h_n L_n
+  (+ h_F F on the feed tray 15; h_21 L_21 = the reflux at the decanter temperature). W3 runs
+  this recursion tray by tray; it telescopes [ours] to
+  H_n V_n = H_B V_B - h_1 L_1 + h_{n+1} L_{n+1} + h_F F [n >= 15], which we evaluate for all
+  trays at once (the same numbers, no loop).
+- Total and component balances on each tray, the base (outflows L_B = MV 25 and the boil-up),
+  the organic phase (reflux MV 20 and product MV 23) and the aqueous phase (MV 24), as W3:
+  levels change by dM/(c V_work), compositions by (sum F_in x_in - F_out x - x dM)/(c V) with
+  c = 999 / sum x MW/SG the molar density of the vessel's liquid (the change of c is ignored,
+  as in W3).
+- Condenser (duty MV 22): all the top vapour condenses; the decanter temperature target solves
+  h_L(y_20, T) = H_V(y_20, T_20) - Q_C / V_20 (a quadratic, W3 ``Column.c``) and the decanter
+  temperature follows it with a 2 min lag (W2 assumption (7) p.4).
+- Decanter: constant partition coefficients K = x_org/x_aq = 395 (VAc), 0.05 (H2O), 1 (HAc)
+  (W2 Table 2); the organic fraction beta of the condensate z = y_20 solves the Rachford-Rice
+  equation sum z_i (K_i - 1)/(1 + beta (K_i - 1)) = 0, which multiplied out is (at most) a
+  quadratic in beta, solved in closed form [ours] (W3: a relaxed fixed point to 1e-10 and a 6x6
+  LU solve for the phase compositions). x_aq = z/(1 + beta (K - 1)), x_org = K x_aq. The
+  organic phase flow is beta V_20, the aqueous (1 - beta) V_20.
+
+Guards [ours], all inactive at W3's steady state: the bubble-point vapour is renormalised to
+sum 1 (so the component balances add up to the total balance exactly even before the Newton
+steps have converged; W3 converges to 1e-10, where this changes nothing); liquid and vapour
+flows are clipped at 0 (a tray below M0 - tau L0 = 1.8 kmol stops draining instead of
+flowing backwards, a column without boil-up has V = 0); holdups in the composition
+denominators are floored (``_M_FLOOR``, ``_LEVEL_FLOOR``); beta is clipped to [0, 1] and the
+phase compositions renormalised (single liquid phase outside the two-phase region); when the
+top vapour vanishes (loss of column feed, no boil-up) the decanter receives nothing, its
+compositions are still the closed-form split of y_20 (no singular solve), and the decanter
+temperature is held (its target is undefined with V_20 = 0); the condenser target is floored
+at ``T_CONDENSATE_MIN``.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from opsynth.simulator.vam import constants as c
+from opsynth.simulator.vam import thermo
+from opsynth.simulator.vam.streams import Stream
+
+FloatArray = NDArray[np.float64]
+
+# ----------------------------------------------------------------------------- equipment
+N_TRAYS = int(c.equipment("column", "theoretical stages"))
+"""20 theoretical stages (W2 Table 2 p.20)."""
+FEED_TRAY = int(c.equipment("column", "feed stage (from bottom)"))
+"""Feed on stage 15 from the bottom (W2 Table 2 p.20); index FEED_TRAY - 1 in the arrays."""
+N_STATES = 3 * N_TRAYS + 9
+"""69 column states (W3 ``VAModel.c`` states 166-234)."""
+P_BOTTOM_TRAY = c.equipment("column", "bottom pressure")
+P_TOP_TRAY = c.equipment("column", "top pressure")
+P_REBOILER = c.equipment("column", "reboiler pressure")
+TRAY_PRESSURES: FloatArray = P_BOTTOM_TRAY - (P_BOTTOM_TRAY - P_TOP_TRAY) / (
+    N_TRAYS - 1
+) * np.arange(N_TRAYS, dtype=np.float64)
+"""psia, bottom to top: 29.4 - 0.6 i (W3 ``VAModel.c``)."""
+TRAY_PRESSURES.setflags(write=False)
+BUBBLE_PRESSURES: FloatArray = np.append(TRAY_PRESSURES, P_REBOILER)
+"""The 21 bubble-point pressures: the trays bottom to top, then the reboiler (30 psia)."""
+BUBBLE_PRESSURES.setflags(write=False)
+M0 = c.equipment("column", "tray holdup (reference)")
+TAU_HYD = c.equipment("column", "hydraulic time constant")
+_L0_BELOW, _L0_ABOVE = c.equipment_list("column", "reference liquid flow below / above the feed")
+L0: FloatArray = np.where(np.arange(N_TRAYS) < FEED_TRAY, _L0_BELOW, _L0_ABOVE).astype(np.float64)
+"""kmol/min, trays 1-15 then 16-20 (W3 ``VAModel.c``)."""
+L0.setflags(write=False)
+V_BASE = c.equipment("column", "base working level volume")
+V_ORGANIC = c.equipment("decanter", "organic working level volume")
+V_AQUEOUS = c.equipment("decanter", "aqueous working level volume")
+K_DECANTER: FloatArray = np.array(
+    [
+        c.equipment("decanter", "partition coefficient VAc (organic/aqueous)"),
+        c.equipment("decanter", "partition coefficient H2O"),
+        c.equipment("decanter", "partition coefficient HAc"),
+    ]
+)
+"""Organic/aqueous partition coefficients of VAc, H2O, HAc (W2 Table 2 p.20)."""
+K_DECANTER.setflags(write=False)
+TAU_DECANTER = c.equipment(
+    "heaters and coolers",
+    "exit temperature lag (vaporizer heater, compressor cooler, circulation cooler, "
+    "scrub cooler, condenser)",
+)
+"""2 min lag of the decanter (condenser outlet) temperature (W2 assumption (7) p.4)."""
+
+T_GUESS_W3: FloatArray = np.array(
+    [131, 121, 106, 96, 93, 92, 91, 90, 89, 88, 88, 87, 86, 85, 84, 80, 78, 77, 76, 75, 130],
+    dtype=np.float64,
+)
+"""W3's starting profile (``VAModel.c`` T_Column, trays bottom to top) and reboiler guess
+(``Column.c``, 130 degC): a cold start for ``T_guess``. From it, use ~12 Newton steps once
+(or call ``initial_column_temperatures``); afterwards the previous call's ``T_column``."""
+T_GUESS_W3.setflags(write=False)
+
+NEWTON_STEPS = 4
+"""Default fixed number of warm-started bubble-point Newton steps per call (research note §4)."""
+T_CONDENSATE_MIN = 0.0
+"""degC, floor of the condenser outlet target [ours]: with the duty far above what the vapour
+can give up, W3's quadratic has no root (W3 prints an error and goes on)."""
+_V_EPS = 1e-9
+"""kmol/min: below this top vapour the decanter temperature is held [ours]."""
+_M_FLOOR = 1e-6
+"""kmol, floor of the tray holdups in the composition denominators [ours]."""
+_LEVEL_FLOOR = 1e-6
+"""Floor of the vessel levels in the composition denominators [ours]."""
+
+_LIQ = c.LIQUIDS
+_MW3 = c.MW[list(_LIQ)]
+_CPL_A3 = c.CPL_A[list(_LIQ)]
+_CPL_B3 = c.CPL_B[list(_LIQ)]
+
+
+# ----------------------------------------------------------------------------- bubble point
+_P3 = np.array(list(_LIQ), dtype=np.intp)
+_ANT_A3 = c.ANT_A[_P3]
+_ANT_B3 = c.ANT_B[_P3]
+_ANT_C3 = c.ANT_C[_P3]
+_VR3 = c.WILSON_VR[np.ix_(_P3, _P3)]
+_WA3 = c.WILSON_A[np.ix_(_P3, _P3)]
+_PAIRS = ((0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1))
+
+
+def _bubble_point3(
+    x: FloatArray,
+    P: FloatArray,
+    T0: FloatArray,
+    steps: int,
+    max_step: float = 40.0,
+    w3_slope: bool = False,
+) -> tuple[FloatArray, FloatArray]:
+    """Fixed-step bubble point of the VAc/H2O/HAc liquid x (3, N) at P (N,), from T0 (N,).
+
+    The iteration of ``thermo.bubble_point_temperature`` (W3 ``bubpt_column.c``: Newton on
+    f(T) = sum x g Ps - P, g re-evaluated every step; each step limited to +-max_step degC),
+    written out for the three components on contiguous component rows, because the column
+    solves 21 of them per plant per call [ours, for speed; the tests check that both agree].
+    The slope carries the analytic d ln g/dT as thermo's does [ours], so a few steps from a
+    warm start converge quadratically; ``w3_slope=True`` gives W3's Antoine-only slope (linear
+    convergence, ~30x per step here). The Wilson diagonal is Lambda_ii = 1 (a_ii = 0), so only
+    the six off-diagonal exponentials are evaluated (W3 ``gamma_wilson_3.c``).
+
+    Returns (T (N,), partial pressures x g Ps (3, N) at the final T, psia).
+    """
+    xs = (x[0], x[1], x[2])
+    T = T0
+    pp = np.empty_like(x)
+    for it in range(steps + 1):
+        tk = T + c.T_REF_K
+        inv_rt = 1.0 / (c.R_GAS * tk)
+        lam = {ij: _VR3[ij] * np.exp(-_WA3[ij] * inv_rt) for ij in _PAIRS}
+        s = [xs[i] + sum(lam[i, j] * xs[j] for j in range(3) if j != i) for i in range(3)]
+        w = [xs[i] / s[i] for i in range(3)]
+        t = [w[i] + sum(w[k] * lam[k, i] for k in range(3) if k != i) for i in range(3)]
+        dtc = [T + _ANT_C3[i] for i in range(3)]
+        # x_i g_i Ps_i = (x_i / S_i) exp(1 - t_i + A_i + B_i/(T + C_i))
+        for i in range(3):
+            pp[i] = w[i] * np.exp((1.0 + _ANT_A3[i]) - t[i] + _ANT_B3[i] / dtc[i])
+        if it == steps:
+            break
+        f = pp[0] + pp[1] + pp[2] - P
+        dln = [-_ANT_B3[i] / (dtc[i] * dtc[i]) for i in range(3)]
+        if not w3_slope:
+            # dL_ij/dT = L_ij a_ij / (R T_K^2)
+            g = inv_rt / tk
+            dlam = {ij: lam[ij] * (_WA3[ij] * g) for ij in _PAIRS}
+            ds = [sum(dlam[i, j] * xs[j] for j in range(3) if j != i) for i in range(3)]
+            u = [w[k] * ds[k] / s[k] for k in range(3)]
+            for i in range(3):
+                dterm = sum(w[k] * dlam[k, i] - u[k] * lam[k, i] for k in range(3) if k != i)
+                dln[i] = dln[i] - ds[i] / s[i] - (dterm - u[i])
+        slope = pp[0] * dln[0] + pp[1] * dln[1] + pp[2] * dln[2]
+        T = T - np.clip(f / slope, -max_step, max_step)
+    return T, pp
+
+
+# ----------------------------------------------------------------------------- result
+class ColumnResult(NamedTuple):
+    """Derivatives and every outlet and measured quantity of the column and decanter."""
+
+    dstates: FloatArray
+    """(n, 69) d/dt of the column states, per minute."""
+    dlag_decanter: FloatArray
+    """(n,) d/dt of the decanter temperature lag state (W3 state 243), degC/min."""
+    T_column: FloatArray
+    """(n, 21) bubble temperatures, degC: trays 1..20 bottom to top, then the base. Pass it
+    back as the next call's ``T_guess`` (a warm start, not integrated)."""
+    bubble_residual: FloatArray
+    """(n, 21) sum(y) - 1 of each bubble point after the fixed Newton steps (health signal)."""
+    y: FloatArray
+    """(n, 21, 3) vapour compositions (VAc, H2O, HAc) leaving the trays and the base."""
+    L: FloatArray
+    """(n, 20) liquid flows leaving trays 1..20 (downwards), kmol/min."""
+    V: FloatArray
+    """(n, 20) vapour flows leaving trays 1..20 (upwards); V[:, -1] goes to the condenser."""
+    V_boilup: FloatArray
+    """(n,) vapour from the reboiler, kmol/min."""
+    T_decanter_target: FloatArray
+    """(n,) condenser outlet temperature the decanter lag follows, degC."""
+    beta: FloatArray
+    """(n,) organic fraction of the condensate (W3 ``beta_out``)."""
+    x_organic_in: FloatArray
+    """(n, 3) organic phase composition formed by the split of the condensate."""
+    x_aqueous_in: FloatArray
+    """(n, 3) aqueous phase composition formed by the split."""
+    organic_in: FloatArray
+    """(n,) organic phase flow into the decanter's organic side, kmol/min."""
+    aqueous_in: FloatArray
+    """(n,) aqueous phase flow into the aqueous side, kmol/min."""
+    organic_product: Stream
+    """Organic product (MV 23) at the organic state composition and the decanter T."""
+    reflux: Stream
+    """Reflux (MV 20), same composition and temperature as the organic product."""
+    aqueous_product: Stream
+    """Aqueous product (MV 24) at the aqueous state composition and the decanter T."""
+    bottoms: Stream
+    """Column bottoms (MV 25) at the base composition and the reboiler temperature (to the
+    HAc tank)."""
+    level_base: FloatArray
+    """(n,) base level, fraction of 5.66 m3 (measurement 21, LC200)."""
+    level_organic: FloatArray
+    """(n,) organic level, fraction of 1.7 m3 (measurement 18, LC211)."""
+    level_aqueous: FloatArray
+    """(n,) aqueous level, fraction of 1.7 m3 (measurement 19, LC212)."""
+    T_control_tray: FloatArray
+    """(n,) temperature of tray 5 from the bottom (W3 measurement 22 = T_Column[4], TC205)."""
+
+
+# ----------------------------------------------------------------------------- helpers
+def _three(xa: FloatArray, xc: FloatArray) -> FloatArray:
+    """(..., 3) VAc, H2O, HAc from the two stored fractions, H2O by difference (W3)."""
+    return np.stack([xa, 1.0 - xa - xc, xc], axis=-1)
+
+
+def _seven(x3: FloatArray) -> FloatArray:
+    """(n, 7) plant-wide composition with zeros for the four light gases."""
+    out = np.zeros((*x3.shape[:-1], 7), dtype=np.float64)
+    out[..., list(_LIQ)] = x3
+    return out
+
+
+def decanter_split(
+    z: FloatArray, K: FloatArray = K_DECANTER
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Two-liquid split of z (n, 3) with constant partition coefficients K (3,), closed form.
+
+    Rachford-Rice in the organic fraction b, f(b) = sum z_i k_i / (1 + b k_i) with k = K - 1
+    (W2 §j p.9, W3 ``Column.c``), times prod_j (1 + b k_j) is the polynomial
+    a2 b^2 + a1 b + a0 with a2 = k1 k2 k3 sum z, a1 = sum z_i k_i (sum k - k_i), a0 = sum z_i k_i
+    [ours]; with K_HAc = 1 it is linear. f decreases between its poles, so the physical root is
+    the one in (1/(1 - K_max), 1/(1 - K_min)); it is found from the stable pair of quadratic
+    roots q/a2 and a0/q, q = -(a1 + sign(a1) sqrt(a1^2 - 4 a2 a0))/2. b is then clipped to
+    [0, 1] and x_aq = z/(1 + b k), x_org = K x_aq, each renormalised (a no-op inside the
+    two-phase region, where both already sum to sum z).
+
+    Returns (beta (n,), x_organic (n, 3), x_aqueous (n, 3)).
+    """
+    zz = np.asarray(z, dtype=np.float64)
+    k = np.asarray(K, dtype=np.float64) - 1.0
+    a2 = float(np.prod(k)) * zz.sum(axis=-1)
+    a1 = (zz * k * (k.sum() - k)).sum(axis=-1)
+    a0 = (zz * k).sum(axis=-1)
+    disc = np.sqrt(np.maximum(a1 * a1 - 4.0 * a2 * a0, 0.0))
+    q = -0.5 * (a1 + np.where(a1 >= 0.0, disc, -disc))
+    q = np.where(np.abs(q) > 1e-300, q, 1e-300)
+    root_a = a0 / q
+    a2_safe = np.where(a2 != 0.0, a2, 1.0)
+    root_b = np.where(a2 != 0.0, q / a2_safe, np.inf)
+    lo = 1.0 / (1.0 - float(np.max(K)))
+    hi = 1.0 / (1.0 - float(np.min(K)))
+    beta = np.where((root_a > lo) & (root_a < hi), root_a, root_b)
+    beta = np.clip(beta, 0.0, 1.0)
+    x_aq = zz / (1.0 + beta[..., None] * k)
+    x_org = K * x_aq
+    x_aq = x_aq / x_aq.sum(axis=-1, keepdims=True)
+    x_org = x_org / x_org.sum(axis=-1, keepdims=True)
+    return beta, x_org, x_aq
+
+
+def condensate_temperature(y: FloatArray, h: FloatArray) -> FloatArray:
+    """T (degC) with h_L(y, T) = h for the 3-component condensate, floored at
+    ``T_CONDENSATE_MIN`` (W3 ``Column.c`` decanter quadratic; closed form guarded by
+    ``thermo.liquid_temperature_from_enthalpy``)."""
+    T = thermo.liquid_temperature_from_enthalpy(y, h, comps=_LIQ)
+    return np.maximum(T, T_CONDENSATE_MIN)
+
+
+def initial_column_temperatures(states: FloatArray, iterations: int = 20) -> FloatArray:
+    """(n, 21) converged bubble temperatures at the column states, from W3's starting profile:
+    the ``T_guess`` for the first call."""
+    s = np.asarray(states, dtype=np.float64)
+    x = _liquid_compositions(s)
+    n = x.shape[0]
+    xt = np.ascontiguousarray(np.moveaxis(x, -1, 0)).reshape(3, -1)
+    P_all = np.broadcast_to(BUBBLE_PRESSURES, (n, N_TRAYS + 1)).reshape(-1)
+    T0 = np.broadcast_to(T_GUESS_W3, (n, N_TRAYS + 1)).reshape(-1)
+    T, _ = _bubble_point3(xt, P_all, T0, iterations)
+    return T.reshape(n, N_TRAYS + 1)
+
+
+def _liquid_compositions(s: FloatArray) -> FloatArray:
+    """(n, 21, 3): the 20 trays bottom to top, then the base."""
+    nt = N_TRAYS
+    x_trays = _three(s[:, 0:nt], s[:, nt : 2 * nt])
+    x_base = _three(s[:, 3 * nt], s[:, 3 * nt + 1])
+    return np.concatenate([x_trays, x_base[:, None, :]], axis=1)
+
+
+# ----------------------------------------------------------------------------- the unit
+def column(
+    states: FloatArray,
+    T_decanter: FloatArray,
+    feed: Stream,
+    reflux: FloatArray,
+    reboiler_duty: FloatArray,
+    condenser_duty: FloatArray,
+    organic_product: FloatArray,
+    aqueous_product: FloatArray,
+    bottoms: FloatArray,
+    T_guess: FloatArray,
+    newton_steps: int = NEWTON_STEPS,
+) -> ColumnResult:
+    """Right-hand side of the column, reboiler, condenser and decanter (W3 ``Column.c``).
+
+    Args:
+        states: (n, 69) column states in W3's order (module docstring).
+        T_decanter: (n,) decanter temperature lag state (W3 state 243), degC.
+        feed: column feed from the gas removal (7-wide; only its VAc/H2O/HAc fractions are
+            used, as W3 does: the gas removal leaves no light gas in it), liquid at feed.T.
+        reflux: (n,) MV 20, kmol/min (organic phase back to tray 20).
+        reboiler_duty: (n,) MV 21, kcal/min.
+        condenser_duty: (n,) MV 22, kcal/min (heat removed).
+        organic_product: (n,) MV 23, kmol/min.
+        aqueous_product: (n,) MV 24, kmol/min.
+        bottoms: (n,) MV 25, kmol/min.
+        T_guess: (n, 21) warm start of the bubble temperatures (trays bottom to top, base);
+            the previous call's ``T_column``.
+        newton_steps: fixed number of bubble-point Newton steps.
+
+    Returns:
+        ColumnResult; pure function of its inputs (no mutation, fixed work).
+    """
+    s = np.asarray(states, dtype=np.float64)
+    n = s.shape[0]
+    nt = N_TRAYS
+    f = FEED_TRAY - 1
+    LR = np.asarray(reflux, dtype=np.float64)
+    QR = np.asarray(reboiler_duty, dtype=np.float64)
+    QC = np.asarray(condenser_duty, dtype=np.float64)
+    LO = np.asarray(organic_product, dtype=np.float64)
+    LA = np.asarray(aqueous_product, dtype=np.float64)
+    LB = np.asarray(bottoms, dtype=np.float64)
+    Td = np.asarray(T_decanter, dtype=np.float64)
+
+    # --- states
+    x_all = _liquid_compositions(s)  # (n, 21, 3)
+    x = x_all[:, :nt]
+    x_b = x_all[:, nt]
+    M = s[:, 2 * nt : 3 * nt]
+    lev_b = s[:, 3 * nt + 2]
+    x_o = _three(s[:, 3 * nt + 3], s[:, 3 * nt + 4])
+    lev_o = s[:, 3 * nt + 5]
+    x_a = _three(s[:, 3 * nt + 6], s[:, 3 * nt + 7])
+    lev_a = s[:, 3 * nt + 8]
+
+    # --- bubble points: 20 trays and the reboiler in one (n, 21) solve
+    xt = np.ascontiguousarray(np.moveaxis(x_all, -1, 0)).reshape(3, -1)
+    P_all = np.broadcast_to(BUBBLE_PRESSURES, (n, nt + 1)).reshape(-1)
+    T_flat, pp = _bubble_point3(
+        xt, P_all, np.asarray(T_guess, dtype=np.float64).reshape(-1), newton_steps
+    )
+    T_all = T_flat.reshape(n, nt + 1)
+    pp_all = np.moveaxis(pp.reshape(3, n, nt + 1), 0, -1)
+    p_sum = pp_all.sum(axis=-1)
+    residual = p_sum / BUBBLE_PRESSURES - 1.0
+    y_all = pp_all / p_sum[..., None]
+    h_all = thermo.liquid_enthalpy(x_all, T_all, comps=_LIQ)
+    H_all = thermo.vapour_enthalpy(y_all, T_all, comps=_LIQ)
+    y, y_b = y_all[:, :nt], y_all[:, nt]
+    hL, HV = h_all[:, :nt], H_all[:, :nt]
+    h_b, H_b = h_all[:, nt], H_all[:, nt]
+
+    # --- feed, reflux enthalpies
+    FL = np.asarray(feed.F, dtype=np.float64)
+    x_F = np.asarray(feed.x, dtype=np.float64)[:, list(_LIQ)]
+    h_F = thermo.liquid_enthalpy(x_F, feed.T, comps=_LIQ)
+    h_R = thermo.liquid_enthalpy(x_o, Td, comps=_LIQ)
+
+    # --- hydraulics and the quasi-steady energy balance (telescoped W3 recursion)
+    L = np.maximum(L0 + (M - M0) / TAU_HYD, 0.0)
+    HB_VB = np.maximum(QR + hL[:, 0] * L[:, 0] - LB * h_b, 0.0)
+    V_B = HB_VB / H_b
+    hL_up = np.concatenate([(hL * L)[:, 1:], (h_R * LR)[:, None]], axis=1)  # h_{n+1} L_{n+1}
+    feed_term = np.where(np.arange(nt) >= f, 1.0, 0.0) * (h_F * FL)[:, None]
+    V = np.maximum((HB_VB - hL[:, 0] * L[:, 0])[:, None] + hL_up + feed_term, 0.0) / HV
+
+    # --- tray balances
+    L_in = np.concatenate([L[:, 1:], LR[:, None]], axis=1)
+    x_in = np.concatenate([x[:, 1:], x_o[:, None, :]], axis=1)
+    V_in = np.concatenate([V_B[:, None], V[:, :-1]], axis=1)
+    y_in = np.concatenate([y_b[:, None, :], y[:, :-1]], axis=1)
+    F_tray = np.zeros((n, nt), dtype=np.float64)
+    F_tray[:, f] = FL
+    dM = L_in - L + V_in - V + F_tray
+    dMx = (
+        (L_in[..., None] * x_in - L[..., None] * x)
+        + (V_in[..., None] * y_in - V[..., None] * y)
+        + F_tray[..., None] * x_F[:, None, :]
+    )
+    dx = (dMx - x * dM[..., None]) / np.maximum(M, _M_FLOOR)[..., None]
+
+    # --- base (reboiler sump)
+    c_b = thermo.liquid_molar_density(x_b, comps=_LIQ)
+    dM_b = L[:, 0] - LB - V_B
+    dlev_b = dM_b / (c_b * V_BASE)
+    dx_b = (
+        L[:, 0, None] * x[:, 0] - LB[:, None] * x_b - V_B[:, None] * y_b - x_b * dM_b[:, None]
+    ) / (c_b * np.maximum(lev_b, _LEVEL_FLOOR) * V_BASE)[:, None]
+
+    # --- condenser and decanter temperature lag
+    V_top = V[:, -1]
+    y_top = y[:, -1]
+    live = V_top > _V_EPS
+    h_cond = H_all[:, nt - 1] - QC / np.where(live, V_top, 1.0)
+    T_target = np.where(live, condensate_temperature(y_top, h_cond), Td)
+    dTd = (T_target - Td) / TAU_DECANTER
+
+    # --- decanter split and phase balances
+    beta, x_org_in, x_aq_in = decanter_split(y_top)
+    F_org = beta * V_top
+    F_aq = V_top - F_org
+    c_o = thermo.liquid_molar_density(x_o, comps=_LIQ)
+    dM_o = F_org - LR - LO
+    dlev_o = dM_o / (c_o * V_ORGANIC)
+    dx_o = (F_org[:, None] * x_org_in - (LR + LO)[:, None] * x_o - x_o * dM_o[:, None]) / (
+        c_o * np.maximum(lev_o, _LEVEL_FLOOR) * V_ORGANIC
+    )[:, None]
+    c_a = thermo.liquid_molar_density(x_a, comps=_LIQ)
+    dM_a = F_aq - LA
+    dlev_a = dM_a / (c_a * V_AQUEOUS)
+    dx_a = (F_aq[:, None] * x_aq_in - LA[:, None] * x_a - x_a * dM_a[:, None]) / (
+        c_a * np.maximum(lev_a, _LEVEL_FLOOR) * V_AQUEOUS
+    )[:, None]
+
+    dstates = np.concatenate(
+        [
+            dx[..., 0],
+            dx[..., 2],
+            dM,
+            np.stack(
+                [
+                    dx_b[:, 0],
+                    dx_b[:, 2],
+                    dlev_b,
+                    dx_o[:, 0],
+                    dx_o[:, 2],
+                    dlev_o,
+                    dx_a[:, 0],
+                    dx_a[:, 2],
+                    dlev_a,
+                ],
+                axis=1,
+            ),
+        ],
+        axis=1,
+    )
+    x_o7 = _seven(x_o)
+    return ColumnResult(
+        dstates=dstates,
+        dlag_decanter=dTd,
+        T_column=T_all,
+        bubble_residual=residual,
+        y=y_all,
+        L=L,
+        V=V,
+        V_boilup=V_B,
+        T_decanter_target=T_target,
+        beta=beta,
+        x_organic_in=x_org_in,
+        x_aqueous_in=x_aq_in,
+        organic_in=F_org,
+        aqueous_in=F_aq,
+        organic_product=Stream(LO, x_o7, Td),
+        reflux=Stream(LR, x_o7.copy(), Td),
+        aqueous_product=Stream(LA, _seven(x_a), Td),
+        bottoms=Stream(LB, _seven(x_b), T_all[:, nt]),
+        level_base=lev_b,
+        level_organic=lev_o,
+        level_aqueous=lev_a,
+        T_control_tray=T_all[:, 4],
+    )
