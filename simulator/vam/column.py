@@ -157,7 +157,11 @@ _ANT_B3 = c.ANT_B[_P3]
 _ANT_C3 = c.ANT_C[_P3]
 _VR3 = c.WILSON_VR[np.ix_(_P3, _P3)]
 _WA3 = c.WILSON_A[np.ix_(_P3, _P3)]
-_PAIRS = ((0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1))
+_VR3N = _VR3[:, :, None]
+_WA3N = _WA3[:, :, None]
+_ANT_A3N1 = 1.0 + _ANT_A3[:, None]
+_ANT_B3N = _ANT_B3[:, None]
+_ANT_C3N = _ANT_C3[:, None]
 
 
 def _bubble_point3(
@@ -172,43 +176,39 @@ def _bubble_point3(
 
     The iteration of ``thermo.bubble_point_temperature`` (W3 ``bubpt_column.c``: Newton on
     f(T) = sum x g Ps - P, g re-evaluated every step; each step limited to +-max_step degC),
-    written out for the three components on contiguous component rows, because the column
-    solves 21 of them per plant per call [ours, for speed; the tests check that both agree].
+    written with the components on the leading axis (one exp for the 3x3 Lambda, one for the
+    three x g Ps per step), because the column solves 21 of them per plant per call [ours, for
+    speed, ~2x thermo's general form; the tests check that both agree].
     The slope carries the analytic d ln g/dT as thermo's does [ours], so a few steps from a
     warm start converge quadratically; ``w3_slope=True`` gives W3's Antoine-only slope (linear
-    convergence, ~30x per step here). The Wilson diagonal is Lambda_ii = 1 (a_ii = 0), so only
-    the six off-diagonal exponentials are evaluated (W3 ``gamma_wilson_3.c``).
+    convergence, ~30x per step here). Wilson as W3 ``gamma_wilson_3.c``.
 
     Returns (T (N,), partial pressures x g Ps (3, N) at the final T, psia).
     """
-    xs = (x[0], x[1], x[2])
     T = T0
-    pp = np.empty_like(x)
+    pp = x
     for it in range(steps + 1):
         tk = T + c.T_REF_K
         inv_rt = 1.0 / (c.R_GAS * tk)
-        lam = {ij: _VR3[ij] * np.exp(-_WA3[ij] * inv_rt) for ij in _PAIRS}
-        s = [xs[i] + sum(lam[i, j] * xs[j] for j in range(3) if j != i) for i in range(3)]
-        w = [xs[i] / s[i] for i in range(3)]
-        t = [w[i] + sum(w[k] * lam[k, i] for k in range(3) if k != i) for i in range(3)]
-        dtc = [T + _ANT_C3[i] for i in range(3)]
+        lam = _VR3N * np.exp(_WA3N * -inv_rt)  # (3, 3, N); diagonal exp(0) = 1
+        s = np.einsum("ijn,jn->in", lam, x)
+        w = x / s
+        t = np.einsum("kn,kin->in", w, lam)
+        dtc = T + _ANT_C3N
         # x_i g_i Ps_i = (x_i / S_i) exp(1 - t_i + A_i + B_i/(T + C_i))
-        for i in range(3):
-            pp[i] = w[i] * np.exp((1.0 + _ANT_A3[i]) - t[i] + _ANT_B3[i] / dtc[i])
+        pp = w * np.exp(_ANT_A3N1 - t + _ANT_B3N / dtc)
         if it == steps:
             break
-        f = pp[0] + pp[1] + pp[2] - P
-        dln = [-_ANT_B3[i] / (dtc[i] * dtc[i]) for i in range(3)]
+        f = pp.sum(axis=0) - P
+        dln = -_ANT_B3N / (dtc * dtc)
         if not w3_slope:
             # dL_ij/dT = L_ij a_ij / (R T_K^2)
-            g = inv_rt / tk
-            dlam = {ij: lam[ij] * (_WA3[ij] * g) for ij in _PAIRS}
-            ds = [sum(dlam[i, j] * xs[j] for j in range(3) if j != i) for i in range(3)]
-            u = [w[k] * ds[k] / s[k] for k in range(3)]
-            for i in range(3):
-                dterm = sum(w[k] * dlam[k, i] - u[k] * lam[k, i] for k in range(3) if k != i)
-                dln[i] = dln[i] - ds[i] / s[i] - (dterm - u[i])
-        slope = pp[0] * dln[0] + pp[1] * dln[1] + pp[2] * dln[2]
+            dlam = lam * (_WA3N * (inv_rt / tk))
+            ds = np.einsum("ijn,jn->in", dlam, x)
+            u = w * ds / s
+            dterm = np.einsum("kn,kin->in", w, dlam) - np.einsum("kn,kin->in", u, lam)
+            dln = dln - ds / s - dterm
+        slope = (pp * dln).sum(axis=0)
         T = T - np.clip(f / slope, -max_step, max_step)
     return T, pp
 
