@@ -184,10 +184,12 @@ def _quadratic_root(a2: FloatArray, a1: FloatArray, c0: FloatArray) -> FloatArra
 
     This is W3's (-a1 + sqrt(a1^2 - 4 a2 c0)) / (2 a2), written as -2 c0 / (a1 + sqrt(D)) so
     that it stays finite for a2 = 0; a negative discriminant (where W3 only prints an error)
-    is clamped to 0 [ours].
+    is clamped to 0 and a zero denominator (no heat capacity) gives T = 0 [ours].
     """
     disc = np.maximum(a1 * a1 - 4.0 * a2 * c0, 0.0)
-    return -2.0 * c0 / (a1 + np.sqrt(disc))
+    den = a1 + np.sqrt(disc)
+    # an empty composition (x = 0, e.g. a stream with no flow) has no heat capacity: T = 0
+    return -2.0 * c0 / np.where(den == 0.0, 1.0, den)
 
 
 def vapour_temperature_from_enthalpy(y: ArrayLike, H: ArrayLike, comps: Comps = None) -> FloatArray:
