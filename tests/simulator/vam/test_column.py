@@ -189,7 +189,7 @@ def test_total_and_component_balances_close() -> None:
 
 def _rr_bisect(z: np.ndarray, K: np.ndarray) -> float:
     lo, hi = 1.0 / (1.0 - K.max()) + 1e-12, 1.0 / (1.0 - K.min()) - 1e-12
-    for _ in range(200):
+    for _ in range(60):
         mid = 0.5 * (lo + hi)
         if (z * (K - 1) / (1 + mid * (K - 1))).sum() > 0:
             lo = mid
@@ -306,3 +306,27 @@ def test_condenser_target_follows_duty() -> None:
     assert r.dlag_decanter[0] == pytest.approx(
         (r.T_decanter_target[0] - S[layout.T_DECANTER]) / col.TAU_DECANTER
     )
+
+
+def test_open_loop_minutes_stay_near_w3_steady_state() -> None:
+    """Five open-loop minutes at W3's MVs (explicit Euler, h = 0.02 min: the column's fastest
+    mode is -43 /min, tray VAc on the lower trays, so Euler needs h < 0.046; warm starts
+    carried from call to call): the column drifts only as slowly as W3's steady state is
+    unsteady (tray 5 +0.011 degC/min, the organic level +8e-5 /min) and the fixed Newton steps
+    stay converged."""
+    inp = _inputs()
+    s = np.array(inp["states"])
+    s0 = s.copy()
+    Td = np.array(inp["T_decanter"])
+    h = 0.02
+    for _ in range(250):
+        r = col.column(**{**inp, "states": s, "T_decanter": Td})
+        assert np.abs(r.bubble_residual).max() < 1e-10
+        inp["T_guess"] = r.T_column
+        s = s + h * r.dstates
+        Td = Td + h * r.dlag_decanter
+    assert r.T_control_tray[0] == pytest.approx(MEAS[21], abs=0.3)
+    assert Td[0] == pytest.approx(MEAS[19], abs=0.05)
+    assert np.abs(s - s0)[0, 40:60].max() < 0.01  # tray holdups, kmol
+    assert np.abs(s - s0)[0, [62, 65, 68]].max() < 2e-3  # levels
+    assert np.abs(s - s0)[0, [60, 61, 63, 64, 66, 67]].max() < 1e-3  # vessel compositions
