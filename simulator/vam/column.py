@@ -65,6 +65,12 @@ top vapour vanishes (loss of column feed, no boil-up) the decanter receives noth
 compositions are still the closed-form split of y_20 (no singular solve), and the decanter
 temperature is held (its target is undefined with V_20 = 0); the condenser target is floored
 at ``T_CONDENSATE_MIN``.
+
+Stiffness [ours, finite-difference Jacobian at W3's steady state]: the fastest mode is
+-43 /min (VAc on the lower trays, where it is far more volatile than the liquid), then -34,
+-24, -15 /min; the three levels integrate (eigenvalues ~0, the MVs being fixed flows), so
+explicit Euler needs h < 0.046 min. W3's steady state drifts open loop by about +0.011 degC/min
+on tray 5 and +8e-5 /min in the organic level (it is not exactly steady).
 """
 
 from __future__ import annotations
@@ -128,12 +134,15 @@ T_GUESS_W3: FloatArray = np.array(
     dtype=np.float64,
 )
 """W3's starting profile (``VAModel.c`` T_Column, trays bottom to top) and reboiler guess
-(``Column.c``, 130 degC): a cold start for ``T_guess``. From it, use ~12 Newton steps once
-(or call ``initial_column_temperatures``); afterwards the previous call's ``T_column``."""
+(``Column.c``, 130 degC): a cold start for ``T_guess``, up to 23 degC off at W3's steady
+state. Converge it once with ``initial_column_temperatures`` (20 steps); afterwards pass the
+previous call's ``T_column``."""
 T_GUESS_W3.setflags(write=False)
 
 NEWTON_STEPS = 4
-"""Default fixed number of warm-started bubble-point Newton steps per call (research note §4)."""
+"""Default fixed number of warm-started bubble-point Newton steps per call (research note §4
+suggests 4-6). With the analytic slope, 4 steps from temperatures 10 degC off reach
+|sum y - 1| ~ 1e-13 (3 steps: 3e-7; W3's Antoine-only slope would need ~8)."""
 T_CONDENSATE_MIN = 0.0
 """degC, floor of the condenser outlet target [ours]: with the duty far above what the vapour
 can give up, W3's quadratic has no root (W3 prints an error and goes on)."""
@@ -145,9 +154,6 @@ _LEVEL_FLOOR = 1e-6
 """Floor of the vessel levels in the composition denominators [ours]."""
 
 _LIQ = c.LIQUIDS
-_MW3 = c.MW[list(_LIQ)]
-_CPL_A3 = c.CPL_A[list(_LIQ)]
-_CPL_B3 = c.CPL_B[list(_LIQ)]
 
 
 # ----------------------------------------------------------------------------- bubble point
