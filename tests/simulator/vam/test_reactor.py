@@ -7,6 +7,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from opsynth.simulator.vam import constants as cst
@@ -175,3 +176,36 @@ def test_kinetics_and_catalyst_activity() -> None:
     assert np.allclose(catalyst_activity(T, 0.0), [[1.0, np.exp(-0.2)]])
     a = catalyst_activity(T, np.array([year]))
     assert np.allclose(a, [[np.exp(-1 / 4.481420117724551), np.exp(-0.2) * np.exp(-1 / 0.621)]])
+
+
+def test_shell_step_settles_in_minutes_to_the_new_steady_state() -> None:
+    """A +2 degC shell step from W3's steady state, integrated with BDF for 10 min: the exit
+    temperature rises monotonically and settles within ~5 min (W2 Fig. 5: the reactor loops
+    are fast) on the steady state that a direct solve finds. The tube is parametrically
+    sensitive (W1 §4): observed exit +7.5 degC (159.17 -> 166.68) for the +2 degC step."""
+    feed, P = _inlet()
+    Ts = _shell() + 2.0
+    x0 = steady.STATES[layout.REACTOR].copy()
+    sol = solve_ivp(
+        lambda _t, z: reactor(z[None], feed, P, Ts).dstates[0],
+        (0.0, 10.0),
+        x0,
+        method="BDF",
+        rtol=1e-6,
+        atol=1e-8,
+        dense_output=True,
+    )
+    assert sol.status == 0
+    T_exit = np.array([sol.sol(t)[-1] for t in np.linspace(0.0, 10.0, 41)])
+    assert np.all(np.diff(T_exit) > -1e-4)  # monotone up to the BDF tolerance
+    assert T_exit[-1] - T_exit[20] < 0.02  # within 0.02 degC of final after 5 min
+    scale = np.abs(x0)
+    ss = root(
+        lambda z: reactor((z * scale)[None], feed, P, Ts).dstates[0] / scale,
+        x0 / scale,
+        method="hybr",
+        tol=1e-12,
+    )
+    assert ss.success
+    assert np.allclose(sol.y[:, -1], ss.x * scale, rtol=1e-4)
+    assert 5.0 < T_exit[-1] - x0[-1] < 10.0
