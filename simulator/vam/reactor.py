@@ -106,6 +106,8 @@ _MWA6 = (cst.MW * cst.CPV_A)[_SP]
 _MWA_E = float(cst.MW[cst.C2H6] * cst.CPV_A[cst.C2H6])
 _MWB6 = (cst.MW * cst.CPV_B)[_SP]
 _MWB_E = float(cst.MW[cst.C2H6] * cst.CPV_B[cst.C2H6])
+_RATE_ROWS = [_SP.index(j) for j in (cst.O2, cst.C2H4, cst.H2O, cst.HAC)]
+"""Rows of the six state species that enter the rate laws."""
 _NU1_6 = cst.NU_R1[_SP]
 _NU2_6 = cst.NU_R2[_SP]
 if cst.NU_R1[cst.C2H6] != 0 or cst.NU_R2[cst.C2H6] != 0:
@@ -154,7 +156,18 @@ def reaction_rates(
     factor of :func:`catalyst_activity` is included.
     """
     pc = np.maximum(p, 0.0)
-    pO, pE, pW, pA = pc[..., cst.O2], pc[..., cst.C2H4], pc[..., cst.H2O], pc[..., cst.HAC]
+    return _rates(pc[..., cst.O2], pc[..., cst.C2H4], pc[..., cst.H2O], pc[..., cst.HAC], T, time)
+
+
+def _rates(
+    pO: FloatArray,
+    pE: FloatArray,
+    pW: FloatArray,
+    pA: FloatArray,
+    T: FloatArray,
+    time: FloatArray | float,
+) -> tuple[FloatArray, FloatArray]:
+    """W1 Eqs. 3-4 times the activity, from the four partial pressures that enter (psia)."""
     TK = T + _KELVIN_RATE
     phi = catalyst_activity(T, time)
     w1 = 1.0 + 1.7 * pW
@@ -206,12 +219,9 @@ def reactor(
     CCP = _MWA6 @ C + _MWA_E * C_e + T * (_MWB6 @ C + _MWB_E * C_e)
 
     Tk = T[:, 1:]
-    Pk = P[:, 1:] / C_tot[:, 1:]  # p_j = C_j · P / C_tot
-    p = np.zeros((n, N_SECTIONS, 7))
-    for j, comp in enumerate(SPECIES):
-        if comp in (cst.O2, cst.C2H4, cst.H2O, cst.HAC):
-            p[:, :, comp] = C[:, j, 1:] * Pk
-    r1, r2 = reaction_rates(p, Tk, time)
+    # partial pressures p_j = C_j P / C_tot of O2, C2H4, H2O, HAc (psia), clipped at 0 [ours]
+    p = np.maximum(C[:, _RATE_ROWS, 1:] * (P[:, None, 1:] / C_tot[:, None, 1:]), 0.0)
+    r1, r2 = _rates(p[:, 0], p[:, 1], p[:, 2], p[:, 3], Tk, time)
     r1 = r1 * RHO_B  # kmol/(min m³)
     r2 = r2 * RHO_B
     flux = C * v[:, None, :]
