@@ -395,7 +395,8 @@ def init_state(
     ``measurements_steady`` (43,) or (n, 43) in App. 3 order, ``mv_steady`` (26,) or (n, 26) in
     MV order. Transmitters and analyser registers start filled with the steady readings (W3s
     fills ``xxx_*``/``yyy_*`` so); I starts so that u equals the steady MV at the steady reading
-    (W3s ``xi_*``); fixed loops take the steady MV as set point; all loops in AUTO. The first
+    (W3s ``xi_*``); fixed loops take the steady MV as set point, loop 5 its tracked
+    measurement; all loops in AUTO. The first
     transmitter sample and controller execution are one period after t0 (W3s skips k = 0).
     """
     table = default_loop_table() if table is None else table
@@ -406,6 +407,10 @@ def init_state(
     sp = np.broadcast_to(table.setpoint, (n, table.n_loops)).copy()
     fixed = table.kind == KIND_FIXED
     sp = np.where(fixed, out, sp)
+    # A tracking set point starts at its measurement (W3s starts loop 5 at 128 and switches to
+    # measurement 12 at the first step, a 2e-5 psia bump at W3's steady state; ours is bumpless).
+    tracking = table.track_column >= 0
+    sp = np.where(tracking, meas[:, np.maximum(table.track_column, 0)], sp)
     u_s = (out - table.u_lo) / (table.u_hi - table.u_lo)
     integral = u_s - table.kc * table.act * (_scaled_setpoint(table, sp) - y)
     integral = np.where(fixed, u_s, integral)

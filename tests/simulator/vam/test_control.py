@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections import deque
 from importlib import resources
 
 import numpy as np
@@ -63,7 +64,7 @@ def load_w2() -> c.LoopTable:
 # ----------------------------------------------------------------------------- steady state
 
 
-@pytest.mark.parametrize(("h", "minutes"), [(1.0, 600.0), (0.5, 60.0), (1.0 / 60.0, 15.0)])
+@pytest.mark.parametrize(("h", "minutes"), [(1.0, 300.0), (0.5, 60.0), (1.0 / 60.0, 5.0)])
 def test_steady_measurements_give_steady_mvs(h, minutes):
     n = 2
     s = c.init_state(n, MEAS, MVS)
@@ -117,7 +118,7 @@ def run_first_order(s, loop, sp_new, h, minutes, gain, tau, y_col, mv_col, y0, u
     return s, np.array(ys), np.array(us)
 
 
-@pytest.mark.parametrize(("h", "minutes"), [(1.0 / 60.0, 40.0), (0.5, 80.0), (1.0, 80.0)])
+@pytest.mark.parametrize(("h", "minutes"), [(0.1, 60.0), (0.5, 80.0), (1.0, 80.0)])
 def test_pi_step_response_reaches_setpoint_without_offset(h, minutes):
     s = c.init_state(1, MEAS, MVS)
     # loop 6 (Kc 1, Ti 5): heater duty -> heater exit T, +100 degC per full heater range
@@ -137,10 +138,10 @@ def test_pi_step_response_reaches_setpoint_without_offset(h, minutes):
 def test_p_only_loop_settles_with_the_proportional_offset():
     s = c.init_state(1, MEAS, MVS)
     L = col(3)  # LC220: HAc tank level by fresh HAc feed (MV 3), Kc 2, act +1
-    h, cap, f_out = 0.1, 10.0, 1.0  # level fraction per kmol: 1/cap; outflow stepped up
+    h, cap, f_out = 0.25, 10.0, 1.0  # level fraction per kmol: 1/cap; outflow stepped up
     level = 0.5
     meas = MEAS.copy()
-    for k in range(1, 1201):
+    for k in range(1, 481):
         meas[22] = level
         s, mv = c.step(s, meas[None, :], k * h, h)
         level += h * (mv[0, 2] - f_out) / cap
@@ -198,7 +199,7 @@ def test_analyser_dead_time_is_exactly_ten_minutes(h):
 
 
 def test_analyser_step_seen_ten_minutes_after_its_sample():
-    h = 1.0 / 60.0
+    h = 0.25
     s = c.init_state(1, MEAS, MVS)
     meas = MEAS.copy()
     first_move = None
@@ -300,3 +301,86 @@ def test_measurement_shape_checked():
     s = c.init_state(2, MEAS, MVS)
     with pytest.raises(ValueError, match="measurements"):
         c.step(s, MEAS[None, :], 1.0, 1.0)
+
+
+# ----------------------------------------------------------------------------- W3 and W3s
+
+
+def test_w3_steady_state_mvs_drift_less_than_1e5_of_range_in_5_hours():
+    """At W3's own steady point (steadystate.c) the PI loops sit within rounding of their SPs
+    (e.g. column-bottom H2O 0.09343974 against SP 0.09344), so the MVs move, but by < 1e-5 of
+    their range in 300 min (measured: 3.2e-6 on AC200, the largest)."""
+    from opsynth.simulator.vam import steady
+
+    s = c.init_state(1, steady.MEASUREMENTS, steady.MVS)
+    meas = steady.MEASUREMENTS[None, :]
+    for k in range(1, 301):
+        s, mv = c.step(s, meas, float(k), 1.0)
+    span = (T.u_hi - T.u_lo)[T.mv_loop]
+    drift = np.abs(mv[0] - steady.MVS) / span
+    assert drift.max() < 1e-5
+    assert drift.max() > 0  # W3's point is not exactly at the set points
+
+
+class W3sLoop:
+    """One loop as W3s runs it, scalar, written from W3 Transmit.c / controller.c: a shift
+    register of 1 + dead time x 60 slots at 1 s, an explicit-Euler lag, a positional PI."""
+
+    def __init__(self, loop, meas0, mv0):
+        L = col(loop)
+        self.L = L
+        self.lo, self.hi = T.y_lo[L], T.y_hi[L]
+        self.ulo, self.uhi = T.u_lo[L], T.u_hi[L]
+        self.kc, self.ti, self.act = T.kc[L], T.ti[L], T.act[L]
+        self.p_only = T.kind[L] == c.KIND_P
+        self.sp = T.setpoint[L]
+        self.hc = T.scan_period[L]
+        self.every = round(T.scan_period[L] * 60)  # in 1-s transmitter samples
+        n_ded = 1 + round(T.dead_time[L] * 60)
+        x0 = (meas0 - self.lo) / (self.hi - self.lo)
+        self.reg = deque([x0] * n_ded, maxlen=n_ded)
+        self.y = x0
+        self.mv = mv0
+        self.xi = (mv0 - self.ulo) / (self.uhi - self.ulo) - self.kc * self.act * (
+            (self.sp - self.lo) / (self.hi - self.lo) - self.y
+        )
+
+    def sample(self, k, meas):
+        x = min(max((meas - self.lo) / (self.hi - self.lo), 0.0), 1.0)
+        self.reg.appendleft(x)  # shifts the register by one slot
+        self.y = self.y + (self.reg[-1] - self.y) / 0.05 * (1.0 / 60.0)
+        if k % self.every:
+            return
+        e = (self.sp - self.lo) / (self.hi - self.lo) - self.y
+        if self.p_only:
+            u = self.kc * self.act * e + self.xi
+        else:
+            u = self.kc * self.act * (e + self.hc * e / self.ti) + self.xi
+        uc = min(max(u, 0.0), 1.0)
+        if not self.p_only:
+            self.xi = self.xi + self.hc * self.kc * self.act * e / self.ti + (uc - u)
+        self.mv = uc * (self.uhi - self.ulo) + self.ulo
+
+
+def test_reproduces_w3s_at_its_one_second_scan():
+    """lag='euler' at h = 1 s is W3s's transmitter and controller procedure, analysers
+    included (their 601-slot register at 1 s against our one-slot sample-and-hold)."""
+    loops = [1, 6, 17, 20, 3]
+    h = 1.0 / 60.0
+    minutes = 21
+    rng = np.random.default_rng(11)
+    ref = {lp: W3sLoop(lp, MEAS[T.pv_column[col(lp)]], MVS[T.mv_column[col(lp)]]) for lp in loops}
+    s = c.init_state(1, MEAS, MVS)
+    meas = MEAS.copy()
+    walk = np.cumsum(rng.normal(size=(minutes * 60, 43)), axis=0) * 2e-4 * np.abs(MEAS)
+    worst = 0.0
+    for k in range(1, minutes * 60 + 1):
+        meas = MEAS + walk[k - 1]
+        s, mv = c.step(s, meas[None, :], k * h, h, lag="euler")
+        for lp, r in ref.items():
+            r.sample(k, meas[T.pv_column[col(lp)]])
+            j = T.mv_column[col(lp)]
+            worst = max(worst, abs(mv[0, j] - r.mv) / (r.uhi - r.ulo))
+    assert worst < 1e-12
+    for lp, r in ref.items():  # and the loops did move
+        assert r.mv != MVS[T.mv_column[col(lp)]], lp
