@@ -40,6 +40,11 @@ Base (states x_b (6), level l_b, T_b; working volume V_w):
 - dl_b/dt = (L_0 - F_out - F_circ)/(c_b V_w) (W3 neglects dc_b/dt);
 - M_b dx_b/dt = L_0 (x_0 - x_b), M_b cp_b dT_b/dt = L_0 (h_0 - h_b).
 
+The liquid energy balances are W3's non-conservative form (inflow enthalpy minus the stage's
+own h, with cp dT on the left): with ideal-mixing enthalpies they differ from a strict
+d(M h)/dt balance by L_in (h(x_in, T_j) - h(x_j, T_j)) and the liquid-vs-vapour reference of
+the transferred mass. Kept, because W3's steady state satisfies this form.
+
 Coolers (W3 ``Absorber.c``, tau = 2 min): the circulation cooler outlet target solves
 h_L(x_b, T) = h_L(x_b, T_b) - Q_circ/F_circ, the scrub cooler's h_L(x_s, T) = h_L(x_s, T_s) -
 Q_scrub/F_scrub; each outlet temperature is a first-order lag (states 241 and 242 of W3's
@@ -52,6 +57,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from opsynth.simulator.vam import constants as cst
 from opsynth.simulator.vam.constants import equipment, equipment_list
 from opsynth.simulator.vam.streams import FloatArray, Stream
 from opsynth.simulator.vam.thermo import (
@@ -62,7 +68,6 @@ from opsynth.simulator.vam.thermo import (
     liquid_temperature_from_enthalpy,
     vapour_enthalpy,
     vapour_pressure,
-    vapour_temperature_from_enthalpy,
 )
 
 N_STAGES = 8
@@ -98,10 +103,39 @@ Q_MT_FACTOR = 9.0 / 5.0
 """W3 ``Absorber.c`` multiplies Q_MT (T_V - T_L) by 9/5; W2 Eq. 13 does not."""
 WORKING_VOLUME = equipment("absorber", "base working level volume")
 """m3, base (W2 Table 2 8.5; W3 ``VAModel.c``)."""
+_F_MIN = 1e-9
+"""kmol/min, floor of a cooler's flow in its Q/F [ours]."""
 TAU_COOLER = 2.0
 """min, circulation and scrub cooler outlet lags (W3 ``Absorber.c``; W2 assumption (7) p.4)."""
-for _a in (L0, Q_MT):
+_H_V_POLY: FloatArray = np.stack([cst.HVAP, cst.MW * cst.CPV_A, 0.5 * cst.MW * cst.CPV_B], axis=1)
+"""(7, 3) pure-component vapour enthalpy H_i(T) = c0 + c1 T + c2 T^2, kcal/kmol (W1 Eq. 6;
+W3 ``enthalpy_7.c``): the polynomial of ``thermo.vapour_enthalpy``, per component."""
+for _a in (L0, Q_MT, _H_V_POLY):
     _a.setflags(write=False)
+
+
+def _component_vapour_enthalpy(T: FloatArray) -> FloatArray:
+    """(..., 7) pure-component vapour enthalpies at T (...,) degC, kcal/kmol.
+
+    ``thermo.vapour_enthalpy`` gives mixtures only; the transfer term needs sum_i N_i H_i(T_L)
+    per stage, i.e. the pure values (private here; equal to thermo's for unit vectors, tested).
+    """
+    t = T[..., None]
+    return _H_V_POLY[:, 0] + t * (_H_V_POLY[:, 1] + t * _H_V_POLY[:, 2])
+
+
+def _vapour_temperature(y: FloatArray, H: FloatArray) -> FloatArray:
+    """T with vapour_enthalpy(y, T) = H for (n, 7) y: the closed-form root of
+    ``thermo.vapour_temperature_from_enthalpy`` (same guarded form -2c/(b + sqrt(D)), D >= 0),
+    with the mixture coefficients from one (n, 7) @ (7, 3) product. Private fast path for the
+    stage-by-stage loop (8 calls per evaluation); equality with thermo's is tested."""
+    coef = y @ _H_V_POLY
+    c0 = coef[:, 0] - H
+    b = coef[:, 1]
+    a = coef[:, 2]
+    disc = np.maximum(b * b - 4.0 * a * c0, 0.0)
+    out: FloatArray = -2.0 * c0 / (b + np.sqrt(disc))
+    return out
 
 
 class AbsorberResult(NamedTuple):
@@ -151,8 +185,12 @@ def _full_composition(six: FloatArray) -> FloatArray:
 
 def _cooler_target(x: FloatArray, T_in: FloatArray, F: FloatArray, Q: FloatArray) -> FloatArray:
     """Outlet T of a liquid cooler removing Q (kcal/min) from F (kmol/min) at T_in (W3
-    ``Absorber.c``): h_L(x, T_out) = h_L(x, T_in) - Q/F, closed-form root."""
-    h_out = liquid_enthalpy(x, T_in) - Q / F
+    ``Absorber.c``): h_L(x, T_out) = h_L(x, T_in) - Q/F, closed-form root.
+
+    W3 divides by F unguarded; here F is floored at ``_F_MIN`` [ours] so that a closed valve
+    gives a finite (very cold, unphysical) target instead of NaN.
+    """
+    h_out = liquid_enthalpy(x, T_in) - Q / np.maximum(F, _F_MIN)
     return liquid_temperature_from_enthalpy(x, h_out)
 
 
@@ -201,8 +239,7 @@ def absorber(
     # Interface vapour in equilibrium with each stage's liquid (vectorised over stages).
     y_int = gamma_wilson(x, TL) * vapour_pressure(TL) * x / P
     # Pure-component vapour enthalpies at the stage liquid temperature, (n, 8, 7).
-    eye = np.eye(7)
-    H_comp = vapour_enthalpy(eye[None, None, :, :], TL[:, :, None])
+    H_comp = _component_vapour_enthalpy(TL)
 
     # Vapour recurrence, stage by stage (bottom to top).
     F_v = gas_in.F
@@ -220,12 +257,12 @@ def absorber(
         F_out = F_v - sum_N
         y_out = (F_v[:, None] * y_v - N) / F_out[:, None]
         H_out = (F_v * H_v - (N * H_comp[:, j]).sum(axis=-1) - Q) / F_out
-        T_out = vapour_temperature_from_enthalpy(y_out, H_out)
+        T_out = _vapour_temperature(y_out, H_out)
         N_all.append(N)
         TV_all.append(T_out)
         Q_all.append(Q)
-        F_v, y_v, T_v = F_out, y_out, T_out
-        H_v = vapour_enthalpy(y_v, T_v)
+        # W3 re-evaluates H at T_out; that is H_out itself unless the root guard acted.
+        F_v, y_v, T_v, H_v = F_out, y_out, T_out, H_out
     N_st = np.stack(N_all, axis=1)  # (n, 8, 7)
     TV = np.stack(TV_all, axis=1)
     Q_st = np.stack(Q_all, axis=1)

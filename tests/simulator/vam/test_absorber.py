@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from opsynth.simulator.vam import constants as cst
@@ -14,6 +16,8 @@ from opsynth.simulator.vam.absorber import (
     CIRCULATION_STAGE,
     N_STAGES,
     AbsorberResult,
+    _component_vapour_enthalpy,
+    _vapour_temperature,
     absorber,
     unpack_states,
 )
@@ -84,6 +88,7 @@ def _run(s: np.ndarray, u: np.ndarray, abs_states: np.ndarray | None = None) -> 
     )
 
 
+@functools.cache
 def _own_steady_state() -> tuple[np.ndarray, AbsorberResult]:
     """The absorber's own steady state at W3's steady inlets: all 72 derivatives except the
     integrating base level solved to zero from W3's states (the level is held at W3's)."""
@@ -269,3 +274,59 @@ def test_batched_deterministic_and_fast() -> None:
     per_call = (time.perf_counter() - t0) / 20
     assert per_call < 64 * 1e-3
     assert np.all(np.isfinite(a.dstates))
+
+
+def test_private_fast_paths_equal_thermo() -> None:
+    """The two private helpers of the stage loop agree with thermo's functions."""
+    rng = np.random.default_rng(11)
+    y = rng.random((5, 7))
+    y /= y.sum(-1, keepdims=True)
+    T = rng.uniform(20.0, 160.0, 5)
+    H_pure = _component_vapour_enthalpy(T)
+    for i in range(7):
+        e = np.zeros(7)
+        e[i] = 1.0
+        np.testing.assert_allclose(H_pure[:, i], thermo.vapour_enthalpy(e, T), rtol=1e-13)
+    H = thermo.vapour_enthalpy(y, T)
+    np.testing.assert_allclose(_vapour_temperature(y, H), T, rtol=1e-11)
+    np.testing.assert_allclose(
+        _vapour_temperature(y, H), thermo.vapour_temperature_from_enthalpy(y, H), rtol=1e-12
+    )
+
+
+def test_more_scrub_absorbs_more_vac() -> None:
+    """Integrated alone (BDF) for 30 min from W3's steady state at its inlets, a 20 % larger
+    scrub flow lets less VAc escape overhead (0.00167 -> 0.00148) while more HAc is stripped
+    into the gas and the base level (liquid exit fixed) rises; the scrub cooler, at a fixed
+    duty, runs warmer."""
+
+    def integrate(scale: float) -> tuple[AbsorberResult, np.ndarray]:
+        s, u = steady.states(1), steady.mvs(1)
+        u[:, MV["F_scrub"]] *= scale
+        gas, P, scrub = _inlets(s, u)
+        args = (
+            gas,
+            P,
+            scrub,
+            u[:, MV["F_absorber_liquid"]],
+            u[:, MV["F_circulation"]],
+            u[:, MV["Q_circulation_cooler"]],
+            u[:, MV["Q_scrub_cooler"]],
+        )
+
+        def f(_t: float, z: np.ndarray) -> np.ndarray:
+            r = absorber(z[None, :72], z[None, 72:], *args)
+            return np.concatenate([r.dstates[0], r.dlags[0]])
+
+        z0 = np.concatenate([s[0, layout.ABSORBER], s[0, [layout.T_CIRCULATION, layout.T_SCRUB]]])
+        sol = solve_ivp(f, (0.0, 30.0), z0, method="BDF", rtol=1e-6, atol=1e-9)
+        assert sol.status == 0
+        z = sol.y[:, -1]
+        return absorber(z[None, :72], z[None, 72:], *args), z
+
+    base = _run(steady.states(1), steady.mvs(1))  # steady: see the tests above
+    more, z_more = integrate(1.2)
+    assert more.gas_out.x[0, cst.VAC] < base.gas_out.x[0, cst.VAC] - 1e-4
+    assert more.gas_out.x[0, cst.HAC] > base.gas_out.x[0, cst.HAC]
+    assert z_more[LEVEL] > base.level[0] + 0.01
+    assert more.T_scrub[0] > base.T_scrub[0] + 5.0
