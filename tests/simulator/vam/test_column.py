@@ -330,3 +330,33 @@ def test_open_loop_minutes_stay_near_w3_steady_state() -> None:
     assert np.abs(s - s0)[0, 40:60].max() < 0.01  # tray holdups, kmol
     assert np.abs(s - s0)[0, [62, 65, 68]].max() < 2e-3  # levels
     assert np.abs(s - s0)[0, [60, 61, 63, 64, 66, 67]].max() < 1e-3  # vessel compositions
+
+
+def test_random_states_and_mvs_stay_finite() -> None:
+    """Any composition on the simplex, holdups from empty to 2.6 x M0, levels 0-1, MVs 0-2x
+    W3's: everything finite, flows >= 0, beta in [0, 1], the bubble points converged from
+    W3's cold-start profile (initial_column_temperatures)."""
+    rng = np.random.default_rng(6)
+    n = 200
+    inp = _inputs(n)
+    s = np.array(inp["states"])
+    x = rng.dirichlet([1.0, 1.0, 1.0], size=(n, 23))
+    s[:, 0:20], s[:, 20:40] = x[:, :20, 0], x[:, :20, 2]
+    s[:, [60, 63, 66]], s[:, [61, 64, 67]] = x[:, 20:, 0], x[:, 20:, 2]
+    s[:, 40:60] = rng.uniform(0.0, 6.0, (n, 20))
+    s[:, [62, 65, 68]] = rng.uniform(0.0, 1.0, (n, 3))
+    inp["states"] = s
+    inp["T_guess"] = col.initial_column_temperatures(s)
+    for k in ("reflux", "reboiler_duty", "condenser_duty", "organic_product", "aqueous_product"):
+        inp[k] = np.asarray(inp[k]) * rng.uniform(0.0, 2.0, n)
+    inp["bottoms"] = np.asarray(inp["bottoms"]) * rng.uniform(0.0, 2.0, n)
+    feed = inp["feed"]
+    assert isinstance(feed, Stream)
+    inp["feed"] = Stream(feed.F * rng.uniform(0.0, 2.0, n), feed.x, feed.T)
+    inp["T_decanter"] = rng.uniform(20.0, 80.0, n)
+    r = col.column(**inp)
+    assert np.all(np.isfinite(r.dstates)) and np.all(np.isfinite(r.dlag_decanter))
+    assert np.abs(r.bubble_residual).max() < 1e-10
+    assert np.all(r.L >= 0) and np.all(r.V >= 0) and np.all(r.V_boilup >= 0)
+    assert np.all((r.beta >= 0) & (r.beta <= 1))
+    assert np.all((r.organic_in >= 0) & (r.aqueous_in >= 0))
