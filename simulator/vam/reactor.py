@@ -180,8 +180,9 @@ def _rates(
 
 def pressure_drop(feed: Stream, inlet_pressure: FloatArray) -> FloatArray:
     """Whole-tube ΔP = f ρ_in V_in² in psia (W2 Eq. 6; W3 ``VAModel.c``)."""
-    V = feed.F * _R_KPA * (feed.T + _KELVIN_RATE) / (inlet_pressure * _KPA_PER_PSI)
-    rho = feed.F * (feed.x @ cst.MW) / V
+    RT_over_P = _R_KPA * (feed.T + _KELVIN_RATE) / (inlet_pressure * _KPA_PER_PSI)
+    V = feed.F * RT_over_P  # m³/min
+    rho = (feed.x @ cst.MW) / RT_over_P  # kg/m³ (= F MW / V, finite at F = 0)
     return np.asarray(FRICTION * rho * V * V, dtype=np.float64)
 
 

@@ -209,3 +209,22 @@ def test_shell_step_settles_in_minutes_to_the_new_steady_state() -> None:
     assert ss.success
     assert np.allclose(sol.y[:, -1], ss.x * scale, rtol=1e-4)
     assert 5.0 < T_exit[-1] - x0[-1] < 10.0
+
+
+def test_no_oxygen_and_no_flow_stay_finite() -> None:
+    """Loss of O2 (disturbance 1 of W3s): both rates vanish and the gas heats/cools only by
+    convection and the shell; a stopped feed gives zero flow out, no pressure drop, finite
+    derivatives."""
+    feed, P = _inlet(2)
+    x = feed.x.copy()
+    x[0, cst.O2] = 0.0
+    x[0] /= x[0].sum()
+    F = feed.F * np.array([1.0, 0.0])
+    s = steady.states(2)[:, layout.REACTOR].copy()
+    s[0, 0:N_SECTIONS] = 0.0  # no O2 left in the tube either
+    r = reactor(s, Stream(F, x, feed.T), P, _shell(2))
+    assert np.all(np.isfinite(r.dstates))
+    assert np.all(r.r1[0] == 0.0) and np.all(r.r2[0] == 0.0)
+    assert r.outlet.F[1] == 0.0 and r.pressure_drop[1] == 0.0
+    # without reaction heat the hot tube cools towards the 135 degC shell
+    assert np.all(r.dstates[0, 60:] < 0.0)

@@ -117,3 +117,20 @@ def test_consistent_gas_balances_close_component_moles() -> None:
     assert not np.allclose(dy_w3, ours.dstates[:, 8:14], rtol=1e-2)
     at_ss = separator(s, feed, *_mvs(), w3_exact=False).dstates
     assert np.allclose(at_ss[:, 8:14], separator(s, feed, *_mvs()).dstates[:, 8:14], atol=5e-6)
+
+
+def test_no_feed_and_hot_jacket_stay_finite() -> None:
+    """A stopped reactor effluent: nothing flashes (beta is clamped, flows are zero), the loop
+    pressure falls at MV 10's rate; a jacket at 80 degC (top of its range) flashes a larger
+    share of the feed; everything finite."""
+    n = 2
+    s = steady.states(n)[:, layout.SEPARATOR]
+    L, Tj, V = _mvs(n)
+    feed = _feed(n)
+    feed = Stream(feed.F * np.array([0.0, 1.0]), feed.x, feed.T)
+    Tj = np.array([Tj[0], 80.0])
+    r = separator(s, feed, L, Tj, V)
+    assert np.all(np.isfinite(r.dstates))
+    assert r.flash_vapour.F[0] == 0.0 and r.flash_liquid.F[0] == 0.0
+    assert r.dstates[0, 14] < 0.0 and r.dstates[0, 6] < 0.0
+    assert 0.0 <= r.beta[1] <= 1.0 and r.beta[1] > 0.9
