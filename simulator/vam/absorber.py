@@ -18,7 +18,8 @@ W3 ``Absorber.c``):
   W2 Eq. 12 prints min{N_MT (y - y_INT), 0.5 F y}; W3 caps the magnitude in both directions
   (sign(d) min(|N_MT d|, 0.5 F y)), which is this clip;
 - heat to the liquid Q_j = Q_MT,j (T_in - T_Lj) x 9/5. W2 Eq. 13 has no 9/5; W3 multiplies by
-  9/5 (the TMODS coefficient being per degF), and W3's steady state is computed with it;
+  9/5 ([ours] presumably TMODS's 400 and 200 Btu/(min degF) x 0.252 are per degF, so W2
+  Table 2's "kcal/(degC min)" label would be a slip), and W3's steady state needs the 9/5;
 - vapour out: F_out = F_in - sum N, y_out = (F_in y_in - N)/F_out, and
   F_out H_out = F_in H_in - sum_i N_i H_V,i(T_Lj) - Q_j (the transferred material carries its
   vapour enthalpy at the stage liquid temperature, W2 p.8), solved for T_out in closed form.
@@ -42,8 +43,9 @@ Base (states x_b (6), level l_b, T_b; working volume V_w):
 
 The liquid energy balances are W3's non-conservative form (inflow enthalpy minus the stage's
 own h, with cp dT on the left): with ideal-mixing enthalpies they differ from a strict
-d(M h)/dt balance by L_in (h(x_in, T_j) - h(x_j, T_j)) and the liquid-vs-vapour reference of
-the transferred mass. Kept, because W3's steady state satisfies this form.
+d(M h)/dt balance by L_in (h(x_in, T_j) - h(x_j, T_j)) + sum_i N_i (h_i(T_j) - h(x_j, T_j))
+(h_i the pure liquid enthalpy) and likewise for the circulation and the base. Kept, because
+W3's steady state satisfies this form.
 
 Coolers (W3 ``Absorber.c``, tau = 2 min): the circulation cooler outlet target solves
 h_L(x_b, T) = h_L(x_b, T_b) - Q_circ/F_circ, the scrub cooler's h_L(x_s, T) = h_L(x_s, T_s) -
@@ -70,11 +72,11 @@ from opsynth.simulator.vam.thermo import (
     vapour_pressure,
 )
 
-N_STAGES = 8
-"""Theoretical stages, 2 bottom + 6 top (W2 Table 2 p.19; W3 ``VAModel.c`` NT = 8)."""
 N_BOTTOM = int(equipment("absorber", "bottom section"))
 """The circulation enters the top stage of the bottom section, index N_BOTTOM - 1 = 1 (W3
 ``VAModel.c`` NF = 2)."""
+N_STAGES = N_BOTTOM + int(equipment("absorber", "top section"))
+"""Theoretical stages, 2 bottom + 6 top (W2 Table 2 p.19; W3 ``VAModel.c`` NT = 8)."""
 CIRCULATION_STAGE = N_BOTTOM - 1
 N_STATES = 8 * N_STAGES + 8
 """72 states (W2 §g p.8)."""
