@@ -87,13 +87,17 @@ def compressor(
     """
     F = separator_vapour.F + gas_removal.F
     Fs = np.maximum(F, _TINY)
-    y = (
+    y_mix = (
         separator_vapour.F[:, None] * separator_vapour.x + gas_removal.F[:, None] * gas_removal.x
     ) / Fs[:, None]
+    # no flow at all: keep the separator vapour's composition so every number stays finite
+    y = np.where((F > _TINY)[:, None], y_mix, separator_vapour.x)
+    H_sep = thermo.vapour_enthalpy(separator_vapour.x, separator_vapour.T)
     H_mix = (
-        separator_vapour.F * thermo.vapour_enthalpy(separator_vapour.x, separator_vapour.T)
+        separator_vapour.F * H_sep
         + gas_removal.F * thermo.vapour_enthalpy(gas_removal.x, gas_removal.T)
     ) / Fs
+    H_mix = np.where(F > _TINY, H_mix, H_sep)
     T_mix = thermo.vapour_temperature_from_enthalpy(y, H_mix)
     T_in = separator_vapour.T if suction == "separator" else T_mix
     P_in = suction_pressure

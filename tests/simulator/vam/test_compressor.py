@@ -98,3 +98,15 @@ def test_mixed_suction_option() -> None:
     assert gas.F[0] / vap.F[0] < 0.01
     assert abs(a.suction.T[0] - vap.T[0]) < 0.5
     assert b.discharge_pressure[0] == pytest.approx(a.discharge_pressure[0], rel=1e-3)
+
+
+def test_zero_suction_flow_stays_finite() -> None:
+    """MV 10 at 0 and no gas from the gas removal: finite outputs (no 0/0), the discharge
+    pressure still follows the suction density (W3's static dP)."""
+    vap, gas, P, _ = _inputs(1)
+    vap = Stream(np.zeros(1), vap.x, vap.T)
+    gas = Stream(np.zeros(1), gas.x, gas.T)
+    r = compressor(_lag(), vap, gas, P, np.zeros(1))
+    assert np.all(np.isfinite(r.dstates)) and np.isfinite(r.discharge_pressure[0])
+    assert r.outlet.F[0] == 0.0
+    assert r.cooler_outlet_ss[0] == pytest.approx(r.discharge_temperature[0])
