@@ -152,12 +152,15 @@ def fd_jacobian(
     pattern: JacobianPattern | None = None,
     rel_step: float = 1.5e-8,
     scale: FloatArray | float = 1.0,
+    stack: bool = False,
 ) -> FloatArray:
     """Batched forward-difference Jacobian (n, m, m) of f at x (n, m).
 
     Column j is perturbed by d_j = rel_step * max(|x_j|, scale_j) (per plant), all columns of a
-    colour at once: one RHS call of shape (n, m) per colour. ``scale`` (m,) or scalar is the
-    typical size of each state (so a state near zero still gets a useful step).
+    colour at once: one RHS call of shape (n, m) per colour, or, with ``stack=True``, a single
+    call of shape (G n, m) for all G colours (faster; needs an f that takes any batch size, i.e.
+    one that does not close over (n, ...) arrays). Both give the same bits. ``scale`` (m,) or
+    scalar is the typical size of each state (so a state near zero still gets a useful step).
     """
     x = _as_batch(x)
     n, m = x.shape
@@ -168,15 +171,42 @@ def fd_jacobian(
     d = rel_step * np.maximum(np.abs(x), np.asarray(scale, dtype=np.float64))
     # Round the step so that x + d is exactly representable (the usual FD trick).
     d = (x + d) - x
+    colours = np.unique(pattern.groups)
+    masks = pattern.groups[None, :] == colours[:, None]  # (G, m)
+    if stack:
+        xp = x[None] + np.where(masks[:, None, :], d[None], 0.0)  # (G, n, m)
+        dfs = f(xp.reshape(colours.size * n, m)).reshape(colours.size, n, m) - f0[None]
     jac = np.zeros((n, m, m))
-    for colour in np.unique(pattern.groups):
-        cols = pattern.groups == colour
-        xp = x + np.where(cols, d, 0.0)
-        df = f(xp) - f0
+    for g in range(colours.size):
+        cols = masks[g]
+        df = dfs[g] if stack else f(x + np.where(cols, d, 0.0)) - f0
         # Each row i of this colour belongs to the one column j of the colour with sp[i, j].
         block = pattern.sparsity[:, cols]  # (m, k)
         jac[:, :, cols] = np.where(block[None], df[:, :, None] / d[:, None, cols], 0.0)
     return jac
+
+
+def sparsity_from_samples(
+    f: Rhs,
+    x: FloatArray,
+    n_probes: int = 3,
+    spread: float = 1e-3,
+    seed: int = 0,
+    scale: FloatArray | float = 1.0,
+) -> BoolArray:
+    """A structural sparsity pattern (m, m) found numerically, for ``JacobianPattern``.
+
+    The union of the non-zeros of dense FD Jacobians at x (n, m) and at ``n_probes - 1``
+    points perturbed by a relative ``spread`` (so an entry that happens to vanish at x is
+    still found). Costs m RHS calls per probe: do it once, offline.
+    """
+    x = _as_batch(x)
+    rng = np.random.default_rng(seed)
+    found = np.zeros((x.shape[1], x.shape[1]), dtype=bool)
+    for k in range(n_probes):
+        xk = x if k == 0 else x * (1.0 + spread * rng.standard_normal(x.shape))
+        found |= (fd_jacobian(f, xk, scale=scale) != 0.0).any(axis=0)
+    return found
 
 
 # ----------------------------------------------------------------------------- ROS2
@@ -273,6 +303,7 @@ def ros2(
     jacobian: Callable[[FloatArray], FloatArray] | None = None,
     method: Literal["solve", "inverse"] = "solve",
     scale: FloatArray | float = 1.0,
+    stack: bool = False,
 ) -> FloatArray:
     """``n_steps`` ROS2 steps of size h from x0 (n, m).
 
@@ -280,6 +311,18 @@ def ros2(
     at the first step and then every ``jacobian_every`` steps, and reused in between (the
     W-method of research note §5; order 2 holds for any J). The step count and the refresh
     schedule are fixed, so the cost is too.
+
+    To reuse a Jacobian across calls (e.g. over control intervals whose MVs change the RHS
+    closure), drive the pieces directly::
+
+        stage = stage_matrix(fd_jacobian(f, x, pattern=p), h, "inverse")
+        for _ in range(k):
+            x = ros2_step(f, x, stage)
+
+    Cost at plant size (n = 64, m = 246; a loaded 2-core machine, one BLAS thread): batched
+    ``numpy.linalg.inv`` of the stage matrices 0.4-0.7 s, ``solve`` 0.16-0.3 s per stage, one
+    ``inverse`` stage product 2-10 ms. Multi-threaded OpenBLAS on the loaded machine was ~10x
+    slower (set ``OPENBLAS_NUM_THREADS=1``). So refresh rarely, or go block-sparse.
     """
     if jacobian_every < 1:
         raise ValueError("jacobian_every must be >= 1")
@@ -292,7 +335,9 @@ def ros2(
             fx = f(x)
             _check_finite(fx, "derivative", k + 1)
             jac = (
-                jacobian(x) if jacobian is not None else fd_jacobian(f, x, fx, pattern, scale=scale)
+                jacobian(x)
+                if jacobian is not None
+                else fd_jacobian(f, x, fx, pattern, scale=scale, stack=stack)
             )
             stage = stage_matrix(jac, h, method)
         assert stage is not None

@@ -206,3 +206,22 @@ def test_reference_solution_matches_the_exact_linear_solution():
     # and ROS2 at h = 1 stays within 1e-2 of it on the slow mode
     x = ig.ros2(linear, X0, 1.0, 10)
     assert slow_error(x, 10.0) < 1e-2
+
+
+def test_stacked_jacobian_same_bits_and_found_sparsity():
+    m = 9
+    x = np.random.default_rng(2).normal(size=(3, m))
+    sp = ig.sparsity_from_samples(chain, x[:1])
+    expected = np.abs(np.subtract.outer(np.arange(m), np.arange(m))) <= 1
+    np.testing.assert_array_equal(sp, expected)
+    pattern = ig.JacobianPattern.from_sparsity(sp)
+    calls = []
+
+    def counted(z):
+        calls.append(z.shape[0])
+        return chain(z)
+
+    a = ig.fd_jacobian(counted, x, chain(x), pattern, stack=True)
+    assert calls == [3 * pattern.n_groups]  # one call for all colours
+    b = ig.fd_jacobian(chain, x, chain(x), pattern)
+    assert np.array_equal(a, b)
