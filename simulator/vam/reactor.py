@@ -124,7 +124,9 @@ class ReactorResult(NamedTuple):
     outlet_pressure: FloatArray
     """(n,) psia, P_in − ΔP."""
     pressure_drop: FloatArray
-    """(n,) psia, whole-tube ΔP (the whole gas loop's drop, W2 assumption (2) p.3)."""
+    """(n,) psia, whole-tube ΔP (37.9 psi at the base case). W3 uses the outlet pressure only
+    for the effluent's concentration; the separator pressure (84.25 psia) is its own state,
+    so the 5.9 psi between reactor exit (90.1) and separator is not modelled."""
     temperatures: FloatArray
     """(n, 10) °C at the end of sections 1..10 (W2 Fig. 2)."""
     peak_temperature: FloatArray

@@ -103,7 +103,8 @@ def test_steady_state_derivatives_and_outputs() -> None:
     assert r.outlet.T[0] == pytest.approx(M[4], rel=5e-3)  # 159.17 degC
     assert r.outlet.F[0] == pytest.approx(M[5], rel=5e-3)  # 18.857 kmol/min
     assert r.outlet.x[0].sum() == pytest.approx(1.0, abs=1e-12)
-    # pressure drop = gas-loop drop: vaporizer 128 -> separator 84.25 psia (W2 p.7, §e)
+    # W3: 128 psia in, 37.9 psi across the tubes; the separator (84.25 psia, W2 §e p.7) is a
+    # separate state: the 5.9 psi between the reactor exit and the separator is not modelled
     assert r.outlet_pressure[0] == pytest.approx(90.1, abs=0.5)
     assert r.peak_temperature[0] == pytest.approx(161.473, abs=1e-3)
 
