@@ -163,7 +163,12 @@ _ANT_B3 = c.ANT_B[_P3]
 _ANT_C3 = c.ANT_C[_P3]
 _VR3 = c.WILSON_VR[np.ix_(_P3, _P3)]
 _WA3 = c.WILSON_A[np.ix_(_P3, _P3)]
-_VR3N = _VR3[:, :, None]
+_OFF = np.array([1, 2, 3, 5, 6, 7], dtype=np.intp)
+"""Flat indices of the off-diagonal entries of a 3x3 matrix."""
+if np.any(np.diag(_WA3) != 0.0) or np.any(np.diag(_VR3) != 1.0):
+    raise RuntimeError("column: the Wilson diagonal is not Lambda_ii = 1 (a_ii = 0)")
+_VR6 = _VR3.reshape(9)[_OFF][:, None]
+_WA6 = _WA3.reshape(9)[_OFF][:, None]
 _WA3N = _WA3[:, :, None]
 _ANT_A3N1 = 1.0 + _ANT_A3[:, None]
 _ANT_B3N = _ANT_B3[:, None]
@@ -182,9 +187,10 @@ def _bubble_point3(
 
     The iteration of ``thermo.bubble_point_temperature`` (W3 ``bubpt_column.c``: Newton on
     f(T) = sum x g Ps - P, g re-evaluated every step; each step limited to +-max_step degC),
-    written with the components on the leading axis (one exp for the 3x3 Lambda, one for the
-    three x g Ps per step), because the column solves 21 of them per plant per call [ours, for
-    speed, ~2x thermo's general form; the tests check that both agree].
+    written with the components on the leading axis (one exp for the six off-diagonal Lambda,
+    Lambda_ii = 1, one for the three x g Ps per step), because the column solves 21 of them
+    per plant per call [ours, for speed, ~2x thermo's general form; the tests check that both
+    agree].
     The slope carries the analytic d ln g/dT as thermo's does [ours], so a few steps from a
     warm start converge quadratically; ``w3_slope=True`` gives W3's Antoine-only slope (linear
     convergence, ~30x per step here). Wilson as W3 ``gamma_wilson_3.c``.
@@ -196,7 +202,9 @@ def _bubble_point3(
     for it in range(steps + 1):
         tk = T + c.T_REF_K
         inv_rt = 1.0 / (c.R_GAS * tk)
-        lam = _VR3N * np.exp(_WA3N * -inv_rt)  # (3, 3, N); diagonal exp(0) = 1
+        lam9 = np.ones((9, T.shape[0]))  # Lambda_ii = 1: only the 6 off-diagonals need exp
+        lam9[_OFF] = _VR6 * np.exp(_WA6 * -inv_rt)
+        lam = lam9.reshape(3, 3, -1)
         s = np.einsum("ijn,jn->in", lam, x)
         w = x / s
         t = np.einsum("kn,kin->in", w, lam)
