@@ -106,7 +106,8 @@ Q_MT_FACTOR = 9.0 / 5.0
 WORKING_VOLUME = equipment("absorber", "base working level volume")
 """m3, base (W2 Table 2 8.5; W3 ``VAModel.c``)."""
 _F_MIN = 1e-9
-"""kmol/min, floor of a cooler's flow in its Q/F [ours]."""
+"""kmol/min, floor of a cooler's flow in its Q/F [ours]: W3 divides by the flow unguarded; a
+closed valve then gives a finite (very cold, unphysical) target instead of NaN."""
 TAU_COOLER = 2.0
 """min, circulation and scrub cooler outlet lags (W3 ``Absorber.c``; W2 assumption (7) p.4)."""
 _H_V_POLY: FloatArray = np.stack([cst.HVAP, cst.MW * cst.CPV_A, 0.5 * cst.MW * cst.CPV_B], axis=1)
@@ -185,17 +186,6 @@ def _full_composition(six: FloatArray) -> FloatArray:
     return np.concatenate([six[..., :3], c2h6, six[..., 3:]], axis=-1)
 
 
-def _cooler_target(x: FloatArray, T_in: FloatArray, F: FloatArray, Q: FloatArray) -> FloatArray:
-    """Outlet T of a liquid cooler removing Q (kcal/min) from F (kmol/min) at T_in (W3
-    ``Absorber.c``): h_L(x, T_out) = h_L(x, T_in) - Q/F, closed-form root.
-
-    W3 divides by F unguarded; here F is floored at ``_F_MIN`` [ours] so that a closed valve
-    gives a finite (very cold, unphysical) target instead of NaN.
-    """
-    h_out = liquid_enthalpy(x, T_in) - Q / np.maximum(F, _F_MIN)
-    return liquid_temperature_from_enthalpy(x, h_out)
-
-
 def absorber(
     states: FloatArray,
     lags: FloatArray,
@@ -224,57 +214,74 @@ def absorber(
         Q_circulation: (n,) circulation cooler duty, kcal/min (MV 14).
         Q_scrub: (n,) scrub cooler duty, kcal/min (MV 16).
     """
+    n = states.shape[0]
     x, M, TL, x_base, level, T_base = unpack_states(states)
     T_circ = lags[:, 0]
     T_scrub = lags[:, 1]
-    P = pressure[:, None, None]
 
-    # Coolers (W3 Absorber.c): targets, lags, and the enthalpies at the lagged temperatures.
-    T_circ_target = _cooler_target(x_base, T_base, F_circulation, Q_circulation)
-    T_scrub_target = _cooler_target(scrub_feed.x, scrub_feed.T, scrub_feed.F, Q_scrub)
-    dlags = np.stack(
-        [(T_circ_target - T_circ) / TAU_COOLER, (T_scrub_target - T_scrub) / TAU_COOLER], axis=-1
+    # Liquid enthalpies in one call: the 8 stages, the base, the circulation at its lagged T,
+    # the scrub before and after its cooler.
+    x_all = np.concatenate(
+        [x, x_base[:, None], x_base[:, None], scrub_feed.x[:, None], scrub_feed.x[:, None]], axis=1
     )
-    h_circ = liquid_enthalpy(x_base, T_circ)
-    h_scrub = liquid_enthalpy(scrub_feed.x, T_scrub)
+    T_all = np.concatenate(
+        [TL, T_base[:, None], T_circ[:, None], scrub_feed.T[:, None], T_scrub[:, None]], axis=1
+    )
+    h_all = liquid_enthalpy(x_all, T_all)
+    h = h_all[:, :N_STAGES]
+    h_base, h_circ, h_scrub_in, h_scrub = (h_all[:, N_STAGES + k] for k in range(4))
+    cp_all = liquid_heat_capacity(x_all[:, : N_STAGES + 1], T_all[:, : N_STAGES + 1])
+    cp, cp_base = cp_all[:, :N_STAGES], cp_all[:, N_STAGES]
 
-    # Interface vapour in equilibrium with each stage's liquid (vectorised over stages).
-    y_int = gamma_wilson(x, TL) * vapour_pressure(TL) * x / P
-    # Pure-component vapour enthalpies at the stage liquid temperature, (n, 8, 7).
+    # Coolers (W3 Absorber.c): outlet targets h(T_out) = h(T_in) - Q/F, then the 2-min lags.
+    h_target = np.stack(
+        [
+            h_base - Q_circulation / np.maximum(F_circulation, _F_MIN),
+            h_scrub_in - Q_scrub / np.maximum(scrub_feed.F, _F_MIN),
+        ],
+        axis=1,
+    )
+    T_target = liquid_temperature_from_enthalpy(x_all[:, [N_STAGES, N_STAGES + 2]], h_target)
+    dlags = (T_target - lags) / TAU_COOLER
+
+    # Interface vapour in equilibrium with each stage's liquid (vectorised over stages), and
+    # the pure-component vapour enthalpies at the stage liquid temperatures; stage-major
+    # copies (8, n, 7) for the loop.
+    y_int = gamma_wilson(x, TL) * vapour_pressure(TL) * x / pressure[:, None, None]
+    y_int_s = np.ascontiguousarray(y_int.transpose(1, 0, 2))
     H_comp = _component_vapour_enthalpy(TL)
+    H_comp_s = np.ascontiguousarray(H_comp.transpose(1, 0, 2))
+    TL_s = np.ascontiguousarray(TL.T)
 
-    # Vapour recurrence, stage by stage (bottom to top).
+    # Vapour recurrence, stage by stage (bottom to top): the only Python loop.
     F_v = gas_in.F
     y_v = gas_in.x
     T_v = gas_in.T
     H_v = vapour_enthalpy(y_v, T_v)
-    N_all = []
-    TV_all = []
-    Q_all = []
+    N_st = np.empty((N_STAGES, n, 7))
+    TV = np.empty((N_STAGES, n))
+    Q_st = np.empty((N_STAGES, n))
     for j in range(N_STAGES):
         cap = 0.5 * F_v[:, None] * y_v
-        N = np.clip(N_MT * (y_v - y_int[:, j]), -cap, cap)
+        N = np.minimum(np.maximum(N_MT * (y_v - y_int_s[j]), -cap), cap)
         sum_N = N.sum(axis=-1)
-        Q = Q_MT[j] * Q_MT_FACTOR * (T_v - TL[:, j])
+        Q = (Q_MT[j] * Q_MT_FACTOR) * (T_v - TL_s[j])
         F_out = F_v - sum_N
         y_out = (F_v[:, None] * y_v - N) / F_out[:, None]
-        H_out = (F_v * H_v - (N * H_comp[:, j]).sum(axis=-1) - Q) / F_out
+        H_out = (F_v * H_v - (N * H_comp_s[j]).sum(axis=-1) - Q) / F_out
         T_out = _vapour_temperature(y_out, H_out)
-        N_all.append(N)
-        TV_all.append(T_out)
-        Q_all.append(Q)
+        N_st[j] = N
+        TV[j] = T_out
+        Q_st[j] = Q
         # W3 re-evaluates H at T_out; that is H_out itself unless the root guard acted.
         F_v, y_v, T_v, H_v = F_out, y_out, T_out, H_out
-    N_st = np.stack(N_all, axis=1)  # (n, 8, 7)
-    TV = np.stack(TV_all, axis=1)
-    Q_st = np.stack(Q_all, axis=1)
+    N_st = N_st.transpose(1, 0, 2)  # (n, 8, 7)
+    TV = TV.T
+    Q_st = Q_st.T
     sum_N_st = N_st.sum(axis=-1)
 
     # Liquid on the stages (vectorised over stages).
     FL = L0 + (M - M0) / TAU_HYD  # (n, 8)
-    h = liquid_enthalpy(x, TL)  # (n, 8)
-    cp = liquid_heat_capacity(x, TL)
-    n = states.shape[0]
     # Liquid entering each stage from above: stage j+1, and the scrub on the top stage.
     L_in = np.concatenate([FL[:, 1:], scrub_feed.F[:, None]], axis=1)
     x_in = np.concatenate([x[:, 1:], scrub_feed.x[:, None, :]], axis=1)
@@ -299,8 +306,6 @@ def absorber(
     dM_base = FL[:, 0] - F_liquid_out - F_circulation
     dlevel = dM_base / c_base / WORKING_VOLUME
     dx_base = FL[:, 0, None] * (x[:, 0] - x_base) / M_base[:, None]
-    h_base = liquid_enthalpy(x_base, T_base)
-    cp_base = liquid_heat_capacity(x_base, T_base)
     dT_base = FL[:, 0] * (h[:, 0] - h_base) / (M_base * cp_base)
 
     sel = list(_STATE_COMPONENTS)
