@@ -300,28 +300,27 @@ def decanter_split(
     Rachford-Rice in the organic fraction b, f(b) = sum z_i k_i / (1 + b k_i) with k = K - 1
     (W2 §j p.9, W3 ``Column.c``), times prod_j (1 + b k_j) is the polynomial
     a2 b^2 + a1 b + a0 with a2 = k1 k2 k3 sum z, a1 = sum z_i k_i (sum k - k_i), a0 = sum z_i k_i
-    [ours]; with K_HAc = 1 it is linear. f decreases between its poles, so the physical root is
-    the one in (1/(1 - K_max), 1/(1 - K_min)); it is found from the stable pair of quadratic
-    roots q/a2 and a0/q, q = -(a1 + sign(a1) sqrt(a1^2 - 4 a2 a0))/2. b is then clipped to
-    [0, 1] and x_aq = z/(1 + b k), x_org = K x_aq, each renormalised (a no-op inside the
+    [ours]; with K_HAc = 1 it is linear. With all K > 0 the poles -1/k lie outside [0, 1]
+    and f decreases, so f has at most one root in [0, 1], the root of the polynomial there,
+    taken from the stable pair q/a2 and a0/q, q = -(a1 + sign(a1) sqrt(a1^2 - 4 a2 a0))/2.
+    If f(0) <= 0 the condensate is one aqueous phase (b = 0), if f(1) >= 0 one organic phase
+    (b = 1). x_aq = z/(1 + b k), x_org = K x_aq, each renormalised (a no-op inside the
     two-phase region, where both already sum to sum z).
 
     Returns (beta (n,), x_organic (n, 3), x_aqueous (n, 3)).
     """
     zz = np.asarray(z, dtype=np.float64)
-    k = np.asarray(K, dtype=np.float64) - 1.0
-    a2 = float(np.prod(k)) * zz.sum(axis=-1)
-    a1 = (zz * k * (k.sum() - k)).sum(axis=-1)
-    a0 = (zz * k).sum(axis=-1)
+    KK = np.asarray(K, dtype=np.float64)
+    k = KK - 1.0
+    coef = np.stack([np.full(3, float(np.prod(k))), k * (k.sum() - k), k, k / KK], axis=1)
+    a2, a1, a0, f1 = np.moveaxis(zz @ coef, -1, 0)  # f(0) = a0, f(1) = sum z k / K
     disc = np.sqrt(np.maximum(a1 * a1 - 4.0 * a2 * a0, 0.0))
     q = -0.5 * (a1 + np.where(a1 >= 0.0, disc, -disc))
     q = np.where(np.abs(q) > 1e-300, q, 1e-300)
     root_a = a0 / q
-    a2_safe = np.where(a2 != 0.0, a2, 1.0)
-    root_b = np.where(a2 != 0.0, q / a2_safe, np.inf)
-    lo = 1.0 / (1.0 - float(np.max(K)))
-    hi = 1.0 / (1.0 - float(np.min(K)))
-    beta = np.where((root_a > lo) & (root_a < hi), root_a, root_b)
+    root_b = q / np.where(a2 != 0.0, a2, 1.0)  # a2 = 0: linear, root_a is the root
+    beta = np.where((root_a >= 0.0) & (root_a <= 1.0), root_a, root_b)
+    beta = np.where(a0 <= 0.0, 0.0, np.where(f1 >= 0.0, 1.0, beta))
     beta = np.clip(beta, 0.0, 1.0)
     x_aq = zz / (1.0 + beta[..., None] * k)
     x_org = K * x_aq

@@ -219,6 +219,19 @@ def test_decanter_split_closed_form(K: np.ndarray) -> None:
     assert np.allclose(x_org.sum(axis=1), 1.0) and np.allclose(x_aq.sum(axis=1), 1.0)
 
 
+def test_decanter_split_single_phase_edges() -> None:
+    """Pure water and water-HAc (no VAc) stay one aqueous phase, pure VAc one organic phase,
+    pure HAc (K = 1) either: the multiplied-out polynomial's spurious root at a pole is not
+    taken."""
+    z = np.array([[0.0, 1.0, 0.0], [0.0, 0.6, 0.4], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    beta, x_org, x_aq = col.decanter_split(z)
+    assert list(beta[:3]) == [0.0, 0.0, 1.0]
+    assert x_aq[0] == pytest.approx([0.0, 1.0, 0.0]) and x_aq[1] == pytest.approx(z[1])
+    assert x_org[2] == pytest.approx([1.0, 0.0, 0.0])
+    assert x_org[3] == pytest.approx(z[3]) and x_aq[3] == pytest.approx(z[3])
+    assert np.all(np.isfinite(x_org)) and np.all(np.isfinite(x_aq))
+
+
 def test_fast_bubble_point_equals_thermo() -> None:
     inp = _perturbed(2, seed=4)
     x = col._liquid_compositions(np.asarray(inp["states"]))
