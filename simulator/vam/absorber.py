@@ -49,7 +49,8 @@ W3's steady state satisfies this form.
 
 Coolers (W3 ``Absorber.c``, tau = 2 min): the circulation cooler outlet target solves
 h_L(x_b, T) = h_L(x_b, T_b) - Q_circ/F_circ, the scrub cooler's h_L(x_s, T) = h_L(x_s, T_s) -
-Q_scrub/F_scrub; each outlet temperature is a first-order lag (states 241 and 242 of W3's
+Q_scrub/F_scrub (bounded below at ``COOLER_T_MIN`` [ours]); each outlet temperature is a
+first-order lag (states 241 and 242 of W3's
 vector) towards its target, and the streams enter the absorber at the lagged temperatures.
 """
 
@@ -108,6 +109,11 @@ WORKING_VOLUME = equipment("absorber", "base working level volume")
 _F_MIN = 1e-9
 """kmol/min, floor of a cooler's flow in its Q/F [ours]: W3 divides by the flow unguarded; a
 closed valve then gives a finite (very cold, unphysical) target instead of NaN."""
+COOLER_T_MIN = 0.0
+"""degC, lower bound of the cooler outlet targets [ours]. W3 has none: at a fixed duty a flow
+near zero (a closed valve, a saturated flow loop) asks for thousands of degrees below zero.
+A water cooler cannot take the liquid below its coolant; 0 degC is our stand-in for that
+bound. Inactive at the base case (25 degC)."""
 TAU_COOLER = 2.0
 """min, circulation and scrub cooler outlet lags (W3 ``Absorber.c``; W2 assumption (7) p.4)."""
 _H_V_POLY: FloatArray = np.stack([cst.HVAP, cst.MW * cst.CPV_A, 0.5 * cst.MW * cst.CPV_B], axis=1)
@@ -241,7 +247,10 @@ def absorber(
         ],
         axis=1,
     )
-    T_target = liquid_temperature_from_enthalpy(x_all[:, [N_STAGES, N_STAGES + 2]], h_target)
+    T_target = np.maximum(
+        liquid_temperature_from_enthalpy(x_all[:, [N_STAGES, N_STAGES + 2]], h_target),
+        COOLER_T_MIN,
+    )
     dlags = (T_target - lags) / TAU_COOLER
 
     # Interface vapour in equilibrium with each stage's liquid (vectorised over stages), and

@@ -14,7 +14,9 @@ from opsynth.simulator.vam import constants as cst
 from opsynth.simulator.vam import layout, steady, thermo
 from opsynth.simulator.vam.absorber import (
     CIRCULATION_STAGE,
+    COOLER_T_MIN,
     N_STAGES,
+    TAU_COOLER,
     AbsorberResult,
     _component_vapour_enthalpy,
     _vapour_temperature,
@@ -330,3 +332,41 @@ def test_more_scrub_absorbs_more_vac() -> None:
     assert more.gas_out.x[0, cst.HAC] > base.gas_out.x[0, cst.HAC]
     assert z_more[LEVEL] > base.level[0] + 0.01
     assert more.T_scrub[0] > base.T_scrub[0] + 5.0
+
+
+def test_random_in_range_inputs_stay_finite() -> None:
+    """MVs 12-16 anywhere in their App. 1 ranges (including closed circulation and scrub
+    valves), holdups 0.5-1.5 x, temperatures -20..+40 degC off W3's: every output is finite,
+    the gas still leaves (each stage keeps at least half of each component: the transfer cap),
+    and the cooler targets lie
+    between COOLER_T_MIN [ours] and the cooler inlet temperature."""
+    rng = np.random.default_rng(5)
+    n = 64
+    s, u = steady.states(n), steady.mvs(n)
+    for name, hi in (
+        ("F_absorber_liquid", 4.536),
+        ("F_circulation", 50.0),
+        ("Q_circulation_cooler", 30000.0),
+        ("F_scrub", 7.56),
+        ("Q_scrub_cooler", 5000.0),
+    ):
+        u[:, MV[name]] = rng.uniform(0.0, hi, n)
+    u[:4, MV["F_circulation"]] = 0.0
+    u[4:8, MV["F_scrub"]] = 0.0
+    ab = s[:, layout.ABSORBER]
+    ab[:, 48:56] *= rng.uniform(0.5, 1.5, (n, 8))
+    ab[:, 56:64] += rng.uniform(-20.0, 40.0, (n, 8))
+    ab[:, 70] = rng.uniform(0.05, 1.0, n)
+    ab[:, 71] += rng.uniform(-20.0, 40.0, n)
+    s[:, [layout.T_CIRCULATION, layout.T_SCRUB]] += rng.uniform(-20.0, 40.0, (n, 2))
+    gas, _, scrub = _inlets(s, u)
+    with np.errstate(all="raise"):
+        r = _run(s, u)
+    for a in (r.dstates, r.dlags, r.gas_out.F, r.gas_out.x, r.gas_out.T, r.TV, r.transfer):
+        assert np.all(np.isfinite(a))
+    assert np.all(r.gas_out.F > 0.5**N_STAGES * gas.F)
+    assert np.all(r.gas_out.x >= 0.0)
+    target = s[:, [layout.T_CIRCULATION, layout.T_SCRUB]] + TAU_COOLER * r.dlags
+    T_in = np.stack([s[:, layout.ABSORBER_BASE_T], scrub.T], axis=1)
+    assert np.all(target >= COOLER_T_MIN - 1e-9)
+    assert np.all(target <= T_in + 1e-9)
