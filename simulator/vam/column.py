@@ -66,6 +66,13 @@ compositions are still the closed-form split of y_20 (no singular solve), and th
 temperature is held (its target is undefined with V_20 = 0); the condenser target is floored
 at ``T_CONDENSATE_MIN``.
 
+At W3's steady state (``steady_state.json``, the column feed formed as W3 does) the bubble
+points give, trays 1-20 from the bottom [ours, computed: W2 Fig. 3 is a plot only, research
+note §8]: 132.06, 126.86, 122.93, 119.13, 110.02, 96.88, 91.65, 90.13, 89.28, 88.51, 87.72,
+86.92, 86.09, 85.25, 84.38, 80.04, 78.18, 76.95, 75.94, 75.02 degC, the reboiler 137.18 degC;
+tray 5 is App. 3's 110 degC (TC205) within 0.02 %, the condenser target 45.835 against the
+decanter's 45.845 degC, the boil-up 10.05 kmol/min, the top vapour 6.650 kmol/min, beta 0.8745.
+
 Stiffness [ours, finite-difference Jacobian at W3's steady state]: the fastest mode is
 -43 /min (VAc on the lower trays, where it is far more volatile than the liquid), then -34,
 -24, -15 /min; the three levels integrate (eigenvalues ~0, the MVs being fixed flows), so
