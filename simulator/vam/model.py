@@ -1,0 +1,314 @@
+"""The whole VAM plant: W3's flowsheet wiring all units into one batched right-hand side.
+
+:func:`rhs` maps W3's 246 states, 26 MVs, the disturbances and the warm-start auxiliaries to
+d(states)/dt and the 43 measurements, as W3 ``ccode/VAModel.c`` wires the units (research note
+§2, §3). Everything is batched over n plants, pure (inputs are not modified) and of fixed work,
+so the same inputs give the same outputs bit for bit and row i of a batch equals plant i alone.
+
+Flowsheet, in W3's order (``VAModel.c``):
+
+1. Separator liquid (MV 8) + absorber base liquid (MV 12) -> liquid mixer -> ideal gas removal
+   (``gas_removal``): light gases to the compressor suction, VAc/H2O/HAc to the column.
+2. Compressor: separator vapour (MV 10) + those gases; discharge pressure = absorber pressure;
+   cooler (MV 11) with its 2-min lag (state 240) (``compressor``, helper B).
+3. Absorber with the HAc-tank liquid as scrub (MV 15) and its two cooler lags (states 241-242)
+   (``absorber``, helper C).
+4. CO2 removal (MV 17), purge (MV 18), fresh C2H4 (MV 2) and the FEHE bypass split (MV 19)
+   (``gas_removal.co2_removal``).
+5. Vaporizer bubble point, heater (MV 6) and its lag (state 239); the heater outlet mixed with
+   fresh O2 (MV 1) is the reactor feed at the vaporizer pressure (``vaporizer``).
+6. Reactor (MV 7) (``reactor``, helper B); its effluent is the FEHE hot inlet.
+7. FEHE (states 244-245) (``fehe``, helper B): the cold outlet, mixed with the bypass gas, is the
+   vaporizer gas feed; the vaporizer liquid feed is the HAc-tank liquid (MV 26).
+8. Separator at T_jacket + 5 (MV 9) (``separator``, helper B).
+9. Column, reboiler (MV 21), condenser (MV 22, decanter lag state 243), decanter, reflux
+   (MV 20), products (MV 23, 24), bottoms (MV 25) (``column``, helper D), then the HAc tank with
+   the fresh HAc (MV 3) (``hac_tank``).
+
+Disturbances (``disturbances.json``; W3 ``VAModel.c`` disturbance IDs 1-7), all batched:
+
+- ``c2h6_in_c2h4``: C2H6 fraction of the fresh ethylene (0.001; ID 1 sets 0.003);
+- ``hac_feed``, ``o2_feed``: multipliers on the fresh HAc (MV 3; ID 3 = 0) and O2 (MV 1; ID 4 = 0)
+  flows actually delivered;
+- ``column_feed``: multiplier on the liquid pump of the gas removal. W3 (ID 2) deletes the column
+  feed; here [ours, research note §6.5] the pump stops: the separator and absorber liquid
+  outflows (MV 8, MV 12) are multiplied by it too, so no liquid vanishes and their levels rise;
+- ``analyser_organic``, ``analyser_bottoms``, ``analyser_gas``: 1 = on line, 0 = the analyser
+  reads 0 as W3 writes it (IDs 5-7: measurements 24-26, 27-29, 30-36);
+- ``c2h4_supply_pressure``: psia of the fresh-ethylene header. W3 carries 128 psia but never
+  uses it (MV 2 is a flow). Here [ours] the valve delivers min(MV 2, F_max sqrt(dP / dP_0)),
+  with F_max = the MV 2 range (7.56 kmol/min, W2 App. 1), dP = supply - absorber pressure and
+  dP_0 = 150 - 128 psia (W1 Table 7 supply, App. 3 loop): at the base case the cap is far
+  above MV 2, and the flow falls only when the header pressure nears the loop pressure (MAL03).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from opsynth.simulator.vam import constants as c
+from opsynth.simulator.vam import layout as lay
+from opsynth.simulator.vam.absorber import absorber
+from opsynth.simulator.vam.column import column, initial_column_temperatures
+from opsynth.simulator.vam.compressor import compressor
+from opsynth.simulator.vam.fehe import fehe
+from opsynth.simulator.vam.gas_removal import co2_removal, gas_removal, mix
+from opsynth.simulator.vam.hac_tank import hac_tank, tank_composition
+from opsynth.simulator.vam.reactor import reactor
+from opsynth.simulator.vam.separator import separator
+from opsynth.simulator.vam.streams import FloatArray, Stream
+from opsynth.simulator.vam.vaporizer import vaporizer
+
+C2H4_SUPPLY_P_NOMINAL = float(
+    c.equipment_list("feeds", "fresh C2H4: 0.999 C2H4 + 0.001 C2H6 at")[1]
+)
+"""psia, fresh ethylene header pressure, W1 Table 7 (150)."""
+LOOP_P_NOMINAL = 128.0
+"""psia, absorber (loop) pressure of W2 App. 3 (measurement 12), the valve's design back
+pressure [ours]."""
+F_C2H4_MAX = 7.56
+"""kmol/min, the MV 2 range (W2 App. 1), the fully open valve at the design dP [ours]."""
+
+
+def _full(n: int, v: float) -> FloatArray:
+    return np.full(n, v, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """Batched disturbance inputs of :func:`rhs`; every field is (n,). See the module docstring."""
+
+    c2h6_in_c2h4: FloatArray
+    hac_feed: FloatArray
+    o2_feed: FloatArray
+    column_feed: FloatArray
+    analyser_organic: FloatArray
+    analyser_bottoms: FloatArray
+    analyser_gas: FloatArray
+    c2h4_supply_pressure: FloatArray = field(default_factory=lambda: np.zeros(0))
+
+    @classmethod
+    def none(cls, n: int) -> Disturbances:
+        """No disturbance: W3's base case (C2H6 0.1 %, all feeds and analysers on, 150 psia)."""
+        return cls(
+            c2h6_in_c2h4=_full(n, float(c.FRESH_C2H4_X[c.C2H6])),
+            hac_feed=_full(n, 1.0),
+            o2_feed=_full(n, 1.0),
+            column_feed=_full(n, 1.0),
+            analyser_organic=_full(n, 1.0),
+            analyser_bottoms=_full(n, 1.0),
+            analyser_gas=_full(n, 1.0),
+            c2h4_supply_pressure=_full(n, C2H4_SUPPLY_P_NOMINAL),
+        )
+
+
+class Aux(NamedTuple):
+    """Warm starts carried from one call to the next (not integrated)."""
+
+    T_column: FloatArray
+    """(n, 21) column bubble temperatures, trays bottom to top then the base, degC."""
+    beta_separator: FloatArray
+    """(n,) separator flash vapour fraction."""
+
+
+class ModelResult(NamedTuple):
+    dx: FloatArray
+    """(n, 246) d(states)/dt, per minute, W3 order."""
+    measurements: FloatArray
+    """(n, 43) W2 App. 3 / W3 ``VAModel.c`` measurements, reference.json order."""
+    aux_next: Aux
+    """Updated warm starts: pass to the next call."""
+    column_bubble_residual: FloatArray
+    """(n,) max |sum y - 1| over the column's bubble points (health signal)."""
+    flash_residual: FloatArray
+    """(n,) separator flash residual (health signal)."""
+    reactor_peak_temperature: FloatArray
+    """(n,) hottest reactor section, degC (W2 constraint: <= 200)."""
+    absorber_pressure: FloatArray
+    """(n,) compressor discharge = absorber pressure, psia."""
+    fresh_c2h4: FloatArray
+    """(n,) fresh ethylene actually delivered, kmol/min."""
+
+
+def initial_aux(x: FloatArray, u: FloatArray) -> Aux:
+    """Converged warm starts for states x (n, 246) and MVs u (n, 26)."""
+    n = x.shape[0]
+    # W3's flash start is F_vapour_out / F_feed; the separator computes it when beta0 is None,
+    # so start from MV 10 over the reactor effluent estimated by MV 5 + MV 1 (refined by rhs)
+    beta = np.clip(u[:, 9] / np.maximum(u[:, 4] + u[:, 0], 1e-12), 0.0, 1.0)
+    return Aux(initial_column_temperatures(x[:, lay.COLUMN]), beta.reshape(n))
+
+
+def _six_to_seven(six: FloatArray) -> FloatArray:
+    return np.concatenate([six[:, :3], 1.0 - six.sum(-1, keepdims=True), six[:, 3:]], axis=-1)
+
+
+def rhs(
+    x: FloatArray,
+    u: FloatArray,
+    d: Disturbances,
+    aux: Aux,
+    time: FloatArray | float = 0.0,
+) -> ModelResult:
+    """Right-hand side of n whole plants (W3 ``VAModel.c``).
+
+    Args:
+        x: (n, 246) states, W3 order (``layout``).
+        u: (n, 26) MVs, W2 App. 1 order (``layout.MV_NAMES``).
+        d: disturbances (:class:`Disturbances`), each (n,).
+        aux: warm starts (:class:`Aux`, e.g. :func:`initial_aux`, then ``aux_next``).
+        time: minutes, the catalyst age the reactor's activity uses (W3 passes the time).
+    """
+    n = x.shape[0]
+    dx = np.empty_like(x)
+    # --- liquids to the gas removal (MV 8, MV 12; the pump factor [ours])
+    F_sep_liq = u[:, 7] * d.column_feed
+    F_abs_liq = u[:, 11] * d.column_feed
+    sep_s = x[:, lay.SEPARATOR]
+    abs_s = x[:, lay.ABSORBER]
+    x_sep = _six_to_seven(sep_s[:, 0:6])
+    x_base = _six_to_seven(abs_s[:, 64:70])
+    liquids = mix(
+        Stream(F_sep_liq, x_sep, sep_s[:, 7]),
+        Stream(F_abs_liq, x_base, abs_s[:, 71]),
+        vapour=False,
+    )
+    gr = gas_removal(liquids)
+
+    # --- compressor and cooler (state 240)
+    y_sep = _six_to_seven(sep_s[:, 8:14])
+    P_sep = sep_s[:, 14]
+    comp = compressor(
+        x[:, lay.T_COMPRESSOR_COOLER_OUT : lay.T_COMPRESSOR_COOLER_OUT + 1],
+        Stream(u[:, 9], y_sep, sep_s[:, 15]),
+        gr.gas,
+        P_sep,
+        u[:, 10],
+    )
+    P_abs = comp.discharge_pressure
+
+    # --- HAc tank composition (its derivatives come last, after the column)
+    tank_s = x[:, lay.HAC_TANK]
+    x_tank = tank_composition(tank_s)
+    T_tank = tank_s[:, 3]
+
+    # --- absorber (states 94-165, lags 241-242)
+    ab = absorber(
+        abs_s,
+        x[:, lay.T_CIRCULATION : lay.T_SCRUB + 1],
+        comp.outlet,
+        P_abs,
+        Stream(u[:, 14], x_tank, T_tank),
+        F_abs_liq,
+        u[:, 12],
+        u[:, 13],
+        u[:, 15],
+    )
+
+    # --- CO2 removal, purge, fresh C2H4 (supply-limited [ours]) and bypass
+    dP_supply = np.maximum(d.c2h4_supply_pressure - P_abs, 0.0)
+    F_c2h4_cap = F_C2H4_MAX * np.sqrt(dP_supply / (C2H4_SUPPLY_P_NOMINAL - LOOP_P_NOMINAL))
+    F_c2h4 = np.minimum(u[:, 1], F_c2h4_cap)
+    y_c2h4 = np.zeros((n, 7))
+    y_c2h4[:, c.C2H6] = d.c2h6_in_c2h4
+    y_c2h4[:, c.C2H4] = 1.0 - d.c2h6_in_c2h4
+    co = co2_removal(
+        ab.gas_out, u[:, 16], u[:, 17], Stream(F_c2h4, y_c2h4, _full(n, c.FEED_T)), u[:, 18]
+    )
+
+    # --- FEHE (states 244-245) needs the reactor effluent; the reactor needs the vaporizer
+    #     vapour. The vaporizer's vapour and heater lag depend only on its own states, so it is
+    #     evaluated with its gas feed built from the FEHE cold outlet lag state (as W3: the cold
+    #     outlet stream is at the lagged temperature, the same as ``fehe(...).cold_out``).
+    vap_gas = mix(
+        Stream(co.to_fehe.F, co.to_fehe.x, x[:, lay.T_FEHE_COLD_OUT]), co.to_vaporizer, vapour=True
+    )
+    vap = vaporizer(
+        x[:, lay.VAPORIZER],
+        x[:, lay.T_VAP_HEATER_OUT],
+        vap_gas,
+        Stream(u[:, 25], x_tank, T_tank),
+        u[:, 4],
+        u[:, 3],
+        u[:, 5],
+    )
+    o2 = Stream(u[:, 0] * d.o2_feed, np.tile(c.FRESH_O2_X, (n, 1)), _full(n, c.FEED_T))
+    rct_feed = mix(vap.heater_out, o2, vapour=True)
+    rct = reactor(x[:, lay.REACTOR], rct_feed, vap.P, u[:, 6], time)
+    fh = fehe(x[:, lay.T_FEHE_COLD_OUT : lay.T_FEHE_HOT_OUT + 1], co.to_fehe, rct.outlet)
+
+    # --- separator (states 78-93), warm-started flash
+    sep = separator(sep_s, fh.hot_out, F_sep_liq, u[:, 8], u[:, 9], beta0=aux.beta_separator)
+
+    # --- column + decanter (states 166-234, lag 243), then the HAc tank (235-238)
+    col = column(
+        x[:, lay.COLUMN],
+        x[:, lay.T_DECANTER],
+        gr.liquid,
+        u[:, 19],
+        u[:, 20],
+        u[:, 21],
+        u[:, 22],
+        u[:, 23],
+        u[:, 24],
+        aux.T_column,
+    )
+    fresh_hac = Stream(u[:, 2] * d.hac_feed, np.tile(c.FRESH_HAC_X, (n, 1)), _full(n, c.FEED_T))
+    tank = hac_tank(tank_s, fresh_hac, col.bottoms, u[:, 14], u[:, 25])
+
+    # --- assemble d/dt in W3's order
+    dx[:, lay.VAPORIZER] = vap.dstates
+    dx[:, lay.REACTOR] = rct.dstates
+    dx[:, lay.SEPARATOR] = sep.dstates
+    dx[:, lay.ABSORBER] = ab.dstates
+    dx[:, lay.COLUMN] = col.dstates
+    dx[:, lay.HAC_TANK] = tank.dstates
+    dx[:, lay.T_VAP_HEATER_OUT] = vap.dlag
+    dx[:, lay.T_COMPRESSOR_COOLER_OUT] = comp.dstates[:, 0]
+    dx[:, lay.T_CIRCULATION : lay.T_SCRUB + 1] = ab.dlags
+    dx[:, lay.T_DECANTER] = col.dlag_decanter
+    dx[:, lay.T_FEHE_COLD_OUT : lay.T_FEHE_HOT_OUT + 1] = fh.dstates
+
+    # --- the 43 measurements (W3 VAModel.c order)
+    m = np.empty((n, lay.N_MEASUREMENTS))
+    m[:, 0] = vap.P
+    m[:, 1] = vap.level
+    m[:, 2] = vap.T
+    m[:, 3] = x[:, lay.T_VAP_HEATER_OUT]
+    m[:, 4] = rct.outlet.T
+    m[:, 5] = rct.outlet.F
+    m[:, 6] = x[:, lay.T_FEHE_COLD_OUT]
+    m[:, 7] = x[:, lay.T_FEHE_HOT_OUT]
+    m[:, 8] = sep.level
+    m[:, 9] = sep.temperature
+    m[:, 10] = x[:, lay.T_COMPRESSOR_COOLER_OUT]
+    m[:, 11] = P_abs
+    m[:, 12] = ab.level
+    m[:, 13] = ab.T_circulation
+    m[:, 14] = ab.T_scrub
+    m[:, 15] = co.recycle.F
+    m[:, 16] = u[:, 22]
+    m[:, 17] = col.level_organic
+    m[:, 18] = col.level_aqueous
+    m[:, 19] = x[:, lay.T_DECANTER]
+    m[:, 20] = col.level_base
+    m[:, 21] = col.T_control_tray
+    m[:, 22] = tank.level
+    m[:, 23:26] = col.organic_product.x[:, 4:7] * d.analyser_organic[:, None]
+    m[:, 26:29] = col.bottoms.x[:, 4:7] * d.analyser_bottoms[:, None]
+    m[:, 29:36] = co.to_vaporizer.x * d.analyser_gas[:, None]
+    m[:, 36:43] = rct_feed.x
+
+    return ModelResult(
+        dx=dx,
+        measurements=m,
+        aux_next=Aux(col.T_column, sep.beta),
+        column_bubble_residual=np.abs(col.bubble_residual).max(axis=1),
+        flash_residual=sep.flash_residual,
+        reactor_peak_temperature=rct.peak_temperature,
+        absorber_pressure=P_abs,
+        fresh_c2h4=F_c2h4,
+    )
