@@ -119,7 +119,9 @@ TAU_COOLER = 2.0
 _H_V_POLY: FloatArray = np.stack([cst.HVAP, cst.MW * cst.CPV_A, 0.5 * cst.MW * cst.CPV_B], axis=1)
 """(7, 3) pure-component vapour enthalpy H_i(T) = c0 + c1 T + c2 T^2, kcal/kmol (W1 Eq. 6;
 W3 ``enthalpy_7.c``): the polynomial of ``thermo.vapour_enthalpy``, per component."""
-for _a in (L0, Q_MT, _H_V_POLY):
+_Q_COEF: FloatArray = Q_MT * Q_MT_FACTOR
+"""(8,) kcal/(degC min) as W3 applies them: Q_MT x 9/5."""
+for _a in (L0, Q_MT, _H_V_POLY, _Q_COEF):
     _a.setflags(write=False)
 
 
@@ -137,7 +139,8 @@ def _vapour_temperature(y: FloatArray, H: FloatArray) -> FloatArray:
     """T with vapour_enthalpy(y, T) = H for (n, 7) y: the closed-form root of
     ``thermo.vapour_temperature_from_enthalpy`` (same guarded form -2c/(b + sqrt(D)), D >= 0),
     with the mixture coefficients from one (n, 7) @ (7, 3) product. Private fast path for the
-    stage-by-stage loop (8 calls per evaluation); equality with thermo's is tested."""
+    stage-by-stage loop (8 calls per evaluation); equality with thermo's is tested. Linear in
+    (y, H) jointly, so component flows v = F y and E = F H give the same T."""
     coef = y @ _H_V_POLY
     c0 = coef[:, 0] - H
     b = coef[:, 1]
@@ -262,31 +265,31 @@ def absorber(
     H_comp_s = np.ascontiguousarray(H_comp.transpose(1, 0, 2))
     TL_s = np.ascontiguousarray(TL.T)
 
-    # Vapour recurrence, stage by stage (bottom to top): the only Python loop.
-    F_v = gas_in.F
-    y_v = gas_in.x
+    # Vapour recurrence, stage by stage (bottom to top): the only Python loop. It carries the
+    # component flows v = F y and the enthalpy flow E = F H, which is W3's balance without
+    # its divisions by F: v_out = v - N, E_out = E - sum_i N_i H_V,i(T_L) - Q, and T_out
+    # solves sum_i v_out,i H_V,i(T_out) = E_out (the root of ``_vapour_temperature``).
+    v = gas_in.F[:, None] * gas_in.x
+    E = gas_in.F * vapour_enthalpy(gas_in.x, gas_in.T)
     T_v = gas_in.T
-    H_v = vapour_enthalpy(y_v, T_v)
     N_st = np.empty((N_STAGES, n, 7))
     TV = np.empty((N_STAGES, n))
-    Q_st = np.empty((N_STAGES, n))
     for j in range(N_STAGES):
-        cap = 0.5 * F_v[:, None] * y_v
-        N = np.minimum(np.maximum(N_MT * (y_v - y_int_s[j]), -cap), cap)
-        sum_N = N.sum(axis=-1)
-        Q = (Q_MT[j] * Q_MT_FACTOR) * (T_v - TL_s[j])
-        F_out = F_v - sum_N
-        y_out = (F_v[:, None] * y_v - N) / F_out[:, None]
-        H_out = (F_v * H_v - (N * H_comp_s[j]).sum(axis=-1) - Q) / F_out
-        T_out = _vapour_temperature(y_out, H_out)
+        cap = 0.5 * v
+        drive = N_MT * (v / v.sum(axis=-1, keepdims=True) - y_int_s[j])
+        N = np.minimum(np.maximum(drive, -cap), cap)
+        v = v - N
+        E = E - (N * H_comp_s[j]).sum(axis=-1) - _Q_COEF[j] * (T_v - TL_s[j])
+        T_v = _vapour_temperature(v, E)
         N_st[j] = N
-        TV[j] = T_out
-        Q_st[j] = Q
-        # W3 re-evaluates H at T_out; that is H_out itself unless the root guard acted.
-        F_v, y_v, T_v, H_v = F_out, y_out, T_out, H_out
+        TV[j] = T_v
+    F_out = v.sum(axis=-1)
+    y_out = v / F_out[:, None]
     N_st = N_st.transpose(1, 0, 2)  # (n, 8, 7)
     TV = TV.T
-    Q_st = Q_st.T
+    # Heat to each stage's liquid, from its vapour inlet temperature (W2 Eq. 13, W3 x 9/5).
+    TV_in = np.concatenate([gas_in.T[:, None], TV[:, :-1]], axis=1)
+    Q_st = _Q_COEF * (TV_in - TL)
     sum_N_st = N_st.sum(axis=-1)
 
     # Liquid on the stages (vectorised over stages).
@@ -329,7 +332,7 @@ def absorber(
         ],
         axis=1,
     )
-    gas_out = Stream(F_v, y_v, T_v)
+    gas_out = Stream(F_out, y_out, T_v)
     liquid_out = Stream(F_liquid_out, x_base, T_base)
     return AbsorberResult(
         dstates=dstates,
