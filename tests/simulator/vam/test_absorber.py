@@ -156,8 +156,10 @@ def test_own_steady_state_is_w3s() -> None:
 def test_outputs_match_appendix_3() -> None:
     """Measurements 13-15 (base level, circulation and scrub cooler exits) within 0.5 %, and
     the cooler targets they lag towards too. Downstream, W3 ``CO2_Remove.c`` with our gas
-    outlet (own steady state) gives App. 3's gas recycle flow (measurement 16) and its CO2
-    (measurement 31) within 0.5 %."""
+    outlet at the absorber's own steady state gives W3's gas recycle flow (measurement 16) to
+    2e-6 relative and its CO2 (measurement 31) to 2e-8 (at W3's printed states: 4e-4, 3e-4):
+    W3's measurement block was taken where the absorber had settled, and our absorber
+    reproduces it (tolerances 2e-5 and 1e-6, far inside the contract's 0.5 %)."""
     s, u = steady.states(1), steady.mvs(1)
     r = _run(s, u)
     assert r.level[0] == pytest.approx(MEAS[12], rel=5e-3)
@@ -176,9 +178,9 @@ def test_outputs_match_appendix_3() -> None:
     F_purge = u[0, MV["F_purge"]]
     y_exit_co2 = (F_co2 * g.x[0, 1] - removed) / (F_co2 - removed)
     F_recycle = g.F[0] - removed - F_purge + u[0, MV["F_C2H4"]]
-    assert F_recycle == pytest.approx(MEAS[15], rel=5e-3)
+    assert F_recycle == pytest.approx(MEAS[15], rel=2e-5)
     y_co2 = (co2_left - F_purge * y_exit_co2) / F_recycle
-    assert y_co2 == pytest.approx(MEAS[30], rel=5e-3)
+    assert y_co2 == pytest.approx(MEAS[30], rel=1e-6)
 
 
 def test_component_balance_closes_off_steady() -> None:
