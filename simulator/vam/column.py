@@ -64,7 +64,11 @@ phase compositions renormalised (single liquid phase outside the two-phase regio
 top vapour vanishes (loss of column feed, no boil-up) the decanter receives nothing, its
 compositions are still the closed-form split of y_20 (no singular solve), and the decanter
 temperature is held (its target is undefined with V_20 = 0); the condenser target is floored
-at ``T_CONDENSATE_MIN``.
+at ``T_CONDENSATE_MIN``; the pumped outflows and the boil-up fall to 0 as their vessel runs
+dry (``LEVEL_DRY``). With these, an open-loop loss of column feed at W3's fixed MVs (Euler,
+h = 0.02 min) stays finite for 60 min: the organic phase, then the base run dry (~9 and
+~20 min), the boil-up dies away, the trays keep the holdup M0 - tau L0 at which they stop
+draining; W3 with the same MVs goes non-finite within 10 min.
 
 At W3's steady state (``steady_state.json``, the column feed formed as W3 does) the bubble
 points give, trays 1-20 from the bottom [ours, computed: W2 Fig. 3 is a plot only, research
@@ -153,6 +157,13 @@ suggests 4-6). With the analytic slope, 4 steps from temperatures 10 degC off re
 T_CONDENSATE_MIN = 0.0
 """degC, floor of the condenser outlet target [ours]: with the duty far above what the vapour
 can give up, W3's quadratic has no root (W3 prints an error and goes on)."""
+LEVEL_DRY = 0.01
+"""Level (fraction of the working volume) below which the pumped outflows of the base (MV 25)
+and of the decanter phases (MVs 20, 23, 24), and the boil-up, fall linearly to 0 at an empty
+vessel [ours]: a pump cannot draw from an empty drum nor a reboiler boil a dry sump. W3 draws
+the MV flows regardless, which drives the level negative and the compositions to infinity (an
+open-loop loss of column feed empties the organic phase in ~9 min). Inactive above 1 % level,
+far below W2's 10 % limit."""
 _V_EPS = 1e-9
 """kmol/min: below this top vapour the decanter temperature is held [ours]."""
 _M_FLOOR = 1e-6
@@ -268,14 +279,15 @@ class ColumnResult(NamedTuple):
     aqueous_in: FloatArray
     """(n,) aqueous phase flow into the aqueous side, kmol/min."""
     organic_product: Stream
-    """Organic product (MV 23) at the organic state composition and the decanter T."""
+    """Organic product (MV 23; less only if the organic phase is nearly empty, ``LEVEL_DRY``)
+    at the organic state composition and the decanter T."""
     reflux: Stream
-    """Reflux (MV 20), same composition and temperature as the organic product."""
+    """Reflux (MV 20, same cut-back), same composition and temperature as the product."""
     aqueous_product: Stream
-    """Aqueous product (MV 24) at the aqueous state composition and the decanter T."""
+    """Aqueous product (MV 24, same cut-back) at the aqueous composition and the decanter T."""
     bottoms: Stream
-    """Column bottoms (MV 25) at the base composition and the reboiler temperature (to the
-    HAc tank)."""
+    """Column bottoms (MV 25, same cut-back on the base level) at the base composition and
+    the reboiler temperature (to the HAc tank)."""
     level_base: FloatArray
     """(n,) base level, fraction of 5.66 m3 (measurement 21, LC200)."""
     level_organic: FloatArray
@@ -403,12 +415,8 @@ def column(
     n = s.shape[0]
     nt = N_TRAYS
     f = FEED_TRAY - 1
-    LR = np.asarray(reflux, dtype=np.float64)
     QR = np.asarray(reboiler_duty, dtype=np.float64)
     QC = np.asarray(condenser_duty, dtype=np.float64)
-    LO = np.asarray(organic_product, dtype=np.float64)
-    LA = np.asarray(aqueous_product, dtype=np.float64)
-    LB = np.asarray(bottoms, dtype=np.float64)
     Td = np.asarray(T_decanter, dtype=np.float64)
 
     # --- states
@@ -421,6 +429,14 @@ def column(
     lev_o = s[:, 3 * nt + 5]
     x_a = _three(s[:, 3 * nt + 6], s[:, 3 * nt + 7])
     lev_a = s[:, 3 * nt + 8]
+
+    # --- pumped outflows: an MV flow, cut back only when its vessel runs dry [ours]
+    avail_o = np.clip(lev_o / LEVEL_DRY, 0.0, 1.0)
+    avail_b = np.clip(lev_b / LEVEL_DRY, 0.0, 1.0)
+    LR = np.asarray(reflux, dtype=np.float64) * avail_o
+    LO = np.asarray(organic_product, dtype=np.float64) * avail_o
+    LA = np.asarray(aqueous_product, dtype=np.float64) * np.clip(lev_a / LEVEL_DRY, 0.0, 1.0)
+    LB = np.asarray(bottoms, dtype=np.float64) * avail_b
 
     # --- bubble points: 20 trays and the reboiler in one (n, 21) solve
     xt = np.ascontiguousarray(np.moveaxis(x_all, -1, 0)).reshape(3, -1)
@@ -447,7 +463,7 @@ def column(
 
     # --- hydraulics and the quasi-steady energy balance (telescoped W3 recursion)
     L = np.maximum(L0 + (M - M0) / TAU_HYD, 0.0)
-    HB_VB = np.maximum(QR + hL[:, 0] * L[:, 0] - LB * h_b, 0.0)
+    HB_VB = np.maximum(QR + hL[:, 0] * L[:, 0] - LB * h_b, 0.0) * avail_b  # dry sump: no boil-up
     V_B = HB_VB / H_b
     hL_up = np.concatenate([(hL * L)[:, 1:], (h_R * LR)[:, None]], axis=1)  # h_{n+1} L_{n+1}
     feed_term = np.where(np.arange(nt) >= f, 1.0, 0.0) * (h_F * FL)[:, None]

@@ -373,3 +373,26 @@ def test_random_states_and_mvs_stay_finite() -> None:
     assert np.all(r.L >= 0) and np.all(r.V >= 0) and np.all(r.V_boilup >= 0)
     assert np.all((r.beta >= 0) & (r.beta <= 1))
     assert np.all((r.organic_in >= 0) & (r.aqueous_in >= 0))
+
+
+def test_empty_vessels_stop_their_pumps_and_the_reboiler() -> None:
+    """Below LEVEL_DRY (1 %) the MV flows out of a vessel fall linearly to 0, and a dry sump
+    stops boiling, so no level is driven negative (W3 draws the MV flows from empty drums). At
+    1 % and above the MVs pass unchanged."""
+    inp = _inputs(3)
+    s = np.array(inp["states"])
+    s[:, 62] = [0.5, 0.005, 0.0]  # base level
+    s[:, 65] = [0.01, 0.005, 0.0]  # organic level
+    s[:, 68] = [0.5, 0.005, 0.0]  # aqueous level
+    inp["states"] = s
+    r = col.column(**inp)
+    for stream, mv in (
+        (r.reflux, "F_reflux"),
+        (r.organic_product, "F_organic"),
+        (r.aqueous_product, "F_aqueous"),
+        (r.bottoms, "F_bottom"),
+    ):
+        np.testing.assert_allclose(stream.F, _mv(mv)[0] * np.array([1.0, 0.5, 0.0]), atol=1e-15)
+    assert r.V_boilup[2] == 0.0 and r.V_boilup[1] < 0.6 * r.V_boilup[0]
+    assert r.dstates[2, 62] > 0 and r.dstates[2, 65] >= 0 and r.dstates[2, 68] >= 0
+    assert np.all(np.isfinite(r.dstates))
