@@ -68,7 +68,7 @@ at ``T_CONDENSATE_MIN``; the pumped outflows and the boil-up fall to 0 as their 
 dry (``LEVEL_DRY``). With these, an open-loop loss of column feed at W3's fixed MVs (Euler,
 h = 0.02 min) stays finite for 60 min: the organic phase, then the base run dry (~9 and
 ~20 min), the boil-up dies away, the trays keep the holdup M0 - tau L0 at which they stop
-draining; W3 with the same MVs goes non-finite within 10 min.
+draining; without the guards (W3's equations) the same run goes non-finite within 10 min.
 
 At W3's steady state (``steady_state.json``, the column feed formed as W3 does) the bubble
 points give, trays 1-20 from the bottom [ours, computed: W2 Fig. 3 is a plot only, research
