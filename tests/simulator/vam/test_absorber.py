@@ -157,9 +157,10 @@ def test_outputs_match_appendix_3() -> None:
     """Measurements 13-15 (base level, circulation and scrub cooler exits) within 0.5 %, and
     the cooler targets they lag towards too. Downstream, W3 ``CO2_Remove.c`` with our gas
     outlet at the absorber's own steady state gives W3's gas recycle flow (measurement 16) to
-    2e-6 relative and its CO2 (measurement 31) to 2e-8 (at W3's printed states: 4e-4, 3e-4):
+    2e-6 relative and its composition (measurements 30-36) to 2e-6 for the gases, 2e-8 for CO2
+    and 2.3e-3 at most for VAc/H2O/HAc (at W3's printed states: flow 4e-4, CO2 3e-4):
     W3's measurement block was taken where the absorber had settled, and our absorber
-    reproduces it (tolerances 2e-5 and 1e-6, far inside the contract's 0.5 %)."""
+    reproduces it (tolerances: flow 2e-5, CO2 1e-6, other gases 1e-5, VAc/H2O/HAc 0.5 %)."""
     s, u = steady.states(1), steady.mvs(1)
     r = _run(s, u)
     assert r.level[0] == pytest.approx(MEAS[12], rel=5e-3)
@@ -174,13 +175,17 @@ def test_outputs_match_appendix_3() -> None:
     eff = min(1.0, e0 - e_f * (F_co2 - f_ref) - e_x * (g.x[0, 1] - x_ref))
     assert eff == 1.0  # capped at W3's steady state (the correlation gives 1.006)
     removed = F_co2 * g.x[0, 1] * eff
-    co2_left = g.F[0] * g.x[0, 1] - removed
-    F_purge = u[0, MV["F_purge"]]
-    y_exit_co2 = (F_co2 * g.x[0, 1] - removed) / (F_co2 - removed)
-    F_recycle = g.F[0] - removed - F_purge + u[0, MV["F_C2H4"]]
-    assert F_recycle == pytest.approx(MEAS[15], rel=2e-5)
-    y_co2 = (co2_left - F_purge * y_exit_co2) / F_recycle
-    assert y_co2 == pytest.approx(MEAS[30], rel=1e-6)
+    e_co2 = np.eye(7)[cst.CO2]
+    y_purge = (F_co2 * g.x[0] - removed * e_co2) / (F_co2 - removed)
+    v = g.F[0] * g.x[0] - removed * e_co2 - u[0, MV["F_purge"]] * y_purge
+    v += u[0, MV["F_C2H4"]] * cst.FRESH_C2H4_X
+    assert v.sum() == pytest.approx(MEAS[15], rel=2e-5)
+    y = v / v.sum()
+    assert y[cst.CO2] == pytest.approx(MEAS[30], rel=1e-6)
+    # The light gases to 1e-5; VAc, H2O and HAc (the scrubbing) within the contract's 0.5 %
+    # (observed 1.4e-4, -2.3e-3, 5.9e-5: the upstream inputs are W3's printed, not settled).
+    np.testing.assert_allclose(y[:4], MEAS[29:33], rtol=1e-5)
+    np.testing.assert_allclose(y[4:], MEAS[33:36], rtol=5e-3)
 
 
 def test_component_balance_closes_off_steady() -> None:
