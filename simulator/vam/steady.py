@@ -1,4 +1,5 @@
-"""W3's steady state (``ccode/steadystate.c``) as arrays: 26 MVs, 246 states, 43 measurements.
+"""W3's steady state (``ccode/steadystate.c``) as arrays: 26 MVs, 246 states, 43 measurements,
+and W3's own derivatives and measurements at that point (its C code run there).
 
 Loaded once from ``simulator/data/vam_plant/steady_state.json`` (each entry carries its W3
 source and our layout name). Use :func:`states` / :func:`mvs` for batched copies.
@@ -36,7 +37,14 @@ MVS: FloatArray = np.array([e["value"] for e in _DATA["manipulated_variables"]],
 """(26,) W3 steady MVs (read-only)."""
 MEASUREMENTS: FloatArray = np.array([e["value"] for e in _DATA["measurements"]], dtype=np.float64)
 """(43,) W3's measurements at that point (read-only), W2 Appendix 3 order."""
-for _a in (STATES, MVS, MEASUREMENTS):
+W3_DERIVATIVES: FloatArray = np.array(_DATA["w3_derivatives"]["values"], dtype=np.float64)
+"""(246,) d/dt of W3's own C model at this point, per minute: its residuals (read-only)."""
+W3_MEASUREMENTS: FloatArray = np.array(
+    _DATA["w3_computed_measurements"]["values"], dtype=np.float64
+)
+"""(43,) the measurements W3's own C model computes at these states (read-only); they differ
+from :data:`MEASUREMENTS` (the file's commented block) by up to 2.9e-3 relative."""
+for _a in (STATES, MVS, MEASUREMENTS, W3_DERIVATIVES, W3_MEASUREMENTS):
     _a.setflags(write=False)
 
 

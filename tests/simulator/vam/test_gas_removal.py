@@ -1,8 +1,9 @@
 """Mixers, ideal gas removal, CO2 removal and purge (W3 mixer.c, Gas_Remove.c, CO2_Remove.c).
 
 Steady-state check: at W3's steady state the gas removal's liquid is the column's whole outflow
-(MV 23 + 24 + 25) and the recycle leaving the CO2 removal / C2H4 mixer is W3's measurements
-16 and 30-36 (within 0.5 %; the absorber in front of it is helper C's absorber.py).
+(MV 23 + 24 + 25) and the recycle leaving the CO2 removal / C2H4 mixer is App. 3's measurements
+16 and 30-36 within 0.5 %, and W3's own C code's to 1e-12 (the absorber in front of it is
+helper C's absorber.py).
 """
 
 from __future__ import annotations
@@ -115,7 +116,7 @@ def test_co2_removal_balances_and_the_steady_recycle_is_appendix_3():
         S[:, layout.ABSORBER],
         S[:, layout.T_CIRCULATION : layout.T_SCRUB + 1],
         Stream(suction.F, suction.x, S[:, layout.T_COMPRESSOR_COOLER_OUT]),
-        M[11:12],
+        steady.W3_MEASUREMENTS[11:12],
         Stream(U[:, 14], tank, S[:, layout.HAC_TANK_T]),
         U[:, 11],
         U[:, 12],
@@ -126,6 +127,9 @@ def test_co2_removal_balances_and_the_steady_recycle_is_appendix_3():
     r = g.co2_removal(ab.gas_out, U[:, 16], U[:, 17], fresh1, U[:, 18])
     assert r.recycle.F[0] == pytest.approx(M[15], rel=0.005)  # FI190, 16.5359
     np.testing.assert_allclose(r.recycle.x[0], M[29:36], rtol=0.005)  # AI190
+    # and exactly what W3's own C code computes at that point
+    assert r.recycle.F[0] == pytest.approx(steady.W3_MEASUREMENTS[15], rel=1e-12)
+    np.testing.assert_allclose(r.recycle.x[0], steady.W3_MEASUREMENTS[29:36], rtol=1e-12)
     # at W3's steady state the recycle CO2 (0.73 %) is far below the correlation's 1.34 %
     # reference, so W1 Eq. 11 gives 1.19 and W3's cap holds it at 1: all CO2 fed is removed
     assert r.efficiency[0] == 1.0

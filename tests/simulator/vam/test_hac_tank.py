@@ -2,9 +2,8 @@
 bubble point of the bottoms state at the 30 psia reboiler, W3 Column.c) and its balances.
 
 Tolerances (per minute): x 1e-8, level 1e-8, T 5e-3 degC (= 5e-5 x the 110 degC state). The
-T residual (1.5e-3 degC/min) is the whole-plant bubble-point bias: our bubble point of W3's
-fifth-tray state is 110.018 degC where W3 reports 110.000, and the bottoms bubble point enters
-the tank's energy balance the same way (see test_thermo).
+T residual, 1.52e-3 degC/min, is W3's own: its C code gives the same number at that point
+(``steady.W3_DERIVATIVES``, matched here to 1e-9).
 """
 
 from __future__ import annotations
@@ -37,6 +36,7 @@ def test_steady_state_derivatives_vanish():
     d = r.dstates[0]
     assert abs(d[0]) < 1e-8 and abs(d[1]) < 1e-8 and abs(d[2]) < 1e-8, d
     assert abs(d[3]) < 5e-3, d
+    np.testing.assert_allclose(d, steady.W3_DERIVATIVES[layout.HAC_TANK], rtol=0, atol=1e-9)
     assert r.level[0] == pytest.approx(0.5, rel=0.005)  # LC220, W2 App. 3
     assert r.scrub.F[0] == U[0, 14] and r.to_vaporizer.F[0] == U[0, 25]
     np.testing.assert_array_equal(r.scrub.x, tank_composition(S[:, layout.HAC_TANK]))

@@ -13,10 +13,11 @@ Steady-state tolerances, per minute, by kind of state [scale -> tolerance, why]:
 
 Worst states at W3's point (all helpers' units as committed when this was written): separator
 T_V -0.018 degC/min, vaporizer T +0.008, absorber T_L[1] +0.005, decanter T -0.005, absorber
-M[0] +0.0033 kmol/min, reactor C_H2O[0] -7.6e-4 kmol/m3/min (the recycle gas carries 0.27 %
-less water than W3's: AI190.H2O 0.000892 against 0.000894). Open loop (ROS2, h = 0.5 min) the
-plant then drifts slowly: after 60 min the worst measurement is the decanter organic level,
-+0.9 % (the level loops hold it in closed loop).
+M[0] +0.0033 kmol/min, reactor C_H2O[0] -7.6e-4 kmol/m3/min. These are W3's own residuals:
+W3's C code run at its steady state (``steady.W3_DERIVATIVES``) gives the same numbers, and the
+last test checks the match unit by unit. Open loop (ROS2, h = 0.5 min) the plant then drifts
+slowly: after 60 min the worst measurement is the decanter organic level, +0.9 % (the level
+loops hold it in closed loop).
 """
 
 from __future__ import annotations
@@ -171,3 +172,27 @@ def test_w3_disturbance_hooks_act_in_the_right_direction(at_steady):
     assert r.fresh_c2h4[0] < 0.5 * u[0, 1]
     r = run(c2h4_supply_pressure=np.full(n, 120.0))
     assert r.fresh_c2h4[0] == 0.0
+
+
+# |ours - W3's C code| per minute at W3's steady state, by unit. Where a unit uses a rounded
+# constant from components.json instead of W3's exact one, the difference is that rounding:
+# reactor UA 269.84 for W3's 269.839145 (dT/dt -2.3e-4 degC/min in every section); separator
+# UA 9075.18 for 9075.1752 and FEHE cold reference flow 498.95 for 498.952 (~1e-5 degC/min).
+W3_TOL = {
+    "vaporizer": 1e-10,
+    "reactor": 5e-4,
+    "separator": 5e-5,
+    "absorber": 1e-10,
+    "column": 1e-7,
+    "hac_tank": 1e-9,
+    "lags": 5e-5,
+}
+
+
+def test_rhs_reproduces_w3s_own_c_model_at_its_steady_state(at_steady):
+    _, _, r = at_steady
+    np.testing.assert_allclose(r.measurements[0], steady.W3_MEASUREMENTS, rtol=1e-9, atol=1e-14)
+    for unit, sl in layout.UNITS.items():
+        diff = np.abs(r.dx[0, sl] - steady.W3_DERIVATIVES[sl])
+        k = int(np.argmax(diff))
+        assert diff[k] < W3_TOL[unit], (unit, layout.STATE_NAMES[sl.start + k], diff[k])

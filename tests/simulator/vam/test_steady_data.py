@@ -86,3 +86,18 @@ def test_steady_values_are_physical_and_match_their_measurements():
     assert steady.mvs(2)[1, 25] == 2.1924
     with pytest.raises(ValueError):
         steady.STATES[0] = 1.0  # read-only
+
+
+def test_w3s_own_derivatives_and_measurements_at_its_steady_state():
+    assert steady.W3_DERIVATIVES.shape == (246,) and steady.W3_MEASUREMENTS.shape == (43,)
+    assert np.isfinite(steady.W3_DERIVATIVES).all()
+    # not exactly steady, but close: the largest residual is the gas-loop T_V, -0.018 degC/min
+    assert np.abs(steady.W3_DERIVATIVES).max() < 0.02
+    # the code's measurements and the file's commented block differ by at most 2.9e-3 (the
+    # water in the recycle gas), within App. 3's 0.5 %
+    rel = np.abs(steady.W3_MEASUREMENTS / steady.MEASUREMENTS - 1)
+    assert 1e-3 < rel.max() < 3e-3
+    np.testing.assert_array_equal(steady.W3_MEASUREMENTS[[1, 2]], steady.STATES[[6, 7]])
+    for key in ("w3_derivatives", "w3_computed_measurements"):
+        assert DATA[key]["source"]["document"] == "ours"
+        assert "ccode" in DATA[key]["source"]["where"]

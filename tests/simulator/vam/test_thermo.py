@@ -76,9 +76,9 @@ def test_pure_liquid_has_unit_activity():
 
 def test_vaporizer_bubble_pressure_at_the_steady_state_is_appendix_3s_128_psia():
     P, y = t.bubble_pressure(_vaporizer_x()[None], S[layout.VAPORIZER_T : layout.VAPORIZER_T + 1])
-    # W3's commented measurement block reads 128.0000205; the same states and constants give
-    # 127.99805 here (1.5e-5 relative): that block was printed at a slightly different point
-    # (its level and T also differ from the states in the 14th digit)
+    # W3's own C code at these states gives 127.99805206 (W3_MEASUREMENTS); the commented
+    # block of steadystate.c reads 128.0000205, printed elsewhere (steady_state.json)
+    assert P[0] == pytest.approx(steady.W3_MEASUREMENTS[0], rel=1e-13)
     assert P[0] == pytest.approx(steady.MEASUREMENTS[0], rel=5e-5)
     assert P[0] == pytest.approx(128.0, rel=0.005)  # W2 Appendix 3
     assert y.sum() == pytest.approx(1.0, abs=1e-14)
@@ -125,7 +125,9 @@ def test_bubble_point_of_the_fifth_tray_is_appendix_3s_110_degc():
     xv, xh = S[layout.COLUMN.start + k], S[layout.COLUMN.start + 20 + k]
     x = np.array([[xv, 1 - xv - xh, xh]])
     bp = t.bubble_point_temperature(x, np.array([29.4 - 0.6 * k]), np.array([90.0]))
-    assert bp.T[0] == pytest.approx(110.0, rel=0.005)  # W2 App. 3 / W3 110.00000015
+    assert bp.T[0] == pytest.approx(110.0, rel=0.005)  # W2 App. 3
+    # W3's C code at these states: 110.01788 (steadystate.c's comment block: 110.00000015)
+    assert bp.T[0] == pytest.approx(steady.W3_MEASUREMENTS[21], abs=1e-8)
     assert abs(bp.residual[0]) < 1e-7  # 6 Newton steps from 20 degC off
     # warm-started (as the column will be), 4 steps converge to W3's 1e-10 criterion
     warm = t.bubble_point_temperature(x, np.array([27.0]), bp.T + 0.5, iterations=4)

@@ -1,15 +1,15 @@
 """Vaporizer V130 and its heater at W3's steady state, and its balances.
 
 Steady inlets: the liquid is the HAc tank's state at MV 26; the gas is W3's recycle (F =
-measurement 16, y = measurements 30-36, W3's own values) split by the bypass (MV 19), its
-FEHE share at the FEHE cold-outlet lag state and its bypass share at the recycle temperature
-computed through helper C's absorber and our CO2 removal (skipped if absorber.py is absent).
+measurement 16, y = measurements 30-36, as W3's own C model computes them at its steady state,
+``steady.W3_MEASUREMENTS``) split by the bypass (MV 19), its FEHE share at the FEHE cold-outlet
+lag state and its bypass share at the recycle temperature computed through helper C's absorber
+and our CO2 removal (skipped if absorber.py is absent).
 
-Tolerances (per minute): mole fractions 2e-5, level 1e-6, T 5e-3 degC. W3's measurement block
-was printed at a point 1e-5 (relative) away from its state vector (e.g. its vaporizer pressure
-128.00002 against 127.99805 from the states), which sets the floor for inlet streams taken from
-it; the T tolerance is 4e-5 x the 119 degC state and covers the recycle temperature from the
-upstream models.
+W3's steady state is not exactly steady. The derivatives must be W3's own residuals there
+(``steady.W3_DERIVATIVES``, its C code run at that point) to 1e-10 per minute, and small on
+the contract's scale: mole fractions 2e-4 /min, level 2e-4 /min, T 0.01 degC/min (W3's
+largest: x_HAc 1.4e-4, level -1.0e-4 /min, T +0.0079 degC/min).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def _recycle_temperature() -> np.ndarray:
         S[:, layout.ABSORBER],
         S[:, layout.T_CIRCULATION : layout.T_SCRUB + 1],
         Stream(suction.F, suction.x, S[:, layout.T_COMPRESSOR_COOLER_OUT]),
-        M[11:12],
+        steady.W3_MEASUREMENTS[11:12],
         Stream(U[:, 14], tank_composition(S[:, layout.HAC_TANK]), S[:, layout.HAC_TANK_T]),
         U[:, 11],
         U[:, 12],
@@ -61,8 +61,8 @@ def _recycle_temperature() -> np.ndarray:
 
 def _steady_inlets() -> tuple[Stream, Stream]:
     T_rec = _recycle_temperature()
-    F = M[15:16]
-    y = M[None, 29:36].copy()
+    F = steady.W3_MEASUREMENTS[15:16]
+    y = steady.W3_MEASUREMENTS[None, 29:36].copy()
     bypass = Stream(F * U[:, 18], y, T_rec)
     to_fehe = Stream(F - bypass.F, y, S[:, layout.T_FEHE_COLD_OUT])
     gas = mix(to_fehe, bypass, vapour=True)
@@ -82,9 +82,10 @@ def test_steady_state_derivatives_vanish_and_outputs_are_appendix_3():
         U[:, 5],
     )
     d = r.dstates[0]
-    assert np.abs(d[:6]).max() < 2e-5, d[:6]
-    assert abs(d[6]) < 1e-6
-    assert abs(d[7]) < 5e-3
+    np.testing.assert_allclose(d, steady.W3_DERIVATIVES[layout.VAPORIZER], rtol=0, atol=1e-10)
+    assert np.abs(d[:6]).max() < 2e-4, d[:6]
+    assert abs(d[6]) < 2e-4
+    assert abs(d[7]) < 0.01
     assert abs(r.dlag[0]) < 1e-3  # heater outlet target 150.0002 against the 150 state
     assert r.P[0] == pytest.approx(128.0, rel=0.005)  # PC131
     assert r.level[0] == pytest.approx(0.7, rel=0.005)  # LC130
