@@ -162,6 +162,7 @@ class LoopTable:
             "fixed": fixed,
             "pi": self.kind == KIND_PI,
             "analyser": self.dead_time > 0,
+            "continuous": (self.kind != KIND_FIXED) & (self.dead_time == 0),
             "pv_col": np.maximum(self.pv_column, 0),
             "track_col": np.maximum(self.track_column, 0),
             "y_scale": 1.0 / (self.y_hi - self.y_lo),
@@ -445,6 +446,7 @@ def step(
     h: float,
     table: LoopTable | None = None,
     lag: Literal["exact", "euler"] = "exact",
+    continuous: bool = False,
 ) -> tuple[ControllerState, FloatArray]:
     """Transmitters, analysers and controllers of n plants at time t.
 
@@ -454,6 +456,10 @@ def step(
     analysers shift, due controllers execute with hc = time since their last execution (so one
     PI update per step when the step is longer than the scan, and W3s's 10-min analyser
     period). Returns the new state and the MVs (n, 26) in MV order, to hold until the next call.
+
+    ``continuous=True``: the loops of ``continuous_loops`` are left to the integrator (see
+    ``continuous_mv``); this call then only runs the analyser and fixed loops, the set-point
+    tracking, and the manual-mode tracking of I.
     """
     table = default_loop_table() if table is None else table
     d = table._derived
@@ -468,6 +474,8 @@ def step(
     # Transmitters: scaled, clamped reading, first-order lag over dt since the last sample.
     x = _scaled_measurement(table, meas)
     tx_due = tt >= state.next_tx - tol
+    cont = d["continuous"] if continuous else np.zeros(table.n_loops, dtype=bool)
+    tx_due = tx_due & ~cont
     dt_tx = tt - state.last_tx
     if lag == "exact":
         decay = np.where(d["has_lag"], np.exp(-dt_tx * d["inv_lag"]), 0.0)
@@ -483,7 +491,7 @@ def step(
     sp = np.where(state.track_setpoint, meas[:, d["track_col"]], state.setpoint)
 
     # Controllers due now; analysers shift at their controller's sampling instants.
-    due = tt >= state.next_scan - tol
+    due = (tt >= state.next_scan - tol) & ~cont
     analyser = d["analyser"]
     if table.register_slots == 1:
         shifted = filtered[:, :, None]
@@ -517,6 +525,11 @@ def step(
 
     output = np.where(due, new_output, state.output)
     integral = np.where(due, new_integral, state.integral)
+    if continuous:
+        # Integrated loops: hold the manual value and track it with I (bumpless return).
+        cont_man = cont & manual
+        output = np.where(cont_man, out_man, output)
+        integral = np.where(cont_man, integral_man, integral)
     pv = np.where(due, y, state.pv)
     next_scan = np.where(
         due, _advance(state.next_scan, tt, table.scan_period, tol), state.next_scan
@@ -537,6 +550,107 @@ def step(
         last_scan=last_scan,
     )
     return new_state, output[:, table.mv_loop]
+
+
+# ----------------------------------------------------------------------------- continuous loops
+N_CONTROLLER_STATES = 2 * N_LOOPS
+"""Width of the controller states integrated with the plant: [transmitter outputs | I]."""
+
+
+def continuous_loops(table: LoopTable | None = None) -> BoolArray:
+    """(26,) loops that ``continuous_mv``/``continuous_rhs`` integrate with the plant: every PI
+    and P loop without an analyser (W3s scans them every 1 s). The analyser loops (10-min
+    sample-and-hold) and the fixed loops stay discrete, in ``step(..., continuous=True)``."""
+    table = default_loop_table() if table is None else table
+    out: BoolArray = table._derived["continuous"].copy()
+    return out
+
+
+def pack(state: ControllerState) -> FloatArray:
+    """(n, 52) controller states to integrate: transmitter outputs (scaled), then I."""
+    return np.concatenate([state.filtered, state.integral], axis=1)
+
+
+def _continuous_law(
+    z: FloatArray, state: ControllerState, table: LoopTable
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    d = table._derived
+    L = table.n_loops
+    y, integral = z[:, :L], z[:, L:]
+    e = _scaled_setpoint(table, state.setpoint) - y
+    u = d["ka"] * e + integral
+    return y, e, u
+
+
+def continuous_mv(
+    z: FloatArray, state: ControllerState, table: LoopTable | None = None
+) -> FloatArray:
+    """MVs (n, 26, MV order) at controller states z (n, 52): the continuous-time loops.
+
+    Why: one PI update per 1-min step (the discrete ``step``) destabilises the fast, tight
+    loops; measured on the column alone (loops 20-25, W3's steady state, SP of loop 20 to 0.10),
+    scanning the controllers every 1 min instead of 1 s makes TC205 (Kc 20) and TC210 swing
+    the reboiler and condenser duties between their limits, and even a 6-s scan moves the
+    decanter T by 1.4 degC. Integrating the loops with the plant (an implicit step handles their
+    fast modes) avoids that. The law is W3 ``controller.c``'s in continuous time:
+    u = Kc act (SP_s - y) + I, MV = lo + clip(u, 0, 1) (hi - lo), with y the transmitter
+    state. Loops not integrated (analysers, fixed, and any loop in MANUAL) give the output
+    ``step`` left in ``state.output``. Set points are ``state.setpoint`` (held over the step;
+    loop 5's tracking is updated by ``step``), so the MVs depend on z only: no algebraic loop.
+    """
+    table = default_loop_table() if table is None else table
+    d = table._derived
+    _, _, u = _continuous_law(z, state, table)
+    u_c = np.minimum(np.maximum(u, 0.0), 1.0)
+    live = d["continuous"] & (state.mode != MANUAL)
+    out = np.where(live, table.u_lo + u_c * d["u_span"], state.output)
+    return out[:, table.mv_loop]
+
+
+def continuous_rhs(
+    z: FloatArray,
+    measurements: FloatArray,
+    state: ControllerState,
+    table: LoopTable | None = None,
+) -> FloatArray:
+    """d z / dt (n, 52) of the continuous loops at the plant's measurements (n, 43).
+
+    Transmitter: dy/dt = (clip(scaled reading, 0, 1) - y) / tau (W3 ``Transmit.c`` in
+    continuous time). Integral: dI/dt = Kc act e / Ti, frozen while the output is saturated in
+    the direction e pushes it (clamping anti-windup: the continuous-time counterpart of W3's
+    reset to the limit each scan, without adding a stiff tracking mode). P-only loops keep
+    their bias; loops not integrated get 0.
+    """
+    table = default_loop_table() if table is None else table
+    d = table._derived
+    cont = d["continuous"]
+    y, e, u = _continuous_law(z, state, table)
+    x = _scaled_measurement(table, np.asarray(measurements, dtype=np.float64))
+    dy = np.where(cont & d["has_lag"], (x - y) * d["inv_lag"], 0.0)
+    grow = d["ka_over_ti"] * e
+    windup = ((u >= 1.0) & (grow > 0.0)) | ((u <= 0.0) & (grow < 0.0))
+    live = cont & d["pi"] & (state.mode != MANUAL) & ~windup
+    dI = np.where(live, grow, 0.0)
+    return np.concatenate([dy, dI], axis=1)
+
+
+def unpack(
+    state: ControllerState, z: FloatArray, table: LoopTable | None = None
+) -> ControllerState:
+    """Write integrated controller states z (n, 52) back: transmitter outputs, I, the outputs
+    of the live continuous loops and what they see (``pv``)."""
+    table = default_loop_table() if table is None else table
+    d = table._derived
+    cont = d["continuous"]
+    L = table.n_loops
+    mv_loop_order = continuous_mv(z, state, table)[:, table.mv_column]
+    live = cont & (state.mode != MANUAL)
+    return state._replace(
+        filtered=np.where(cont, z[:, :L], state.filtered),
+        integral=np.where(live, z[:, L:], state.integral),
+        output=np.where(live, mv_loop_order, state.output),
+        pv=np.where(cont, z[:, :L], state.pv),
+    )
 
 
 def _plant_mask(n: int, plants: NDArray[Any] | list[int] | None) -> BoolArray:

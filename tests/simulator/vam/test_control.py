@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from opsynth.simulator.vam import control as c
+from opsynth.simulator.vam import integrate as ig
 
 REF = json.loads(
     (resources.files("opsynth.simulator") / "data" / "vam_plant" / "reference.json").read_text(
@@ -384,3 +385,124 @@ def test_reproduces_w3s_at_its_one_second_scan():
     assert worst < 1e-12
     for lp, r in ref.items():  # and the loops did move
         assert r.mv != MVS[T.mv_column[col(lp)]], lp
+
+
+# ----------------------------------------------------------------------------- continuous loops
+
+
+def test_continuous_loops_are_steady_at_the_steady_state():
+    s = c.init_state(3, MEAS, MVS)
+    z = c.pack(s)
+    assert z.shape == (3, c.N_CONTROLLER_STATES)
+    dz = c.continuous_rhs(z, np.tile(MEAS, (3, 1)), s)
+    assert np.all(dz == 0.0)
+    np.testing.assert_allclose(c.continuous_mv(z, s), np.tile(MVS, (3, 1)), rtol=1e-14)
+    cont = c.continuous_loops()
+    assert [int(n) for n in T.number[~cont]] == [10, 13, 15, 17, 18, 20, 26]
+
+
+def _tc205_toy(h_plant, minutes, drive):
+    """Loop 21 (TC205: Kc 20, Ti 30) on a fast toy tray: dT/dt = (110 + g (Q - Q0) - T)/0.5,
+    g = 60 degC per full reboiler range (half the CV span: loop gain 10). SP 110 -> 111."""
+    g, tau = 60.0 / 1e5, 0.5
+    q0 = MVS[20]
+
+    def process(temp, q):
+        return (110.0 + g * (q - q0) - temp) / tau
+
+    return drive(process, c.set_setpoint(c.init_state(1, MEAS, MVS), 21, 111.0))
+
+
+def _meas_with(temp):
+    m = np.tile(MEAS, (np.shape(temp)[0], 1))
+    m[:, 21] = temp
+    return m
+
+
+def _drive_discrete(h):
+    def drive(process, s):
+        temp = np.array([110.0])
+        out = []
+        for k in range(1, round(30.0 / h) + 1):
+            s, mv = c.step(s, _meas_with(temp), k * h, h, lag="euler" if h < 0.05 else "exact")
+            temp = temp + h * process(temp, mv[:, 20])  # explicit Euler on the toy at h
+            if abs(k * h - round(k * h)) < 1e-9:
+                out.append(temp[0])
+        return np.array(out)
+
+    return drive
+
+
+def _toy_pattern():
+    """Toy + controller states: each transmitter state sees itself; the tray T, TC205's
+    transmitter and its I couple (3 colours instead of 53 columns)."""
+    m = 1 + c.N_CONTROLLER_STATES
+    sp = np.eye(m, dtype=bool)
+    block = [0, 1 + col(21), 1 + 26 + col(21)]
+    sp[np.ix_(block, block)] = True
+    return ig.JacobianPattern.from_sparsity(sp)
+
+
+TOY_PATTERN = _toy_pattern()
+
+
+def _drive_continuous(h):
+    def drive(process, s):
+        X = np.concatenate([np.array([[110.0]]), c.pack(s)], axis=1)
+        out = []
+        for k in range(1, round(30.0 / h) + 1):
+            s, _ = c.step(s, _meas_with(X[:, 0]), (k - 1) * h, h, continuous=True)
+
+            def f(Z, s=s):
+                mv = c.continuous_mv(Z[:, 1:], s)
+                return np.concatenate(
+                    [
+                        process(Z[:, 0], mv[:, 20])[:, None],
+                        c.continuous_rhs(Z[:, 1:], _meas_with(Z[:, 0]), s),
+                    ],
+                    axis=1,
+                )
+
+            X = ig.ros2(f, X, h, 1, pattern=TOY_PATTERN)
+            s = c.unpack(s, X[:, 1:])
+            out.append(X[0, 0])
+        return np.array(out), s
+
+    return drive
+
+
+def test_continuous_loop_with_implicit_1min_steps_matches_the_1s_scan():
+    """A tight loop (TC205, Kc 20) scanned once per 1-min step goes unstable; integrated with the
+    plant by ROS2 at h = 1 min it follows W3s's 1-s scan."""
+    ref = _tc205_toy(1.0 / 60.0, 30.0, _drive_discrete(1.0 / 60.0))
+    per_step = _tc205_toy(1.0, 30.0, _drive_discrete(1.0))
+    cont, s = _tc205_toy(1.0, 30.0, _drive_continuous(1.0))
+    assert abs(ref[-1] - 111.0) < 0.05  # the reference settles on the new SP
+    assert np.max(np.abs(per_step[10:] - 111.0)) > 5.0  # one PI update per minute: unstable
+    assert np.max(np.abs(cont - ref)) < 0.1  # degC, over the whole 30 min
+    assert abs(cont[-1] - 111.0) < 0.05
+    assert s.pv[0, col(21)] == pytest.approx((cont[-1] - 0.0) / 120.0, abs=1e-3)
+
+
+def test_continuous_clamp_stops_windup_and_manual_is_bumpless():
+    s = c.init_state(2, MEAS, MVS)
+    z = c.pack(s)
+    L = col(6)
+    m = np.tile(MEAS, (2, 1))
+    s = c.set_setpoint(s, 6, 160.0)
+    # SP 160, reading 150: e = 0.2 of span, u = 0.2 + I (0.6): inside the range
+    dz = c.continuous_rhs(z, m, s)
+    assert np.all(dz[:, 26 + L] > 0)  # not saturated yet: integrates
+    z[:, 26 + L] = 1.0  # push u above 1
+    assert np.all(c.continuous_mv(z, s)[:, 5] == 15000.0)
+    dz = c.continuous_rhs(z, m, s)
+    assert np.all(dz[:, 26 + L] == 0.0)  # saturated in the direction e pushes: frozen
+    # manual on plant 0: the held value, I tracks it, AUTO again without a bump
+    s = c.unpack(s, z)
+    s = c.set_mode(s, 6, c.MANUAL, plants=[0], output=5000.0)
+    s, _ = c.step(s, m, 1.0, 1.0, continuous=True)
+    mv = c.continuous_mv(c.pack(s), s)
+    assert mv[0, 5] == 5000.0 and mv[1, 5] == 15000.0
+    assert c.continuous_rhs(c.pack(s), m, s)[0, 26 + L] == 0.0
+    s = c.set_mode(s, 6, c.AUTO, plants=[0])
+    assert c.continuous_mv(c.pack(s), s)[0, 5] == pytest.approx(5000.0, rel=1e-12)
