@@ -53,6 +53,24 @@ Choices where the sources differ (research note §3.10, §7); we follow W3s:
 - loops 10, 13, 15, 26 are "fixed" (W2 App. 2; W3s leaves those MVs at their App. 1 values):
   their output is the loop's set point (a perfect flow controller), initialised to the steady MV.
 
+Two ways to run the loops with the plant
+----------------------------------------
+1. Discrete (``step`` every scan or every integration step): exact for W3s's 1-s scan
+   (``lag="euler"`` reproduces W3s's procedure to rounding). With one PI update per 0.5-1 min
+   step the tight loops are NOT faithful: on the column alone (W3's steady state, loop 20's SP
+   to 0.10; Euler at 1/3 s for the plant in both), scanning every 1 min instead of 1 s drives
+   TC205 (Kc 20) and TC210 between their MV limits (reboiler and condenser duty swing over 60 %
+   of their range, the decanter T by 7 spans), and even a 6-s scan moves the decanter T by
+   1.4 degC (0.135 of its span). Research note §5 item 3 expected a small change: it is not.
+2. Continuous (``step(..., continuous=True)`` once per integration step for the analyser and
+   fixed loops, plus ``pack``/``continuous_mv``/``continuous_rhs``/``unpack`` inside the RHS):
+   every loop scanned at 1 s in W3s becomes a continuous-time PI whose transmitter and integral
+   states are integrated with the plant by the implicit step. On the same column test ROS2 at
+   h = 1 min then follows W3s's 1-s run within 1.4e-4 of every MV range over 10 min and
+   within 2e-3 (MVs, levels; decanter T 0.013 degC) over 60 min, at 1/3 of its CPU time with
+   a dense FD Jacobian each step (script: helper E's /tmp/vamE/column_closed_loop.py, not
+   kept).
+
 Modes: ``AUTO`` (1) and ``MANUAL`` (2), W3 ``controller.c``'s codes (its relay auto-tune mode 3
 is not implemented; no loop is in cascade in W3s). In manual the output holds the operator's
 value and, unlike W3 (which freezes I), I tracks it, I = u_man - Kc act e, so that the return
@@ -620,6 +638,19 @@ def continuous_rhs(
     the direction e pushes it (clamping anti-windup: the continuous-time counterpart of W3's
     reset to the limit each scan, without adding a stiff tracking mode). P-only loops keep
     their bias; loops not integrated get 0.
+
+    Use, per integration step of size h from time t (X = [plant states | z])::
+
+        cstate, _ = step(cstate, measurements_at_t, t, h, continuous=True)
+
+        def f(X):
+            z = X[:, 246:]
+            mv = continuous_mv(z, cstate)
+            dx, meas = plant_rhs(X[:, :246], mv)  # the plant's derivatives and readings
+            return np.concatenate([dx, continuous_rhs(z, meas, cstate)], axis=1)
+
+        X = integrate.ros2(f, X, h, 1)
+        cstate = unpack(cstate, X[:, 246:])
     """
     table = default_loop_table() if table is None else table
     d = table._derived
