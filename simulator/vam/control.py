@@ -493,6 +493,9 @@ def step(
     x = _scaled_measurement(table, meas)
     tx_due = tt >= state.next_tx - tol
     cont = d["continuous"] if continuous else np.zeros(table.n_loops, dtype=bool)
+    # Integrated loops keep their clocks running, so that a later discrete call sees one step
+    # since their last sample and scan, not the whole continuous run.
+    tx_clock = tx_due
     tx_due = tx_due & ~cont
     dt_tx = tt - state.last_tx
     if lag == "exact":
@@ -502,14 +505,15 @@ def step(
         gain = np.where(d["has_lag"], dt_tx * d["inv_lag"], 1.0)
         lagged = state.filtered + gain * (x - state.filtered)
     filtered = np.where(tx_due, lagged, state.filtered)
-    next_tx = np.where(tx_due, _advance(state.next_tx, tt, table.tx_period, tol), state.next_tx)
-    last_tx = np.where(tx_due, tt, state.last_tx)
+    next_tx = np.where(tx_clock, _advance(state.next_tx, tt, table.tx_period, tol), state.next_tx)
+    last_tx = np.where(tx_clock, tt, state.last_tx)
 
     # Set-point tracking (loop 5 follows measurement 12, W3s), before the controllers run.
     sp = np.where(state.track_setpoint, meas[:, d["track_col"]], state.setpoint)
 
     # Controllers due now; analysers shift at their controller's sampling instants.
-    due = (tt >= state.next_scan - tol) & ~cont
+    scan_clock = tt >= state.next_scan - tol
+    due = scan_clock & ~cont
     analyser = d["analyser"]
     if table.register_slots == 1:
         shifted = filtered[:, :, None]
@@ -550,9 +554,9 @@ def step(
         integral = np.where(cont_man, integral_man, integral)
     pv = np.where(due, y, state.pv)
     next_scan = np.where(
-        due, _advance(state.next_scan, tt, table.scan_period, tol), state.next_scan
+        scan_clock, _advance(state.next_scan, tt, table.scan_period, tol), state.next_scan
     )
-    last_scan = np.where(due, tt, state.last_scan)
+    last_scan = np.where(scan_clock, tt, state.last_scan)
     new_state = ControllerState(
         integral=integral,
         filtered=filtered,

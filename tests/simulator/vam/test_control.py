@@ -399,6 +399,13 @@ def test_continuous_loops_are_steady_at_the_steady_state():
     np.testing.assert_allclose(c.continuous_mv(z, s), np.tile(MVS, (3, 1)), rtol=1e-14)
     cont = c.continuous_loops()
     assert [int(n) for n in T.number[~cont]] == [10, 13, 15, 17, 18, 20, 26]
+    # continuous steps keep the clocks, so switching back to discrete steps has no jump
+    for k in range(1, 4):
+        s, _ = c.step(s, np.tile(MEAS, (3, 1)), float(k), 1.0, continuous=True)
+        s = c.unpack(s, c.pack(s))
+    assert np.all(s.last_scan[:, cont] == 3.0) and np.all(s.last_tx == 3.0)
+    s, mv = c.step(s, np.tile(MEAS, (3, 1)), 4.0, 1.0)
+    np.testing.assert_allclose(mv, np.tile(MVS, (3, 1)), rtol=1e-13)
 
 
 def _tc205_toy(h_plant, minutes, drive):
