@@ -20,7 +20,8 @@ outputs bit for bit, and row i of a batch equals the same plant run alone.
   evaluations per step, no Newton loop (research note §5 items 1-2).
 - ``fd_jacobian``: forward finite differences, batched, with an optional column colouring
   (``JacobianPattern``): columns of one colour share no row, so one RHS evaluation per colour.
-- ``reference_solution``: ``scipy.integrate.solve_ivp`` (Radau or BDF) on one plant, the
+- ``reference_solution`` (and ``reference_piecewise``, a new RHS per interval for what is
+  discrete): ``scipy.integrate.solve_ivp`` (Radau or BDF) on one plant, the
   accuracy reference of research note §5 item 4.
 
 Errors raise ``IntegrationError`` (``opsynth.simulator.errors``) naming the step, plants and
@@ -29,6 +30,7 @@ states: a singular stage matrix, or a non-finite state or derivative.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal, NamedTuple
@@ -390,3 +392,40 @@ def reference_solution(
     if not sol.success:
         raise IntegrationError(f"solve_ivp ({method}) failed: {sol.message}")
     return ReferenceSolution(np.asarray(sol.t), np.asarray(sol.y).T, int(sol.nfev))
+
+
+def reference_piecewise(
+    make_f: Callable[[float, FloatArray], Rhs],
+    x0: FloatArray,
+    t_grid: FloatArray,
+    method: Literal["Radau", "BDF"] = "Radau",
+    rtol: float = 1e-8,
+    atol: float | FloatArray = 1e-10,
+    pattern: JacobianPattern | None = None,
+) -> ReferenceSolution:
+    """``reference_solution`` over a grid of intervals with a new RHS on each.
+
+    On [t_k, t_{k+1}] it integrates ``make_f(t_k, x_k)`` (x_k of shape (m,)), so the caller can
+    update whatever is discrete there: the analyser loops' sample-and-hold, MVs held per
+    interval, a disturbance switched on. Returns the states at the grid times.
+    """
+    grid = np.asarray(t_grid, dtype=np.float64)
+    x = np.asarray(x0, dtype=np.float64).reshape(-1)
+    xs = [x]
+    n_rhs = 0
+    for t_a, t_b in itertools.pairwise(grid):
+        f = make_f(float(t_a), x)
+        sol = reference_solution(
+            f,
+            x,
+            (float(t_a), float(t_b)),
+            t_eval=np.array([t_b]),
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            pattern=pattern,
+        )
+        x = sol.x[-1]
+        xs.append(x)
+        n_rhs += sol.n_rhs
+    return ReferenceSolution(grid, np.stack(xs), n_rhs)

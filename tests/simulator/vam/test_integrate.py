@@ -225,3 +225,26 @@ def test_stacked_jacobian_same_bits_and_found_sparsity():
     assert calls == [3 * pattern.n_groups]  # one call for all colours
     b = ig.fd_jacobian(chain, x, chain(x), pattern)
     assert np.array_equal(a, b)
+
+
+def test_reference_piecewise_holds_an_input_per_interval():
+    """x' = A x + b u_k with u_k = -x_1(t_k) held over each 1-min interval (a sampled
+    controller), against the exact zero-order-hold solution."""
+    b = np.array([0.0, 1.0])
+
+    def make_f(t, x):
+        u = -x[1]
+        return lambda z: z @ A.T + b * u
+
+    grid = np.arange(0.0, 6.0)
+    ref = ig.reference_piecewise(make_f, X0, grid, method="BDF", rtol=1e-10, atol=1e-12)
+    # exact: augmented matrix exponential over each interval
+    aug = np.zeros((3, 3))
+    aug[:2, :2] = A
+    aug[:2, 2] = b
+    phi = expm(aug)
+    x = X0[0].copy()
+    for k in range(1, grid.size):
+        x = (phi @ np.concatenate([x, [-x[1]]]))[:2]
+        np.testing.assert_allclose(ref.x[k], x, rtol=1e-6, atol=1e-9)
+    assert ref.t.shape == (6,) and ref.x.shape == (6, 2)
