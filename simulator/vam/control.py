@@ -60,15 +60,15 @@ Two ways to run the loops with the plant
    step the tight loops are NOT faithful: on the column alone (W3's steady state, loop 20's SP
    to 0.10; Euler at 1/3 s for the plant in both), scanning every 1 min instead of 1 s drives
    TC205 (Kc 20) and TC210 between their MV limits (reboiler and condenser duty swing over 60 %
-   of their range, the decanter T by 7 spans), and even a 6-s scan moves the decanter T by
+   of their range, the decanter T by up to 75 degC), and even a 6-s scan moves the decanter T by
    1.4 degC (0.135 of its span). Research note §5 item 3 expected a small change: it is not.
 2. Continuous (``step(..., continuous=True)`` once per integration step for the analyser and
    fixed loops, plus ``pack``/``continuous_mv``/``continuous_rhs``/``unpack`` inside the RHS):
    every loop scanned at 1 s in W3s becomes a continuous-time PI whose transmitter and integral
    states are integrated with the plant by the implicit step. On the same column test ROS2 at
    h = 1 min then follows W3s's 1-s run within 1.4e-4 of every MV range over 10 min and
-   within 2e-3 (MVs, levels; decanter T 0.013 degC) over 60 min, at 1/3 of its CPU time with
-   a dense FD Jacobian each step (script: helper E's /tmp/vamE/column_closed_loop.py, not
+   within 2e-3 (MVs, levels; decanter T 0.013 degC) over 60 min, in half its wall time even
+   with a dense FD Jacobian each step (script: helper E's /tmp/vamE/column_closed_loop.py, not
    kept).
 
 Modes: ``AUTO`` (1) and ``MANUAL`` (2), W3 ``controller.c``'s codes (its relay auto-tune mode 3
