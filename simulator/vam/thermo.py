@@ -45,13 +45,45 @@ class _Props(NamedTuple):
     ant_c: FloatArray
     vr: FloatArray
     a: FloatArray
+    # precomputed for speed: mixture properties are (..., k) @ (k, m) products
+    hv_coef: FloatArray
+    """(k, 3): H_V = y @ [hvap, MW a_V, MW b_V / 2] . [1, T, T^2]."""
+    hl_coef: FloatArray
+    """(k, 2): h_L = x @ [MW a_L, MW b_L / 2] . [T, T^2]."""
+    cpl_coef: FloatArray
+    """(k, 2): cp_L = x @ [MW a_L, MW b_L] . [1, T]."""
+    cpv_coef: FloatArray
+    """(k, 2): cp_V = y @ [MW a_V, MW b_V] . [1, T]."""
+    mw_spg: FloatArray
+    """(k,) MW / SG, kg/kmol per density ratio."""
+    vr_t: FloatArray
+    """(k, k) transpose of V_j / V_i."""
+    liq: slice
+    """Positions (in the subset, contiguous) of the components with a non-zero Wilson a_ij."""
+    dense: bool
+    """True when every component of the subset is in that block (the column's 3)."""
+    a_r: FloatArray
+    """(k, k) Wilson a_ij / R (K)."""
+    a_liq: FloatArray
+    """(m, m) their Wilson energies / R (K)."""
+    vr_liq: FloatArray
+    """(m, m) their molar-volume ratios."""
+    vr_rows: FloatArray
+    """(m, k) the rows of V_j / V_i of those components."""
 
 
 @lru_cache(maxsize=8)
 def _props(comps: Comps) -> _Props:
     idx = np.arange(7) if comps is None else np.asarray(comps, dtype=np.intp)
-    return _Props(
-        c.MW[idx],
+    mw = c.MW[idx]
+    vr = c.WILSON_VR[np.ix_(idx, idx)]
+    a = c.WILSON_A[np.ix_(idx, idx)]
+    nz = np.nonzero((a != 0).any(axis=0) | (a != 0).any(axis=1))[0]
+    if nz.size == 0 or not np.array_equal(nz, np.arange(nz[0], nz[-1] + 1)):
+        raise ValueError(f"Wilson block of components {comps} is not contiguous")
+    liq = slice(int(nz[0]), int(nz[-1]) + 1)
+    out = _Props(
+        mw,
         c.SPG[idx],
         c.HVAP[idx],
         c.CPL_A[idx],
@@ -61,13 +93,38 @@ def _props(comps: Comps) -> _Props:
         c.ANT_A[idx],
         c.ANT_B[idx],
         c.ANT_C[idx],
-        c.WILSON_VR[np.ix_(idx, idx)],
-        c.WILSON_A[np.ix_(idx, idx)],
+        vr,
+        a,
+        np.stack([c.HVAP[idx], mw * c.CPV_A[idx], 0.5 * mw * c.CPV_B[idx]], axis=1),
+        np.stack([mw * c.CPL_A[idx], 0.5 * mw * c.CPL_B[idx]], axis=1),
+        np.stack([mw * c.CPL_A[idx], mw * c.CPL_B[idx]], axis=1),
+        np.stack([mw * c.CPV_A[idx], mw * c.CPV_B[idx]], axis=1),
+        mw / c.SPG[idx],
+        np.ascontiguousarray(vr.T),
+        liq,
+        nz.size == len(idx),
+        a / c.R_GAS,
+        a[liq, liq] / c.R_GAS,
+        np.ascontiguousarray(vr[liq, liq]),
+        np.ascontiguousarray(vr[liq, :]),
     )
+    for arr in out:
+        if isinstance(arr, np.ndarray):
+            arr.setflags(write=False)
+    return out
 
 
 def _f(a: ArrayLike) -> FloatArray:
     return np.asarray(a, dtype=np.float64)
+
+
+def _dot(x: FloatArray, coef: FloatArray) -> FloatArray:
+    """x (..., k) times a constant (k, m) or (k,). numpy's einsum loops, not BLAS: a row's
+    result does not depend on how many rows are in the batch (BLAS matmul picks different
+    kernels for different batch sizes, which changes the last bit) [ours]."""
+    if coef.ndim == 1:
+        return np.einsum("...i,i->...", x, coef)
+    return np.einsum("...i,ij->...j", x, coef)
 
 
 # --------------------------------------------------------------------------- pure properties
@@ -79,23 +136,62 @@ def vapour_pressure(T: ArrayLike, comps: Comps = None) -> FloatArray:
     return np.exp(p.ant_a + p.ant_b / (t + p.ant_c))
 
 
-def _wilson(
-    x: FloatArray, T: FloatArray, comps: Comps, slope: bool
+def _wilson_dense(
+    x: FloatArray, inv_t: FloatArray, p: _Props, slope: bool
 ) -> tuple[FloatArray, FloatArray | None]:
-    p = _props(comps)
-    tk = T[..., None, None] + c.T_REF_K
-    lam = p.vr * np.exp(-p.a / (c.R_GAS * tk))
+    """Wilson on a subset whose pairs all interact (the column's VAc/H2O/HAc)."""
+    lam = p.vr * np.exp(-p.a_r * inv_t[..., None, None])
     s = np.einsum("...ij,...j->...i", lam, x)
     w = x / s
     term = np.einsum("...k,...ki->...i", w, lam)
     g: FloatArray = np.exp(1.0 - np.log(s) - term)
     if not slope:
         return g, None
-    # d/dT: dL_ij/dT = L_ij a_ij / (R T_K^2)
-    dlam = lam * p.a / (c.R_GAS * tk * tk)
+    dlam = lam * (p.a_r * (inv_t * inv_t)[..., None, None])
     ds = np.einsum("...ij,...j->...i", dlam, x)
     dterm = np.einsum("...k,...ki->...i", w, dlam) - np.einsum("...k,...ki->...i", w * ds / s, lam)
     dlng: FloatArray = -ds / s - dterm
+    return g, dlng
+
+
+def _wilson(
+    x: FloatArray, T: FloatArray, comps: Comps, slope: bool
+) -> tuple[FloatArray, FloatArray | None]:
+    """Wilson g and, if ``slope``, d ln g / dT.
+
+    L = V_r * E with E_ij = exp(-a_ij / (R T_K)); E = 1 wherever a_ij = 0 (every pair with a
+    light gas), so L = V_r + D with D = V_r (E - 1) non-zero only on the VAc/H2O/HAc block:
+    S = x V_r^T + D x and sum_k w_k L_ki = w V_r + w D, a constant matrix product plus a
+    (..., 3, 3) correction (the same numbers as the full formula, with 3x3 exponentials).
+    """
+    p = _props(comps)
+    inv_t = 1.0 / (T + c.T_REF_K)
+    if p.dense:
+        return _wilson_dense(x, inv_t, p, slope)
+    liq = p.liq
+    E = np.exp(-p.a_liq * inv_t[..., None, None])
+    D = p.vr_liq * (E - 1.0)
+    x_l = x[..., liq]
+    s = _dot(x, p.vr_t)
+    s[..., liq] += np.einsum("...ij,...j->...i", D, x_l)
+    w = x / s
+    w_l = w[..., liq]
+    term = _dot(w, p.vr)
+    term[..., liq] += np.einsum("...k,...ki->...i", w_l, D)
+    g: FloatArray = np.exp(1.0 - np.log(s) - term)
+    if not slope:
+        return g, None
+    # dL_ij/dT = L_ij a_ij / (R T_K^2), non-zero only on the block
+    dlam = (p.vr_liq * E) * (p.a_liq * (inv_t * inv_t)[..., None, None])
+    ds_l = np.einsum("...ij,...j->...i", dlam, x_l)
+    u_l = w_l * ds_l / s[..., liq]
+    # sum_k u_k L_ki over the block rows k (u = 0 elsewhere): u V_r[liq, :] + (u D on the block)
+    uL = _dot(u_l, p.vr_rows)
+    uL[..., liq] += np.einsum("...k,...ki->...i", u_l, D)
+    dterm = -uL
+    dterm[..., liq] += np.einsum("...k,...ki->...i", w_l, dlam)
+    dlng: FloatArray = -dterm
+    dlng[..., liq] -= ds_l / s[..., liq]
     return g, dlng
 
 
@@ -137,45 +233,48 @@ def liquid_enthalpy(x: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArr
     """Liquid mixture enthalpy, kcal/kmol, reference liquid at 0 degC:
     sum x_i MW_i (a_i T + b_i T^2/2) (W1 Eq. 6; W3 ``enthalpy_7.c``)."""
     p = _props(comps)
-    t = _f(T)[..., None]
-    h = p.mw * (p.cpl_a * t + 0.5 * p.cpl_b * t * t)
-    return np.einsum("...i,...i->...", _f(x), h)
+    t = _f(T)
+    a = _dot(_f(x), p.hl_coef)
+    result: FloatArray = t * (a[..., 0] + t * a[..., 1])
+    return result
 
 
 def vapour_enthalpy(y: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
     """Vapour mixture enthalpy, kcal/kmol: sum y_i (dHvap_i + MW_i (a_i T + b_i T^2/2)) (W1
     Eq. 6; W3 ``enthalpy_7.c``)."""
     p = _props(comps)
-    t = _f(T)[..., None]
-    h = p.hvap + p.mw * (p.cpv_a * t + 0.5 * p.cpv_b * t * t)
-    return np.einsum("...i,...i->...", _f(y), h)
+    t = _f(T)
+    a = _dot(_f(y), p.hv_coef)
+    result: FloatArray = a[..., 0] + t * (a[..., 1] + t * a[..., 2])
+    return result
 
 
 def liquid_heat_capacity(x: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
     """Liquid molar heat capacity sum x_i MW_i (a_i + b_i T), kcal/(kmol degC) (W3
     ``Vaporizer.c``)."""
-    p = _props(comps)
-    t = _f(T)[..., None]
-    return np.einsum("...i,...i->...", _f(x), p.mw * (p.cpl_a + p.cpl_b * t))
+    a = _dot(_f(x), _props(comps).cpl_coef)
+    result: FloatArray = a[..., 0] + _f(T) * a[..., 1]
+    return result
 
 
 def vapour_heat_capacity(y: ArrayLike, T: ArrayLike, comps: Comps = None) -> FloatArray:
     """Vapour molar heat capacity sum y_i MW_i (a_i + b_i T), kcal/(kmol degC)."""
-    p = _props(comps)
-    t = _f(T)[..., None]
-    return np.einsum("...i,...i->...", _f(y), p.mw * (p.cpv_a + p.cpv_b * t))
+    a = _dot(_f(y), _props(comps).cpv_coef)
+    result: FloatArray = a[..., 0] + _f(T) * a[..., 1]
+    return result
 
 
 def liquid_molar_density(x: ArrayLike, comps: Comps = None) -> FloatArray:
     """Liquid molar density 999 / sum x_i MW_i / SG_i, kmol/m3 (W3 ``Vaporizer.c``; water at
     0 degC taken as 999 kg/m3)."""
-    p = _props(comps)
-    return c.DENSITY_WATER / np.einsum("...i,...i->...", _f(x), p.mw / p.spg)
+    result: FloatArray = c.DENSITY_WATER / _dot(_f(x), _props(comps).mw_spg)
+    return result
 
 
 def molar_mass(x: ArrayLike, comps: Comps = None) -> FloatArray:
     """Mixture molar mass sum x_i MW_i, kg/kmol."""
-    return np.einsum("...i,...i->...", _f(x), _props(comps).mw)
+    result: FloatArray = _dot(_f(x), _props(comps).mw)
+    return result
 
 
 # --------------------------------------------------------------------------- T from enthalpy
@@ -195,21 +294,14 @@ def _quadratic_root(a2: FloatArray, a1: FloatArray, c0: FloatArray) -> FloatArra
 def vapour_temperature_from_enthalpy(y: ArrayLike, H: ArrayLike, comps: Comps = None) -> FloatArray:
     """T (degC) with vapour_enthalpy(y, T) = H: the quadratic of W3 ``VAModel.c`` (heater and
     compressor cooler outlets), closed form and guarded."""
-    p = _props(comps)
-    yy = _f(y)
-    a2 = np.einsum("...i,...i->...", yy, 0.5 * p.cpv_b * p.mw)
-    a1 = np.einsum("...i,...i->...", yy, p.cpv_a * p.mw)
-    c0 = np.einsum("...i,...i->...", yy, p.hvap) - _f(H)
-    return _quadratic_root(a2, a1, c0)
+    a = _dot(_f(y), _props(comps).hv_coef)
+    return _quadratic_root(a[..., 2], a[..., 1], a[..., 0] - _f(H))
 
 
 def liquid_temperature_from_enthalpy(x: ArrayLike, h: ArrayLike, comps: Comps = None) -> FloatArray:
     """T (degC) with liquid_enthalpy(x, T) = h (closed-form quadratic, guarded)."""
-    p = _props(comps)
-    xx = _f(x)
-    a2 = np.einsum("...i,...i->...", xx, 0.5 * p.cpl_b * p.mw)
-    a1 = np.einsum("...i,...i->...", xx, p.cpl_a * p.mw)
-    return _quadratic_root(a2, a1, -_f(h))
+    a = _dot(_f(x), _props(comps).hl_coef)
+    return _quadratic_root(a[..., 1], a[..., 0], -_f(h))
 
 
 # --------------------------------------------------------------------------- bubble point

@@ -185,3 +185,40 @@ def test_batched_rows_equal_single_rows_bit_for_bit():
     for n in range(4):
         one = t.bubble_point_temperature(x[n : n + 1], P[n : n + 1], T0[n : n + 1])
         assert one.T[0] == batch.T[n]
+
+
+def test_every_function_is_batch_size_invariant_bit_for_bit():
+    """A row's result does not depend on the batch it is in (no BLAS kernels whose summation
+    order changes with the batch size)."""
+    rng = np.random.default_rng(5)
+    x = rng.dirichlet(np.ones(7), 17)
+    T = rng.uniform(20, 150, 17)
+    P = rng.uniform(20, 130, 17)
+    fns = {
+        "gamma": lambda k: t.gamma_wilson(x[:k], T[:k]),
+        "dlng": lambda k: t.gamma_wilson_dT(x[:k], T[:k])[1],
+        "gamma3": lambda k: t.gamma_wilson(x[:k, 4:], T[:k], comps=t.LIQUIDS),
+        "H": lambda k: t.vapour_enthalpy(x[:k], T[:k]),
+        "h": lambda k: t.liquid_enthalpy(x[:k], T[:k]),
+        "cp": lambda k: t.liquid_heat_capacity(x[:k], T[:k]),
+        "rho": lambda k: t.liquid_molar_density(x[:k]),
+        "T(H)": lambda k: t.vapour_temperature_from_enthalpy(x[:k], 5000 + T[:k]),
+        "flash": lambda k: t.flash(x[:k], T[:k], P[:k], np.full(k, 0.5)).x,
+    }
+    for name, f in fns.items():
+        full = f(17)
+        for k in (1, 2, 3, 8):
+            assert np.array_equal(f(k), full[:k]), (name, k)
+
+
+def test_wilson_block_form_equals_the_full_seven_by_seven_formula():
+    rng = np.random.default_rng(6)
+    x = rng.dirichlet(np.ones(7), 5)
+    T = rng.uniform(20, 150, 5)
+    for n in range(5):
+        ref = _wilson_reference(list(x[n]), T[n], list(range(7)))
+        np.testing.assert_allclose(t.gamma_wilson(x[n], T[n]), ref, rtol=1e-13)
+    _, dlng = t.gamma_wilson_dT(x, T)
+    h = 1e-4
+    num = (np.log(t.gamma_wilson(x, T + h)) - np.log(t.gamma_wilson(x, T - h))) / (2 * h)
+    np.testing.assert_allclose(dlng, num, rtol=1e-6, atol=1e-12)
