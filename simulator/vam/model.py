@@ -44,7 +44,7 @@ Disturbances (``disturbances.json``; W3 ``VAModel.c`` disturbance IDs 1-7), all 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -79,7 +79,11 @@ def _full(n: int, v: float) -> FloatArray:
 
 @dataclass(frozen=True)
 class Disturbances:
-    """Batched disturbance inputs of :func:`rhs`; every field is (n,). See the module docstring."""
+    """Batched disturbance inputs of :func:`rhs`; every field is (n,). See the module docstring.
+
+    Build the base case with :meth:`none` and change fields with ``dataclasses.replace``.
+    Catalyst decay (W1 Eq. 8) is the ``time`` argument of :func:`rhs` (catalyst age, min).
+    """
 
     c2h6_in_c2h4: FloatArray
     hac_feed: FloatArray
@@ -88,7 +92,7 @@ class Disturbances:
     analyser_organic: FloatArray
     analyser_bottoms: FloatArray
     analyser_gas: FloatArray
-    c2h4_supply_pressure: FloatArray = field(default_factory=lambda: np.zeros(0))
+    c2h4_supply_pressure: FloatArray
 
     @classmethod
     def none(cls, n: int) -> Disturbances:
