@@ -12,6 +12,9 @@ density c = 999 / sum x MW/SG held constant in the holdup derivative, as W3 does
 - dM/dt = F_in - F_scrub - F_vap,   dlevel/dt = (dM/dt) / (c V_w),
 - c V dx_i/dt = F_in x_in,i - (F_scrub + F_vap) x_i - x_i dM/dt,   V = level V_w,
 - c V cp dT/dt = F_in (h_in - h),  cp = sum x MW (a + b T) (W3 ``Column.c``).
+
+Guard [ours]: the holdup in the denominators is floored at ``M_FLOOR`` (an empty tank gives
+finite derivatives).
 """
 
 from __future__ import annotations
@@ -30,6 +33,9 @@ from opsynth.simulator.vam.thermo import (
 )
 
 N_STATES = 4
+M_FLOOR = 1e-6
+"""kmol, floor of the holdup in the composition and energy denominators, so an empty tank
+gives finite derivatives [ours]."""
 WORKING_VOLUME = c.equipment("HAc tank", "working level volume")
 """m3 (W2 Table 2)."""
 
@@ -80,7 +86,7 @@ def hac_tank(
     T = states[:, 3]
     feed = mix(fresh_hac, bottoms, vapour=False)
     conc = liquid_molar_density(x)
-    M = conc * level * WORKING_VOLUME
+    M = np.maximum(conc * level * WORKING_VOLUME, M_FLOOR)
     F_out = F_scrub + F_vaporizer
     dM = feed.F - F_out
     dx = (feed.F[:, None] * feed.x - F_out[:, None] * x - x * dM[:, None]) / M[:, None]

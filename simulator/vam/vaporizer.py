@@ -21,6 +21,10 @@ Heater (W3 ``VAModel.c``; W2 assumption (7) p.4): the target outlet T solves
 H_V(y, T) = H_V(y, T_vap) + Q_heater / F_V (closed-form quadratic); the outlet temperature is
 a first-order lag of 2 min towards it, and the heater outlet stream is the vapour at the lagged
 temperature. Fresh O2 joins after the heater (done by the flowsheet).
+
+Guards [ours]: the holdup in the denominators is floored at ``M_FLOOR`` and the heater target
+capped at ``T_HEATER_MAX`` with the vapour flow floored at ``F_FLOOR``, so an empty pot or a
+closed vapour valve gives finite numbers; at the operating point they change nothing.
 """
 
 from __future__ import annotations
@@ -49,6 +53,15 @@ TAU_HEATER = c.equipment(
     "cooler, condenser)",
 )
 """min, the heater outlet lag (W2 assumption (7); W3 ``VAModel.c``)."""
+M_FLOOR = 1e-6
+"""kmol, floor of the liquid holdup in the composition and energy denominators, so an empty
+pot gives finite derivatives [ours]."""
+F_FLOOR = 1e-6
+"""kmol/min, floor of the vapour flow in the heater duty per kmol [ours]."""
+T_HEATER_MAX = 400.0
+"""degC, cap of the heater outlet target: with (almost) no vapour flow the duty per kmol is
+unbounded; W2 gives no steam temperature, so this bound is ours and far above any operating
+point (150 degC)."""
 _STATE_COMPONENTS = (0, 1, 2, 4, 5, 6)
 """Components carried as states, W3 order (C2H6 by difference)."""
 
@@ -106,7 +119,7 @@ def vaporizer(
     T = states[:, 7]
     P, y = bubble_pressure(x, T)
     conc = liquid_molar_density(x)
-    M = conc * level * WORKING_VOLUME
+    M = np.maximum(conc * level * WORKING_VOLUME, M_FLOOR)
     dM = gas_in.F + liquid_in.F - F_vapour
     dx = (
         gas_in.F[:, None] * gas_in.x
@@ -123,7 +136,10 @@ def vaporizer(
     dstates = np.concatenate(
         [dx[:, _STATE_COMPONENTS], (dM / (conc * WORKING_VOLUME))[:, None], dT[:, None]], axis=-1
     )
-    T_target = vapour_temperature_from_enthalpy(y, H_V + Q_heater / F_vapour)
+    T_target = np.minimum(
+        vapour_temperature_from_enthalpy(y, H_V + Q_heater / np.maximum(F_vapour, F_FLOOR)),
+        T_HEATER_MAX,
+    )
     return VaporizerResult(
         dstates=dstates,
         dlag=(T_target - T_heater_out) / TAU_HEATER,

@@ -57,3 +57,11 @@ def test_balances_and_direction():
     assert r.dstates[1, 1] < r.dstates[0, 1]  # less HAc
     # and, with less cold feed, the tank heats up
     assert r.dstates[1, 3] > r.dstates[0, 3]
+
+
+def test_an_empty_tank_stays_finite():
+    states = S[:, layout.HAC_TANK].copy()
+    states[0, 2] = 0.0
+    fresh = Stream(U[:, 2], c.FRESH_HAC_X[None].copy(), np.array([c.FEED_T]))
+    r = hac_tank(states, fresh, _bottoms(), U[:, 14], U[:, 25])
+    assert np.isfinite(r.dstates).all()

@@ -131,3 +131,18 @@ def test_balances_hold_away_from_the_steady_state():
     # more duty heats faster
     hot = vaporizer(states, np.full(n, 140.0), gas, liquid, Fv, Q + 1000.0, np.full(n, 9000.0))
     assert (hot.dstates[:, 7] > r.dstates[:, 7]).all()
+
+
+def test_an_empty_pot_and_a_closed_vapour_valve_stay_finite():
+    states = np.tile(S[:, layout.VAPORIZER], (2, 1))
+    states[0, 6] = 0.0  # empty
+    gas = Stream(np.zeros(2), np.zeros((2, 7)), np.full(2, 50.0))
+    liquid = Stream(
+        np.zeros(2), tank_composition(np.tile(S[:, 235:239], (2, 1))), np.full(2, 100.0)
+    )
+    r = vaporizer(
+        states, np.full(2, 150.0), gas, liquid, np.zeros(2), np.full(2, 2e4), np.full(2, 9e3)
+    )
+    assert np.isfinite(r.dstates).all() and np.isfinite(r.dlag).all()
+    assert (r.T_heater_target <= 400.0).all()
+    assert (r.dstates[:, 7] > 0).all()  # heated, nothing leaving: it warms up
