@@ -67,9 +67,9 @@ Two ways to run the loops with the plant
    every loop scanned at 1 s in W3s becomes a continuous-time PI whose transmitter and integral
    states are integrated with the plant by the implicit step. On the same column test ROS2 at
    h = 1 min then follows W3s's 1-s run within 1.4e-4 of every MV range over 10 min and
-   within 2e-3 (MVs, levels; decanter T 0.013 degC) over 60 min, in half its wall time even
-   with a dense FD Jacobian each step (script: helper E's /tmp/vamE/column_closed_loop.py, not
-   kept).
+   within 2e-3 (MVs, levels; decanter T 0.013 degC) over 60 min; the same with the Jacobian
+   refreshed only every 10 steps (W-method, stored inverse), in 3.1 s against 27 s for the 1-s
+   run (n = 1; script: helper E's /tmp/vamE/column_closed_loop.py, not kept).
 
 Modes: ``AUTO`` (1) and ``MANUAL`` (2), W3 ``controller.c``'s codes (its relay auto-tune mode 3
 is not implemented; no loop is in cascade in W3s). In manual the output holds the operator's
