@@ -36,10 +36,12 @@ Disturbances (``disturbances.json``; W3 ``VAModel.c`` disturbance IDs 1-7), all 
 - ``analyser_organic``, ``analyser_bottoms``, ``analyser_gas``: 1 = on line, 0 = the analyser
   reads 0 as W3 writes it (IDs 5-7: measurements 24-26, 27-29, 30-36);
 - ``c2h4_supply_pressure``: psia of the fresh-ethylene header. W3 carries 128 psia but never
-  uses it (MV 2 is a flow). Here [ours] the valve delivers min(MV 2, F_max sqrt(dP / dP_0)),
-  with F_max = the MV 2 range (7.56 kmol/min, W2 App. 1), dP = supply - absorber pressure and
-  dP_0 = 150 - 128 psia (W1 Table 7 supply, App. 3 loop): at the base case the cap is far
-  above MV 2, and the flow falls only when the header pressure nears the loop pressure (MAL03).
+  uses it (MV 2 is a flow). Here [ours] MV 2 is the flow PCV101 passes at the base-case
+  pressures (W1 Table 7's 150 psia header, the loop at W3's steady absorber pressure); at other
+  header or loop pressures the same opening passes MV 2 * phi(P_supply, P_loop) / phi(150,
+  P_loop,0), with phi = Y p1 sqrt(x) the ISA gas-valve shape (choked at x = F_gamma x_T) of the
+  feed-section model (``FeedSectionModel._valve_shape``, same gamma and x_T). A falling header
+  pressure (MAL03) thus needs more opening for the same flow, and no forward dP gives no flow.
 """
 
 from __future__ import annotations
@@ -49,8 +51,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from opsynth.simulator.feed_section import FeedSectionParams
 from opsynth.simulator.vam import constants as c
 from opsynth.simulator.vam import layout as lay
+from opsynth.simulator.vam import steady
 from opsynth.simulator.vam.absorber import absorber
 from opsynth.simulator.vam.column import column, initial_column_temperatures
 from opsynth.simulator.vam.compressor import compressor
@@ -66,11 +70,24 @@ C2H4_SUPPLY_P_NOMINAL = float(
     c.equipment_list("feeds", "fresh C2H4: 0.999 C2H4 + 0.001 C2H6 at")[1]
 )
 """psia, fresh ethylene header pressure, W1 Table 7 (150)."""
-LOOP_P_NOMINAL = 128.0
-"""psia, absorber (loop) pressure of W2 App. 3 (measurement 12), the valve's design back
-pressure [ours]."""
-F_C2H4_MAX = 7.56
-"""kmol/min, the MV 2 range (W2 App. 1), the fully open valve at the design dP [ours]."""
+LOOP_P_NOMINAL = float(steady.W3_MEASUREMENTS[11])
+"""psia, the absorber (loop) pressure of W3's steady state, where PCV101 passes MV 2 [ours]."""
+_FEED = FeedSectionParams()
+X_CHOKE = _FEED.gamma_c2h4 / 1.4 * _FEED.x_t
+"""Choked pressure-drop ratio F_gamma x_T of PCV101, as the feed-section model has it."""
+
+
+def c2h4_valve_shape(p_up: FloatArray, p_down: FloatArray) -> FloatArray:
+    """Y p1 sqrt(x) of the gas-valve equation (ISA 75.01; the feed-section model's
+    ``_valve_shape``): x = dP/p1 clamped to [0, X_CHOKE], Y = 1 - x/(3 X_CHOKE)."""
+    x = np.clip((p_up - p_down) / p_up, 0.0, X_CHOKE)
+    result: FloatArray = (1.0 - x / (3.0 * X_CHOKE)) * p_up * np.sqrt(x)
+    return result
+
+
+_SHAPE_NOMINAL = float(
+    c2h4_valve_shape(np.array([C2H4_SUPPLY_P_NOMINAL]), np.array([LOOP_P_NOMINAL]))[0]
+)
 
 
 def _full(n: int, v: float) -> FloatArray:
@@ -138,10 +155,9 @@ class ModelResult(NamedTuple):
 
 
 def initial_aux(x: FloatArray, u: FloatArray) -> Aux:
-    """Converged warm starts for states x (n, 246) and MVs u (n, 26)."""
+    """Warm starts for states x (n, 246) and MVs u (n, 26): converged column bubble points,
+    and W3's flash start (vapour out / feed, the feed estimated by MV 5 + MV 1)."""
     n = x.shape[0]
-    # W3's flash start is F_vapour_out / F_feed; the separator computes it when beta0 is None,
-    # so start from MV 10 over the reactor effluent estimated by MV 5 + MV 1 (refined by rhs)
     beta = np.clip(u[:, 9] / np.maximum(u[:, 4] + u[:, 0], 1e-12), 0.0, 1.0)
     return Aux(initial_column_temperatures(x[:, lay.COLUMN]), beta.reshape(n))
 
@@ -213,9 +229,7 @@ def rhs(
     )
 
     # --- CO2 removal, purge, fresh C2H4 (supply-limited [ours]) and bypass
-    dP_supply = np.maximum(d.c2h4_supply_pressure - P_abs, 0.0)
-    F_c2h4_cap = F_C2H4_MAX * np.sqrt(dP_supply / (C2H4_SUPPLY_P_NOMINAL - LOOP_P_NOMINAL))
-    F_c2h4 = np.minimum(u[:, 1], F_c2h4_cap)
+    F_c2h4 = u[:, 1] * (c2h4_valve_shape(d.c2h4_supply_pressure, P_abs) / _SHAPE_NOMINAL)
     y_c2h4 = np.zeros((n, 7))
     y_c2h4[:, c.C2H6] = d.c2h6_in_c2h4
     y_c2h4[:, c.C2H4] = 1.0 - d.c2h6_in_c2h4

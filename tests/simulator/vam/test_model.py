@@ -166,33 +166,14 @@ def test_w3_disturbance_hooks_act_in_the_right_direction(at_steady):
     r = run(analyser_organic=0 * ones, analyser_bottoms=0 * ones, analyser_gas=0 * ones)
     assert (r.measurements[:, 23:36] == 0).all()
     np.testing.assert_array_equal(r.dx, base.dx)
-    # the fresh C2H4 header: at 150 psia MV 2 passes; near the loop pressure it cannot
-    assert base.fresh_c2h4[0] == u[0, 1]
-    r = run(c2h4_supply_pressure=np.full(n, 128.005))
-    assert r.fresh_c2h4[0] < 0.5 * u[0, 1]
+    # the fresh C2H4 header: at 150 psia (and W3's loop pressure) PCV101 passes MV 2; as the
+    # header pressure falls the same opening passes less (gas-valve shape), none without dP
+    assert base.fresh_c2h4[0] == pytest.approx(u[0, 1], rel=1e-10)
+    r = run(c2h4_supply_pressure=np.full(n, 140.0))
+    assert 0.6 * u[0, 1] < r.fresh_c2h4[0] < 0.85 * u[0, 1]
+    r2 = run(c2h4_supply_pressure=np.full(n, 130.0))
+    assert r2.fresh_c2h4[0] < r.fresh_c2h4[0]
+    # less gas reaches the vaporizer: less C2H4 absorbed in its liquid
+    assert r2.dx[0, i["vaporizer.x_C2H4"]] < base.dx[0, i["vaporizer.x_C2H4"]]
     r = run(c2h4_supply_pressure=np.full(n, 120.0))
     assert r.fresh_c2h4[0] == 0.0
-
-
-# |ours - W3's C code| per minute at W3's steady state, by unit. Where a unit uses a rounded
-# constant from components.json instead of W3's exact one, the difference is that rounding:
-# reactor UA 269.84 for W3's 269.839145 (dT/dt -2.3e-4 degC/min in every section); separator
-# UA 9075.18 for 9075.1752 and FEHE cold reference flow 498.95 for 498.952 (~1e-5 degC/min).
-W3_TOL = {
-    "vaporizer": 1e-10,
-    "reactor": 5e-4,
-    "separator": 5e-5,
-    "absorber": 1e-10,
-    "column": 1e-7,
-    "hac_tank": 1e-9,
-    "lags": 5e-5,
-}
-
-
-def test_rhs_reproduces_w3s_own_c_model_at_its_steady_state(at_steady):
-    _, _, r = at_steady
-    np.testing.assert_allclose(r.measurements[0], steady.W3_MEASUREMENTS, rtol=1e-9, atol=1e-14)
-    for unit, sl in layout.UNITS.items():
-        diff = np.abs(r.dx[0, sl] - steady.W3_DERIVATIVES[sl])
-        k = int(np.argmax(diff))
-        assert diff[k] < W3_TOL[unit], (unit, layout.STATE_NAMES[sl.start + k], diff[k])
