@@ -12,6 +12,9 @@ measurements.
 
 from __future__ import annotations
 
+import json
+from importlib import resources
+
 N_STATES = 246
 N_MVS = 26
 N_MEASUREMENTS = 43
@@ -167,5 +170,18 @@ MV_NAMES: tuple[str, ...] = (
 """The 26 MVs in W2 Appendix 1 / W3 order (W3 VAModel.c's variable meaning)."""
 MV_INDEX: dict[str, int] = {n: i for i, n in enumerate(MV_NAMES)}
 
+_REF = json.loads(
+    (resources.files("opsynth.simulator") / "data" / "vam_plant" / "reference.json").read_text(
+        encoding="utf-8"
+    )
+)
+MV_TAGS: tuple[str, ...] = tuple(m["tag"] for m in _REF["manipulated_variables"])
+"""Proposed tag of each MV, App. 1 order (reference.json), e.g. ``FV102`` for MV 1."""
+MEASUREMENT_TAGS: tuple[str, ...] = tuple(m["tag"] for m in _REF["measurements"])
+"""Tag of each of the 43 measurements, App. 3 order (reference.json), e.g. ``PC131.PV``."""
+MEASUREMENT_INDEX: dict[str, int] = {t: i for i, t in enumerate(MEASUREMENT_TAGS)}
+
+if len(MV_TAGS) != N_MVS or len(MEASUREMENT_TAGS) != N_MEASUREMENTS:
+    raise RuntimeError("reference.json: not 26 MVs and 43 measurements")
 if len(STATE_NAMES) != N_STATES or len(set(STATE_NAMES)) != N_STATES:
     raise RuntimeError("state layout: names are not 246 unique entries")

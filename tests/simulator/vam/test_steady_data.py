@@ -49,6 +49,13 @@ def test_measurements_are_appendix_3():
         assert e["value"] == pytest.approx(r["value"], rel=5e-3, abs=1e-5)
 
 
+def test_layout_tags_follow_reference_json():
+    assert layout.MV_TAGS[0] == "FV102" and layout.MV_TAGS[25] == "LCV130"
+    assert layout.MEASUREMENT_TAGS[0] == "PC131.PV"
+    assert layout.MEASUREMENT_INDEX["TC205.PV"] == 21
+    assert [m["tag"] for m in REF["measurements"]] == list(layout.MEASUREMENT_TAGS)
+
+
 def test_layout_slices_partition_the_246_states():
     covered = np.zeros(layout.N_STATES, dtype=int)
     for sl in layout.UNITS.values():
