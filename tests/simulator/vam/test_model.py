@@ -125,6 +125,15 @@ def test_batch_rows_are_independent_deterministic_and_inputs_untouched(at_steady
     assert r.dx[2, layout.STATE_INDEX["reactor.T[9]"]] > 0  # hotter shell heats the tubes
 
 
+def test_catalyst_age_per_plant_slows_the_reaction(at_steady):
+    x, u, r = at_steady
+    one_year = 365 * 24 * 60.0
+    aged = model.rhs(x, u, model.Disturbances.none(2), r.aux_next, time=np.array([0.0, one_year]))
+    hot = layout.STATE_INDEX["reactor.T[6]"]
+    assert aged.dx[1, hot] < aged.dx[0, hot] - 0.1  # less reaction heat (W1 Eq. 8, W3)
+    np.testing.assert_allclose(aged.dx[0], r.dx[0], rtol=0, atol=1e-12)
+
+
 def test_warm_start_is_a_fixed_point(at_steady):
     x, u, r = at_steady
     again = model.rhs(x, u, model.Disturbances.none(2), r.aux_next)
@@ -177,3 +186,29 @@ def test_w3_disturbance_hooks_act_in_the_right_direction(at_steady):
     assert r2.dx[0, i["vaporizer.x_C2H4"]] < base.dx[0, i["vaporizer.x_C2H4"]]
     r = run(c2h4_supply_pressure=np.full(n, 120.0))
     assert r.fresh_c2h4[0] == 0.0
+
+
+# |ours - W3's C code| per minute at W3's steady state, by unit. Where a unit uses a rounded
+# constant from components.json instead of W3's exact one, the difference is that rounding:
+# reactor UA 269.84 for W3's 269.839145 (dT/dt -2.3e-4 degC/min in every section); separator
+# UA 9075.18 for 9075.1752 and FEHE cold reference flow 498.95 for 498.952 (~1e-5 degC/min).
+# With W3's exact constants the remainder is the separator's fixed-step flash (2 gamma updates:
+# 5.7e-6 degC/min in dT_V/dt; 8 x 8 steps agree with W3's converged loop to 1.3e-8).
+W3_TOL = {
+    "vaporizer": 1e-10,
+    "reactor": 5e-4,
+    "separator": 5e-5,
+    "absorber": 1e-10,
+    "column": 1e-7,
+    "hac_tank": 1e-9,
+    "lags": 5e-5,
+}
+
+
+def test_rhs_reproduces_w3s_own_c_model_at_its_steady_state(at_steady):
+    _, _, r = at_steady
+    np.testing.assert_allclose(r.measurements[0], steady.W3_MEASUREMENTS, rtol=1e-9, atol=1e-14)
+    for unit, sl in layout.UNITS.items():
+        diff = np.abs(r.dx[0, sl] - steady.W3_DERIVATIVES[sl])
+        k = int(np.argmax(diff))
+        assert diff[k] < W3_TOL[unit], (unit, layout.STATE_NAMES[sl.start + k], diff[k])
