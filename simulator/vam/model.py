@@ -42,6 +42,34 @@ Disturbances (``disturbances.json``; W3 ``VAModel.c`` disturbance IDs 1-7), all 
   P_loop,0), with phi = Y p1 sqrt(x) the ISA gas-valve shape (choked at x = F_gamma x_T) of the
   feed-section model (``FeedSectionModel._valve_shape``, same gamma and x_T). A falling header
   pressure (MAL03) thus needs more opening for the same flow, and no forward dP gives no flow.
+
+Equipment and instrument faults (``simulator/vam/scenarios.py`` drives them; every field below
+is optional, ``None`` = normal, so code that builds :class:`Disturbances` without them is
+unchanged) [all ours]:
+
+- ``mv_stuck`` (n, 26): NaN = the final element follows its controller; a number = the element
+  is stuck there (engineering units of the MV: a stuck valve passes that flow or duty whatever
+  the controller asks). ``mv_factor`` (n, 26): multiplier on what each element delivers
+  (1 = normal; e.g. the vaporizer liquid inlet +20 %, W3s ID 4, is MV 26 x 1.2). Applied as
+  delivered = (stuck if set else controller output) x factor, before the flowsheet uses it.
+- ``compressor_head`` (n,): fraction of the compressor's pressure rise (degradation): the
+  discharge (= absorber) pressure is P_sep + f (P_out - P_sep). The discharge temperature and
+  the cooler are left at the undegraded compression (a second-order effect).
+- ``separator_cooling`` (n,): fraction of the separator cooler's capacity (cooling-water
+  loss). The jacket cannot reach the temperature TC160 asks: T_jacket,eff = T_in - f (T_in -
+  MV 9), with T_in the FEHE hot outlet (the feed), so f = 0 flashes at the feed temperature.
+- ``reactor_cooling`` (n,): fraction of the steam drum's heat removal (loss of boiler feed /
+  cooling at the drum): the shell temperature the tubes see is T_mean - f (T_mean - MV 7),
+  T_mean the mean of the ten section temperatures, so the total shell duty is f times the
+  normal duty at the same tube temperatures (the profile's shape is kept).
+- ``catalyst_age`` (n,): minutes added to the catalyst age (``time``) the activity uses
+  (W1 Eq. 8 / W3 ``reaction_rate.c``): a catalyst-decay scenario in compressed time.
+- ``measurement_bias`` (n, 43): added to the readings (transmitter bias, engineering units);
+  ``measurement_hold`` (n, 43): NaN = live, a number = the reading shows it (a frozen
+  transmitter, an off-line analyser holding its last value, a failed level instrument).
+  These act on ``ModelResult.measurements`` (what the controllers and the operator see);
+  ``ModelResult.true_measurements`` are the process values (for alarms on the process, tests
+  and balances). W3's analyser "reads 0" (``analyser_*``) is a reading fault too.
 """
 
 from __future__ import annotations
@@ -110,6 +138,22 @@ class Disturbances:
     analyser_bottoms: FloatArray
     analyser_gas: FloatArray
     c2h4_supply_pressure: FloatArray
+    mv_stuck: FloatArray | None = None
+    """(n, 26) NaN = follows the controller, else the stuck element's MV value."""
+    mv_factor: FloatArray | None = None
+    """(n, 26) multiplier on what each final element delivers (1 = normal)."""
+    compressor_head: FloatArray | None = None
+    """(n,) fraction of the compressor's pressure rise (1 = normal)."""
+    separator_cooling: FloatArray | None = None
+    """(n,) fraction of the separator cooler's capacity (1 = normal)."""
+    reactor_cooling: FloatArray | None = None
+    """(n,) fraction of the reactor steam drum's heat removal (1 = normal)."""
+    catalyst_age: FloatArray | None = None
+    """(n,) minutes added to the catalyst age (0 = normal)."""
+    measurement_bias: FloatArray | None = None
+    """(n, 43) added to the readings, engineering units (0 = normal)."""
+    measurement_hold: FloatArray | None = None
+    """(n, 43) NaN = live reading, else the value the reading shows."""
 
     @classmethod
     def none(cls, n: int) -> Disturbances:
@@ -152,6 +196,10 @@ class ModelResult(NamedTuple):
     """(n,) compressor discharge = absorber pressure, psia."""
     fresh_c2h4: FloatArray
     """(n,) fresh ethylene actually delivered, kmol/min."""
+    true_measurements: FloatArray
+    """(n, 43) the process values behind ``measurements`` (no transmitter or analyser fault)."""
+    delivered_mv: FloatArray
+    """(n, 26) what the final elements deliver (stuck elements and factors applied)."""
 
 
 def initial_aux(x: FloatArray, u: FloatArray) -> Aux:
@@ -164,6 +212,31 @@ def initial_aux(x: FloatArray, u: FloatArray) -> Aux:
 
 def _six_to_seven(six: FloatArray) -> FloatArray:
     return np.concatenate([six[:, :3], 1.0 - six.sum(-1, keepdims=True), six[:, 3:]], axis=-1)
+
+
+def delivered_mvs(u: FloatArray, d: Disturbances) -> FloatArray:
+    """(n, 26) what the final elements deliver for controller outputs u (n, 26): the stuck
+    value where ``d.mv_stuck`` is set, times ``d.mv_factor``."""
+    out = u
+    if d.mv_stuck is not None:
+        out = np.where(np.isnan(d.mv_stuck), out, d.mv_stuck)
+    if d.mv_factor is not None:
+        out = out * d.mv_factor
+    return np.asarray(out, dtype=np.float64)
+
+
+def seen_measurements(m: FloatArray, d: Disturbances) -> FloatArray:
+    """(n, 43) what the transmitters and analysers show for process values m (n, 43): W3's
+    analyser zeros, then the bias, then held readings."""
+    seen = m.copy()
+    seen[:, 23:26] *= d.analyser_organic[:, None]
+    seen[:, 26:29] *= d.analyser_bottoms[:, None]
+    seen[:, 29:36] *= d.analyser_gas[:, None]
+    if d.measurement_bias is not None:
+        seen = seen + d.measurement_bias
+    if d.measurement_hold is not None:
+        seen = np.where(np.isnan(d.measurement_hold), seen, d.measurement_hold)
+    return seen
 
 
 def rhs(
@@ -184,6 +257,9 @@ def rhs(
     """
     n = x.shape[0]
     dx = np.empty_like(x)
+    u = delivered_mvs(u, d)
+    if d.catalyst_age is not None:
+        time = np.asarray(time, dtype=np.float64) + d.catalyst_age
     # --- liquids to the gas removal (MV 8, MV 12; the pump factor [ours])
     F_sep_liq = u[:, 7] * d.column_feed
     F_abs_liq = u[:, 11] * d.column_feed
@@ -209,6 +285,8 @@ def rhs(
         u[:, 10],
     )
     P_abs = comp.discharge_pressure
+    if d.compressor_head is not None:
+        P_abs = P_sep + d.compressor_head * (P_abs - P_sep)
 
     # --- HAc tank composition (its derivatives come last, after the column)
     tank_s = x[:, lay.HAC_TANK]
@@ -255,11 +333,19 @@ def rhs(
     )
     o2 = Stream(u[:, 0] * d.o2_feed, np.tile(c.FRESH_O2_X, (n, 1)), _full(n, c.FEED_T))
     rct_feed = mix(vap.heater_out, o2, vapour=True)
-    rct = reactor(x[:, lay.REACTOR], rct_feed, vap.P, u[:, 6], time)
+    T_shell = u[:, 6]
+    if d.reactor_cooling is not None:
+        T_mean = x[:, lay.REACTOR][:, 60:70].mean(axis=1)
+        T_shell = T_mean - d.reactor_cooling * (T_mean - T_shell)
+    rct = reactor(x[:, lay.REACTOR], rct_feed, vap.P, T_shell, time)
     fh = fehe(x[:, lay.T_FEHE_COLD_OUT : lay.T_FEHE_HOT_OUT + 1], co.to_fehe, rct.outlet)
 
     # --- separator (states 78-93), warm-started flash
-    sep = separator(sep_s, fh.hot_out, F_sep_liq, u[:, 8], u[:, 9], beta0=aux.beta_separator)
+    T_jacket = u[:, 8]
+    if d.separator_cooling is not None:
+        T_in = fh.hot_out.T
+        T_jacket = T_in - d.separator_cooling * (T_in - T_jacket)
+    sep = separator(sep_s, fh.hot_out, F_sep_liq, T_jacket, u[:, 9], beta0=aux.beta_separator)
 
     # --- column + decanter (states 166-234, lag 243), then the HAc tank (235-238)
     col = column(
@@ -315,18 +401,20 @@ def rhs(
     m[:, 20] = col.level_base
     m[:, 21] = col.T_control_tray
     m[:, 22] = tank.level
-    m[:, 23:26] = col.organic_product.x[:, 4:7] * d.analyser_organic[:, None]
-    m[:, 26:29] = col.bottoms.x[:, 4:7] * d.analyser_bottoms[:, None]
-    m[:, 29:36] = co.to_vaporizer.x * d.analyser_gas[:, None]
+    m[:, 23:26] = col.organic_product.x[:, 4:7]
+    m[:, 26:29] = col.bottoms.x[:, 4:7]
+    m[:, 29:36] = co.to_vaporizer.x
     m[:, 36:43] = rct_feed.x
 
     return ModelResult(
         dx=dx,
-        measurements=m,
+        measurements=seen_measurements(m, d),
         aux_next=Aux(col.T_column, sep.beta),
         column_bubble_residual=np.abs(col.bubble_residual).max(axis=1),
         flash_residual=sep.flash_residual,
         reactor_peak_temperature=rct.peak_temperature,
         absorber_pressure=P_abs,
         fresh_c2h4=F_c2h4,
+        true_measurements=m,
+        delivered_mv=u,
     )
