@@ -12,6 +12,7 @@ from opsynth.service.cli import (
     client,
     kb,
     plan,
+    plant,
     plants,
     scenarios,
     serve,
@@ -20,7 +21,7 @@ from opsynth.service.cli import (
 )
 from opsynth.service.cli.common import CliError
 
-COMMAND_MODULES = (plants, simulate, scenarios, plan, kb, synthesize, serve, client, bench)
+COMMAND_MODULES = (plants, plant, simulate, scenarios, plan, kb, synthesize, serve, client, bench)
 
 
 def _version() -> str:
