@@ -1,0 +1,796 @@
+"""A running whole VAM plant (or a batch of them): :class:`VamPlant`, registered as ``vam-plant``.
+
+State per plant: W3's 246 model states (``layout``) followed by the 52 continuous controller
+states of ``control`` (26 transmitter outputs, then 26 integral terms), ``X`` (n, 298); plus
+what is discrete and not integrated: the controllers' sampled parts (analyser registers, set
+points, modes, held outputs: ``control.ControllerState``), the warm starts of the column bubble
+points and the separator flash (``model.Aux``), and a per-row catalyst-age offset.
+
+One step of size ``dt`` (1 min by default) from time t (research note §5; control.py's recipe):
+
+1. ``control.step(..., continuous=True)`` at the readings of time t: analysers (10-min sample
+   and dead time), fixed loops, loop 5's set-point tracking, manual outputs;
+2. ROS2 (``integrate``'s Rosenbrock W-method, gamma = 1 + 1/sqrt 2) on
+   F(X) = [model.rhs(x, continuous_mv(z)) | continuous_rhs(z, readings)], with the stage
+   matrix inverse (I - gamma h J)^-1 of a forward-difference Jacobian (coloured by a sparsity
+   pattern found once numerically) REUSED over ``jacobian_every`` steps (default 10; E measured
+   the 1-s reference followed within 2e-3 of every MV range over 60 min that way) and refreshed
+   early, per row, after a set-point, output or mode change, a malfunction onset or a restore;
+3. levels saturate at the vessel limits (0..1 of the working volume between the level taps,
+   W1 §4.2 p.874; ours: above the upper tap the vessel is full), then the readings of t + dt
+   (one more RHS call), trips and alarms.
+
+Three RHS calls per step plus the Jacobian refreshes. Every row is computed by the same
+row-independent operations whatever the batch, so a batch row equals that plant run alone bit
+for bit, and the same inputs give the same trajectory.
+
+Malfunctions act through ``model.Disturbances`` (helper H's hooks); a running plant turns each
+row's malfunction objects into Disturbances at each step with ``disturbance_builder``
+(default: ``opsynth.simulator.vam.scenarios.disturbances`` when that module provides it).
+Trips: W2 Control Requirements a) 1-3 and 11 (``signals``); the interlock (ours) shuts the
+fresh O2 until ``clear_trips``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, fields, replace
+from functools import cache
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from opsynth.simulator.errors import InputError, IntegrationError, SetpointError
+from opsynth.simulator.plants import LimitEvent
+from opsynth.simulator.signals import Origin, Signal, SignalKind
+from opsynth.simulator.vam import control as ctl
+from opsynth.simulator.vam import integrate as ig
+from opsynth.simulator.vam import layout as lay
+from opsynth.simulator.vam import model, steady
+from opsynth.simulator.vam.signals import (
+    ALARM_LIMITS,
+    P_ATM_PSIA,
+    SETTABLE_SIGNALS,
+    SIGNALS_BY_TAG,
+    TRIP_ACTION,
+    TRIP_LIMITS,
+    VAM_SIGNALS,
+)
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
+Rows = Sequence[int] | NDArray[np.integer[Any]]
+DisturbanceBuilder = Callable[[Sequence[Sequence[Any]], float], model.Disturbances]
+
+PLANT_ID = "vam-plant"
+N_MODEL = lay.N_STATES
+N_LOOPS = ctl.N_LOOPS
+N_Z = ctl.N_CONTROLLER_STATES
+N_STATES = N_MODEL + N_Z
+LEVEL_STATES: tuple[int, ...] = (
+    lay.VAPORIZER_LEVEL,
+    lay.SEPARATOR_LEVEL,
+    lay.ABSORBER_BASE_LEVEL,
+    lay.COLUMN_BOTTOM_LEVEL,
+    lay.DECANTER_ORGANIC_LEVEL,
+    lay.DECANTER_AQUEOUS_LEVEL,
+    lay.HAC_TANK_LEVEL,
+)
+"""Level states (fraction of the working volume), saturated to [0, 1] after each step."""
+MODES = ("AUTO", "MAN")
+
+_TABLE = ctl.default_loop_table()
+_CONT = ctl.continuous_loops(_TABLE)
+STATE_NAMES: tuple[str, ...] = (
+    lay.STATE_NAMES
+    + tuple(f"{tag}.transmitter" for tag in _TABLE.tag)
+    + tuple(f"{tag}.integral" for tag in _TABLE.tag)
+)
+"""Names of the 298 states: the model's (``layout``), then the controllers'."""
+_SCALE = np.maximum(np.abs(np.concatenate([steady.STATES, np.full(N_Z, 1.0)])), 1e-3)
+_LOOP_COLUMN = {tag: i for i, tag in enumerate(_TABLE.tag)}
+
+
+class Readings(NamedTuple):
+    """What the plant shows at one instant (model units), arrays with leading axis n."""
+
+    measurements: FloatArray  # (n, 43) as transmitted (faults included)
+    true_measurements: FloatArray  # (n, 43) the process values
+    delivered_mv: FloatArray  # (n, 26) what the final elements deliver
+    fresh_c2h4: FloatArray  # (n,)
+    peak_temperature: FloatArray  # (n,)
+
+
+def _rows_of(a: Any, idx: Any) -> Any:
+    if a is None:
+        return None
+    return np.array(a[idx], copy=True)
+
+
+def _frozen(a: NDArray[Any]) -> NDArray[Any]:
+    out = np.array(a, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+def _tuple_rows(t: Any, idx: Any, frozen: bool = False) -> Any:
+    """Rows ``idx`` of every array field of a NamedTuple (copies)."""
+    take = _frozen if frozen else np.copy
+    return type(t)(*(take(np.asarray(a)[idx]) for a in t))
+
+
+def _tile_rows(a: Any, r: int) -> Any:
+    if a is None or r == 1:
+        return a
+    arr = np.asarray(a)
+    return np.tile(arr, (r,) + (1,) * (arr.ndim - 1))
+
+
+def _dist_rows(d: model.Disturbances, idx: Any) -> model.Disturbances:
+    return model.Disturbances(**{f.name: _rows_of(getattr(d, f.name), idx) for f in fields(d)})
+
+
+def _dist_tile(d: model.Disturbances, r: int) -> model.Disturbances:
+    if r == 1:
+        return d
+    return model.Disturbances(**{f.name: _tile_rows(getattr(d, f.name), r) for f in fields(d)})
+
+
+def _any_time(since: FloatArray) -> BoolArray:
+    out: BoolArray = np.any(~np.isnan(since), axis=1)
+    return out
+
+
+def _first_time(since: FloatArray) -> FloatArray:
+    first = np.where(np.isnan(since), np.inf, since).min(axis=1, initial=np.inf)
+    out: FloatArray = np.where(np.isinf(first), np.nan, first)
+    return out
+
+
+def _shift(malfunctions: Iterable[Any], by: float) -> tuple[Any, ...]:
+    return tuple(
+        replace(m, onset_min=m.onset_min + by) if hasattr(m, "onset_min") else m
+        for m in malfunctions
+    )
+
+
+def default_disturbance_builder() -> DisturbanceBuilder | None:
+    """``opsynth.simulator.vam.scenarios.disturbances`` if that module provides it."""
+    try:
+        from opsynth.simulator.vam import scenarios  # type: ignore[attr-defined,unused-ignore]
+    except ImportError:
+        return None
+    builder: DisturbanceBuilder | None = getattr(scenarios, "disturbances", None)
+    return builder
+
+
+@dataclass(frozen=True)
+class VamSnapshot:
+    """A batch of ``n`` whole plants at one instant, read-only.
+
+    ``X`` (n, 298) the integrated states, ``control`` the controllers' discrete parts, ``aux``
+    the warm starts, ``age`` each row's catalyst-age offset (min; rhs's time is t + age),
+    ``readings`` what the plant showed, ``stage`` the stored stage-matrix inverses (n, 298,
+    298; shared, never written) and ``jac_age`` the steps since each row's Jacobian, so that a
+    restored plant continues bit for bit as the original.
+    """
+
+    t: float
+    X: FloatArray
+    control: ctl.ControllerState
+    aux: model.Aux
+    age: FloatArray
+    readings: Readings
+    stage: FloatArray | None
+    jac_age: IntArray
+    o2_cut: BoolArray
+    malfunctions: tuple[tuple[Any, ...], ...]
+    trip_since: FloatArray
+    alarm_since: FloatArray
+
+    @property
+    def n(self) -> int:
+        return len(self.malfunctions)
+
+    @property
+    def tripped(self) -> BoolArray:
+        return _any_time(self.trip_since)
+
+    @property
+    def trip_time(self) -> FloatArray:
+        return _first_time(self.trip_since)
+
+    def take(self, rows: Rows) -> VamSnapshot:
+        """The snapshot of ``rows`` (repeats allowed), at the same time ``t``."""
+        idx = np.asarray(rows, dtype=np.int64).reshape(-1)
+        if len(idx) and (idx.min() < -self.n or idx.max() >= self.n):
+            raise IndexError(f"rows {idx.tolist()} out of range for a snapshot of {self.n} plants")
+        return VamSnapshot(
+            self.t,
+            _frozen(self.X[idx]),
+            _tuple_rows(self.control, idx, frozen=True),
+            _tuple_rows(self.aux, idx, frozen=True),
+            _frozen(self.age[idx]),
+            _tuple_rows(self.readings, idx, frozen=True),
+            None if self.stage is None else _frozen(self.stage[idx]),
+            _frozen(self.jac_age[idx]),
+            _frozen(self.o2_cut[idx]),
+            tuple(self.malfunctions[i] for i in idx),
+            _frozen(self.trip_since[idx]),
+            _frozen(self.alarm_since[idx]),
+        )
+
+
+def _initial(n: int) -> tuple[FloatArray, ctl.ControllerState, model.Aux]:
+    """W3's steady state, controllers bumpless at the model's own readings there."""
+    x = steady.states(n)
+    u = steady.mvs(n)
+    aux = model.initial_aux(x, u)
+    res = model.rhs(x, u, model.Disturbances.none(n), aux, 0.0)
+    cs = ctl.init_state(n, res.measurements, u, 0.0, _TABLE)
+    return np.concatenate([x, ctl.pack(cs)], axis=1), cs, res.aux_next
+
+
+@cache
+def jacobian_pattern() -> ig.JacobianPattern:
+    """Sparsity of dF/dX (298 x 298) and its column colouring, found once numerically.
+
+    The union of the non-zeros of dense stacked forward-difference Jacobians at the initial
+    state and at two points perturbed by 1e-3 relative (``integrate.sparsity_from_samples``'s
+    method, one stacked call per probe), plus the diagonal. An entry the probes miss only makes
+    the W-method's Jacobian approximate (ROS2 keeps order 2 for any J).
+    """
+    X0, cs, aux = _initial(1)
+    d = model.Disturbances.none(1)
+    rng = np.random.default_rng(0)
+    found = np.eye(N_STATES, dtype=bool)
+    for k in range(3):
+        Xk = X0 if k == 0 else X0 * (1.0 + 1e-3 * rng.standard_normal(X0.shape))
+        f = _make_rhs(cs, d, aux, np.zeros(1), np.zeros(1, dtype=bool))
+        jac = ig.fd_jacobian(f, Xk, scale=_SCALE, stack=True)
+        found |= (jac[0] != 0.0) & np.isfinite(jac[0])
+    return ig.JacobianPattern.from_sparsity(found)
+
+
+def _make_rhs(
+    cs: ctl.ControllerState,
+    d: model.Disturbances,
+    aux: model.Aux,
+    time: FloatArray,
+    o2_cut: BoolArray,
+    keep: list[Any] | None = None,
+) -> Callable[[FloatArray], FloatArray]:
+    """F(X) for rows of X that are ``r`` stacked copies of the n plants these arguments
+    describe (the stacked FD Jacobian calls it with r = number of colours)."""
+    n = time.shape[0]
+
+    def f(X: FloatArray) -> FloatArray:
+        if X.shape[0] == 1:
+            # The model's absorber and FEHE lag round differently for one row than for a
+            # batch (1 ulp, numpy's size-1 paths): a single plant is evaluated as two copies so
+            # that a row gives the same bits alone and in any batch.
+            out = f(np.concatenate([X, X]))[:1]
+            if keep is not None:
+                keep[-1] = _first_row(keep[-1])
+            return out
+        r = X.shape[0] // n
+        cs_r = cs if r == 1 else ctl.ControllerState(*(_tile_rows(a, r) for a in cs))
+        z = X[:, N_MODEL:]
+        mv = ctl.continuous_mv(z, cs_r, _TABLE)
+        mv[:, 0] = np.where(_tile_rows(o2_cut, r), 0.0, mv[:, 0])
+        res = model.rhs(
+            X[:, :N_MODEL],
+            mv,
+            _dist_tile(d, r),
+            model.Aux(*(_tile_rows(a, r) for a in aux)),
+            _tile_rows(time, r),
+        )
+        dz = ctl.continuous_rhs(z, res.measurements, cs_r, _TABLE)
+        if keep is not None:
+            keep.append(res)
+        return np.concatenate([res.dx, dz], axis=1)
+
+    return f
+
+
+def _first_row(res: model.ModelResult) -> model.ModelResult:
+    parts: list[Any] = [
+        type(v)(*(a[:1] for a in v)) if isinstance(v, tuple) else v[:1] for v in res
+    ]
+    return model.ModelResult(*parts)
+
+
+def _readings(res: model.ModelResult) -> Readings:
+    return Readings(
+        res.measurements,
+        res.true_measurements,
+        res.delivered_mv,
+        res.fresh_c2h4,
+        res.reactor_peak_temperature,
+    )
+
+
+class VamPlant:
+    """``n`` whole VAM plants stepped together (n = 1 for a single plant).
+
+    ``malfunctions``: one sequence for every plant or one per plant (objects the
+    ``disturbance_builder`` understands; each has an ``onset_min``). ``dt`` is the
+    integration step (min); ``advance`` takes whole multiples of it. Readings and set values
+    are in the signal table's display units (``opsynth.simulator.vam.signals``).
+    """
+
+    def __init__(
+        self,
+        n: int = 1,
+        malfunctions: Sequence[Any] | Sequence[Sequence[Any]] = (),
+        *,
+        dt: float = 1.0,
+        jacobian_every: int = 10,
+        disturbance_builder: DisturbanceBuilder | None = None,
+    ) -> None:
+        if n < 1:
+            raise ValueError(f"n must be >= 1, got {n}")
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be > 0 min, got {dt}")
+        if jacobian_every < 1:
+            raise ValueError(f"jacobian_every must be >= 1, got {jacobian_every}")
+        self.n = n
+        self.t = 0.0
+        self._dt = float(dt)
+        self.jacobian_every = int(jacobian_every)
+        self._builder = disturbance_builder
+        self.X, self.control, self.aux = _initial(n)
+        self.age = np.zeros(n)
+        self.o2_cut = np.zeros(n, dtype=bool)
+        self._stage: FloatArray | None = None
+        self.jac_age = np.full(n, -1, dtype=np.int64)  # -1: stale, refresh at the next step
+        self._set_malfunctions(self._per_plant(malfunctions, n))
+        self.trip_since = np.full((n, len(TRIP_LIMITS)), np.nan)
+        self.alarm_since = np.full((n, len(ALARM_LIMITS)), np.nan)
+        self._trip_limit = np.array(
+            [
+                float(SIGNALS_BY_TAG[a.tag].scaling.to_internal(a.limit, P_ATM_PSIA))
+                for a in TRIP_LIMITS
+            ]
+        )
+        self._alarm_limit = np.array(
+            [
+                float(SIGNALS_BY_TAG[a.tag].scaling.to_internal(a.limit, P_ATM_PSIA))
+                for a in ALARM_LIMITS
+            ]
+        )
+        self._alarm_sign = np.array([1.0 if a.side.value == "hi" else -1.0 for a in ALARM_LIMITS])
+        self.readings = self._evaluate()
+
+    # ----- protocol properties --------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        """The integration step, minutes."""
+        return self._dt
+
+    @property
+    def state(self) -> FloatArray:
+        """(n, 298): the 246 model states then the 52 controller states (``STATE_NAMES``)."""
+        return self.X
+
+    @property
+    def tripped(self) -> BoolArray:
+        return _any_time(self.trip_since)
+
+    @property
+    def trip_time(self) -> FloatArray:
+        return _first_time(self.trip_since)
+
+    # ----- malfunctions -----------------------------------------------------------------
+    @staticmethod
+    def _per_plant(malfunctions: Sequence[Any], n: int) -> list[tuple[Any, ...]]:
+        if malfunctions and isinstance(malfunctions[0], Sequence):
+            lists = [tuple(m) for m in malfunctions]
+            if len(lists) != n:
+                raise ValueError(f"{len(lists)} malfunction lists for {n} plants")
+            return lists
+        return [tuple(malfunctions)] * n
+
+    def _set_malfunctions(self, per_plant: Sequence[tuple[Any, ...]]) -> None:
+        if any(per_plant) and self._builder is None:
+            self._builder = default_disturbance_builder()
+            if self._builder is None:
+                raise InputError(
+                    "vam-plant: malfunctions need a disturbance builder "
+                    "(opsynth.simulator.vam.scenarios.disturbances is not available)"
+                )
+        self._malfunctions = tuple(per_plant)
+        self._started = self._started_counts(self.t)
+
+    def _started_counts(self, t: float) -> IntArray:
+        return np.array(
+            [sum(1 for m in ms if getattr(m, "onset_min", 0.0) <= t) for ms in self._malfunctions],
+            dtype=np.int64,
+        )
+
+    @property
+    def malfunctions(self) -> tuple[tuple[Any, ...], ...]:
+        """Every plant's malfunctions, onsets in the plant's time (minutes)."""
+        return self._malfunctions
+
+    def set_malfunctions(
+        self, malfunctions: Sequence[Any] | Sequence[Sequence[Any]], plants: Rows | None = None
+    ) -> None:
+        """Replace the malfunctions of ``plants`` (all by default): one sequence for every
+        selected row or one per selected row; the other rows and the state are untouched."""
+        rows = (
+            list(range(self.n))
+            if plants is None
+            else np.asarray(plants, dtype=np.int64).reshape(-1).tolist()
+        )
+        if any(not 0 <= i < self.n for i in rows) or len(set(rows)) != len(rows):
+            raise IndexError(f"plants {rows} must be distinct rows of 0..{self.n - 1}")
+        lists = self._per_plant(malfunctions, len(rows))
+        per_plant = list(self._malfunctions)
+        for i, ms in zip(rows, lists, strict=True):
+            per_plant[i] = ms
+        self._set_malfunctions(per_plant)
+        self.jac_age[rows] = -1
+
+    def _disturbances(self, t: float) -> model.Disturbances:
+        if not any(self._malfunctions):
+            return model.Disturbances.none(self.n)
+        assert self._builder is not None
+        d = self._builder(self._malfunctions, t)
+        return d
+
+    # ----- integration ------------------------------------------------------------------
+    def _evaluate(self) -> Readings:
+        keep: list[model.ModelResult] = []
+        f = _make_rhs(
+            self.control, self._disturbances(self.t), self.aux, self.t + self.age, self.o2_cut, keep
+        )
+        f(self.X)
+        return _readings(keep[0])
+
+    def _refresh(self, rows: IntArray, f0: FloatArray, args: tuple[Any, ...]) -> None:
+        """New stage-matrix inverses for ``rows`` (copy on write: snapshots keep theirs)."""
+        cs, d, aux, time, o2 = args
+        sub = _make_rhs(
+            _tuple_rows(cs, rows),
+            _dist_rows(d, rows),
+            _tuple_rows(aux, rows),
+            time[rows],
+            o2[rows],
+        )
+        jac = ig.fd_jacobian(
+            sub, self.X[rows], f0[rows], jacobian_pattern(), scale=_SCALE, stack=True
+        )
+        try:
+            inv = ig.stage_matrix(jac, self._dt, "inverse").matrix
+        except IntegrationError as err:
+            raise IntegrationError(
+                f"{PLANT_ID} at t = {self.t:g} min, rows {rows.tolist()}: {err}"
+            ) from err
+        stage = (
+            np.empty((self.n, N_STATES, N_STATES)) if self._stage is None else self._stage.copy()
+        )
+        stage[rows] = inv
+        stage.flags.writeable = False
+        self._stage = stage
+        self.jac_age[rows] = 0
+
+    def _check(self, a: FloatArray, what: str) -> None:
+        ok = np.isfinite(a)
+        if ok.all():
+            return
+        bad = np.argwhere(~ok)
+        plants = sorted({int(i) for i in bad[:, 0]})[:10]
+        names = [STATE_NAMES[j] for j in sorted({int(j) for j in bad[:, 1]})[:8]]
+        raise IntegrationError(
+            f"{PLANT_ID}: non-finite {what} in the step from t = {self.t:g} min: plants "
+            f"{plants}, states {names}{' ...' if bad.shape[0] > 8 else ''}"
+        )
+
+    def _step(self) -> None:
+        h, t, n = self._dt, self.t, self.n
+        cs, _ = ctl.step(self.control, self.readings.measurements, t, h, _TABLE, continuous=True)
+        X = self.X
+        man = _CONT[None, :] & (cs.mode == ctl.MANUAL)
+        if man.any():  # integrated loops in MAN: their integral follows the bumpless value
+            X = X.copy()
+            X[:, N_MODEL + N_LOOPS :] = np.where(man, cs.integral, X[:, N_MODEL + N_LOOPS :])
+        started = self._started_counts(t)
+        self.jac_age[started != self._started] = -1
+        self._started = started
+        d = self._disturbances(t)
+        time = t + self.age
+        args = (cs, d, self.aux, time, self.o2_cut.copy())
+        f = _make_rhs(*args)
+        self.X, self.control = X, cs
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            f0 = f(X)
+            self._check(f0, "derivative")
+            due = np.flatnonzero((self.jac_age < 0) | (self.jac_age >= self.jacobian_every))
+            if due.size:
+                self._refresh(due, f0, args)
+            assert self._stage is not None
+            inv = self._stage
+            k1 = np.matmul(inv, f0[:, :, None])[:, :, 0]
+            f1 = f(X + h * k1)
+            self._check(f1, "derivative (stage 2)")
+            k2 = np.matmul(inv, (f1 - 2.0 * k1)[:, :, None])[:, :, 0]
+            X_new = X + (1.5 * h) * k1 + (0.5 * h) * k2
+            self._check(X_new, "state")
+        X_new[:, LEVEL_STATES] = np.clip(X_new[:, LEVEL_STATES], 0.0, 1.0)
+        self.jac_age += 1
+        self.X = X_new
+        self.control = ctl.unpack(cs, X_new[:, N_MODEL:], _TABLE)
+        self.t = t + h
+        keep: list[model.ModelResult] = []
+        _make_rhs(self.control, d, self.aux, self.t + self.age, self.o2_cut, keep)(X_new)
+        res = keep[0]
+        self.aux = res.aux_next
+        self.readings = _readings(res)
+        self._judge(n)
+
+    def advance(self, minutes: float) -> None:
+        """Run ``minutes`` of simulation time (a whole number of steps ``dt``; 0 does nothing)."""
+        if isinstance(minutes, bool) or not isinstance(minutes, numbers.Real):
+            raise InputError(f"advance: minutes must be a number, got {minutes!r}")
+        if not math.isfinite(minutes) or minutes < 0:
+            raise InputError(f"advance: minutes must be finite and >= 0, got {minutes!r}")
+        steps = round(minutes / self._dt)
+        if abs(steps * self._dt - minutes) > 1e-9:
+            raise InputError(f"advance: minutes={minutes} is not a multiple of dt={self._dt} min")
+        for _ in range(steps):
+            self._step()
+
+    # ----- limits -----------------------------------------------------------------------
+    def _trip_values(self) -> FloatArray:
+        r = self.readings
+        cols = [
+            r.peak_temperature
+            if a.tag == "TI140.PEAK"
+            else r.true_measurements[:, lay.MEASUREMENT_INDEX[a.tag]]
+            for a in TRIP_LIMITS
+        ]
+        return np.stack(cols, axis=1)
+
+    def _judge(self, n: int) -> None:
+        new = (self._trip_values() > self._trip_limit) & np.isnan(self.trip_since)
+        if new.any():
+            self.trip_since[new] = self.t
+            fired = new.any(axis=1)
+            self.o2_cut |= fired
+            self.jac_age[fired] = -1
+        meas = self.readings.measurements
+        a = np.stack([meas[:, lay.MEASUREMENT_INDEX[al.tag]] for al in ALARM_LIMITS], axis=1)
+        on = (a - self._alarm_limit) * self._alarm_sign > 0.0
+        self.alarm_since[~on] = np.nan
+        self.alarm_since[on & np.isnan(self.alarm_since)] = self.t
+
+    def trips(self) -> tuple[LimitEvent, ...]:
+        """Every trip that has fired (its interlock still holds), by plant row."""
+        return tuple(
+            LimitEvent(
+                int(i),
+                TRIP_LIMITS[j].tag,
+                "trip_hi",
+                TRIP_LIMITS[j].limit,
+                float(self.trip_since[i, j]),
+                TRIP_ACTION,
+            )
+            for i, j in zip(*np.nonzero(~np.isnan(self.trip_since)), strict=True)
+        )
+
+    def alarms(self) -> tuple[LimitEvent, ...]:
+        """Every alarm active now (the reading beyond its limit after the last step)."""
+        return tuple(
+            LimitEvent(
+                int(i),
+                ALARM_LIMITS[j].tag,
+                f"alarm_{ALARM_LIMITS[j].side.value}",
+                ALARM_LIMITS[j].limit,
+                float(self.alarm_since[i, j]),
+            )
+            for i, j in zip(*np.nonzero(~np.isnan(self.alarm_since)), strict=True)
+        )
+
+    def clear_trips(self, rows: Rows | None = None) -> None:
+        """Reset the trips of ``rows`` (all by default): the interlock lets the O2 in again."""
+        idx = slice(None) if rows is None else np.asarray(rows, dtype=np.int64)
+        self.trip_since[idx] = np.nan
+        self.o2_cut[idx] = False
+        self.jac_age[idx] = -1
+
+    # ----- snapshot and restore ---------------------------------------------------------
+    def snapshot(self, rows: Rows | None = None) -> VamSnapshot:
+        """A read-only copy of the whole batch, or of ``rows`` (repeats allowed)."""
+        snap = VamSnapshot(
+            self.t,
+            _frozen(self.X),
+            _tuple_rows(self.control, slice(None), frozen=True),
+            _tuple_rows(self.aux, slice(None), frozen=True),
+            _frozen(self.age),
+            _tuple_rows(self.readings, slice(None), frozen=True),
+            self._stage,
+            _frozen(self.jac_age),
+            _frozen(self.o2_cut),
+            self._malfunctions,
+            _frozen(self.trip_since),
+            _frozen(self.alarm_since),
+        )
+        return snap if rows is None else snap.take(rows)
+
+    def restore(self, snapshot: VamSnapshot, rows: Rows | None = None) -> None:
+        """Put ``snapshot`` back: the whole batch (time, size, everything), or its plants into
+        ``rows`` (the plant's time stays; the restored rows' malfunction onsets, trip times,
+        controller clocks and catalyst age are shifted by the difference of the times, so each
+        continues exactly as its snapshot would)."""
+        s = snapshot
+        if rows is None:
+            self.n, self.t = s.n, s.t
+            self.X = np.array(s.X, copy=True)
+            self.control = _tuple_rows(s.control, slice(None))
+            self.aux = _tuple_rows(s.aux, slice(None))
+            self.age = np.array(s.age, copy=True)
+            self.readings = _tuple_rows(s.readings, slice(None))
+            self._stage = s.stage
+            self.jac_age = np.array(s.jac_age, copy=True)
+            self.o2_cut = np.array(s.o2_cut, copy=True)
+            self.trip_since = np.array(s.trip_since, copy=True)
+            self.alarm_since = np.array(s.alarm_since, copy=True)
+            self._set_malfunctions(s.malfunctions)
+            return
+        idx = np.asarray(rows, dtype=np.int64).reshape(-1)
+        if len(idx) != s.n:
+            raise ValueError(f"{len(idx)} rows but a snapshot of {s.n} plants")
+        if len(idx) == 0:
+            return
+        if idx.min() < 0 or idx.max() >= self.n or len(set(idx.tolist())) != len(idx):
+            raise IndexError(f"rows {idx.tolist()} must be distinct rows of 0..{self.n - 1}")
+        shift = self.t - s.t
+        self.X[idx] = s.X
+        clocks = {"next_tx", "last_tx", "next_scan", "last_scan"}
+        parts = {}
+        for name in ctl.ControllerState._fields:
+            mine = np.array(getattr(self.control, name), copy=True)
+            theirs = np.asarray(getattr(s.control, name))
+            mine[idx] = theirs + shift if name in clocks else theirs
+            parts[name] = mine
+        self.control = ctl.ControllerState(**parts)
+        self.aux = model.Aux(*(self._put(a, idx, b) for a, b in zip(self.aux, s.aux, strict=True)))
+        self.readings = Readings(
+            *(self._put(a, idx, b) for a, b in zip(self.readings, s.readings, strict=True))
+        )
+        self.age[idx] = s.age - shift
+        if s.stage is None:
+            self.jac_age[idx] = -1
+        else:
+            stage = (
+                np.empty((self.n, N_STATES, N_STATES))
+                if self._stage is None
+                else self._stage.copy()
+            )
+            stage[idx] = s.stage
+            stage.flags.writeable = False
+            self._stage = stage
+            self.jac_age[idx] = s.jac_age
+        self.o2_cut[idx] = s.o2_cut
+        self.trip_since[idx] = s.trip_since + shift
+        self.alarm_since[idx] = s.alarm_since + shift
+        per_plant = list(self._malfunctions)
+        for j, i in enumerate(idx.tolist()):
+            per_plant[i] = _shift(s.malfunctions[j], shift)
+        self._set_malfunctions(per_plant)
+
+    @staticmethod
+    def _put(mine: FloatArray, idx: IntArray, theirs: FloatArray) -> FloatArray:
+        out = np.array(mine, copy=True)
+        out[idx] = theirs
+        return out
+
+    # ----- operator actions -------------------------------------------------------------
+    def _column(self, controller: str) -> int:
+        col = _LOOP_COLUMN.get(controller)
+        if col is None:
+            raise SetpointError(
+                f"unknown controller {controller!r}; valid: {', '.join(_TABLE.tag)}"
+            )
+        return col
+
+    def _rows(self, plants: ArrayLike | None) -> IntArray:
+        if plants is None:
+            return np.arange(self.n)
+        idx = np.arange(self.n)[np.asarray(plants)]
+        return np.asarray(idx, dtype=np.int64).reshape(-1)
+
+    def mode(self, controller: str) -> NDArray[np.str_]:
+        """Each plant's mode of ``controller``: 'AUTO' or 'MAN', shape (n,)."""
+        col = self._column(controller)
+        return np.where(self.control.mode[:, col] == ctl.AUTO, "AUTO", "MAN")
+
+    def set_mode(self, controller: str, mode: Any, plants: ArrayLike | None = None) -> None:
+        """Switch ``controller`` to AUTO or MAN (bumpless: MAN holds the current output; the
+        return to AUTO starts from it, the integral having tracked it)."""
+        if mode not in MODES:
+            raise SetpointError(f"{controller}: mode must be AUTO or MAN, got {mode!r}")
+        col = self._column(controller)
+        rows = self._rows(plants)
+        code = ctl.AUTO if mode == "AUTO" else ctl.MANUAL
+        self.control = ctl.set_mode(self.control, col + 1, code, rows, table=_TABLE)
+        if code == ctl.AUTO and _CONT[col]:
+            self.X = self.X.copy()
+            self.X[rows, N_MODEL + N_LOOPS + col] = self.control.integral[rows, col]
+        self.jac_age[rows] = -1
+
+    def set(self, tag: str, value: ArrayLike, plants: ArrayLike | None = None) -> None:
+        """Set a set value (any mode) or a controller output (in MAN), display units."""
+        sig = SIGNALS_BY_TAG.get(tag)
+        if sig is None or not sig.settable or sig.writes is None or sig.controller is None:
+            raise SetpointError(
+                f"{tag!r} is not settable; settable tags: "
+                f"{', '.join(s.tag for s in SETTABLE_SIGNALS)}"
+            )
+        assert sig.set_lo is not None and sig.set_hi is not None
+        rows = self._rows(plants)
+        v = np.broadcast_to(np.asarray(value, dtype=np.float64), rows.shape)
+        if not np.isfinite(v).all() or (v < sig.set_lo).any() or (v > sig.set_hi).any():
+            raise SetpointError(
+                f"{tag} = {np.asarray(value).tolist()} is outside its settable range "
+                f"{sig.set_lo:g}..{sig.set_hi:g} {sig.unit}"
+            )
+        col = self._column(sig.controller)
+        full = np.zeros(self.n)
+        full[rows] = sig.scaling.to_internal(v, P_ATM_PSIA)
+        if sig.kind is SignalKind.SETPOINT:
+            self.control = ctl.set_setpoint(self.control, col + 1, full, rows, _TABLE)
+        else:
+            if (self.control.mode[rows, col] == ctl.AUTO).any():
+                raise SetpointError(
+                    f"{tag}: {sig.controller} is in AUTO; switch it to MAN before setting its "
+                    "output"
+                )
+            self.control = ctl.set_mode(self.control, col + 1, ctl.MANUAL, rows, full, _TABLE)
+        self.jac_age[rows] = -1
+
+    # ----- readings ---------------------------------------------------------------------
+    def read(self, tags: Iterable[str] | None = None) -> dict[str, FloatArray]:
+        """Readings in display units, arrays of shape (n,); all tags by default."""
+        if tags is None:
+            wanted: Sequence[Signal] = VAM_SIGNALS
+        else:
+            names = list(tags)
+            unknown = [t for t in names if t not in SIGNALS_BY_TAG]
+            if unknown:
+                raise KeyError(f"unknown tags {unknown}; valid tags: {', '.join(SIGNALS_BY_TAG)}")
+            wanted = [SIGNALS_BY_TAG[t] for t in names]
+        r = self.readings
+        mv: FloatArray | None = None
+        out: dict[str, FloatArray] = {}
+        for sig in wanted:
+            origin, name = sig.read.origin, sig.read.name
+            if origin is Origin.TRANSMITTER:
+                raw = r.measurements[:, lay.MEASUREMENT_INDEX[name]]
+            elif origin is Origin.INPUT:
+                ctrl, field = name.rsplit(".", 1)
+                col = _LOOP_COLUMN[ctrl]
+                if field == "SV":
+                    raw = self.control.setpoint[:, col]
+                else:
+                    if mv is None:
+                        mv = ctl.continuous_mv(self.X[:, N_MODEL:], self.control, _TABLE)
+                    raw = mv[:, _TABLE.mv_column[col]]
+            elif name.startswith("true:"):
+                raw = r.true_measurements[:, lay.MEASUREMENT_INDEX[name[5:]]]
+            elif name.startswith("mv:"):
+                raw = r.delivered_mv[:, int(name[3:])]
+            elif name == "fresh_c2h4":
+                raw = r.fresh_c2h4
+            elif name == "reactor_peak_temperature":
+                raw = r.peak_temperature
+            else:  # pragma: no cover - the table is checked by the tests
+                raise KeyError(f"{sig.tag}: no reading at {sig.read}")
+            shown = sig.scaling.to_display(raw, P_ATM_PSIA)
+            out[sig.tag] = np.array(np.broadcast_to(shown, (self.n,)), dtype=np.float64)
+        return out
