@@ -19,7 +19,10 @@ outputs bit for bit, and row i of a batch equals the same plant run alone.
   be approximate and reused over several steps: one stage matrix, two linear solves and two RHS
   evaluations per step, no Newton loop (research note §5 items 1-2).
 - ``fd_jacobian``: forward finite differences, batched, with an optional column colouring
-  (``JacobianPattern``): columns of one colour share no row, so one RHS evaluation per colour.
+  (``JacobianPattern``): columns of one colour share no row, so one RHS evaluation per colour;
+  ``fd_jacobian_values`` the same numbers at the structural non-zeros only.
+- ``stage_matrix(..., "sparse")`` / ``sparse_stage_matrix``: the n stage matrices as one
+  block-diagonal sparse LU (units couple only through streams: ~10 % non-zeros).
 - ``reference_solution`` (and ``reference_piecewise``, a new RHS per interval for what is
   discrete): ``scipy.integrate.solve_ivp`` (Radau or BDF) on one plant, the
   accuracy reference of research note §5 item 4.
@@ -30,6 +33,7 @@ states: a singular stage matrix, or a non-finite state or derivative.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -122,6 +126,13 @@ class JacobianPattern:
     def n_groups(self) -> int:
         return int(np.unique(self.groups).size)
 
+    @property
+    def nonzeros(self) -> tuple[IntArray, IntArray]:
+        """(rows, cols) of the structural non-zeros, row-major: the order of
+        :func:`fd_jacobian_values`."""
+        rows, cols = np.nonzero(self.sparsity)
+        return rows.astype(np.int64), cols.astype(np.int64)
+
     @classmethod
     def dense(cls, m: int) -> JacobianPattern:
         """Every entry may be non-zero: one colour per column (m RHS evaluations)."""
@@ -188,6 +199,48 @@ def fd_jacobian(
     return jac
 
 
+def fd_jacobian_values(
+    f: Rhs,
+    x: FloatArray,
+    pattern: JacobianPattern,
+    fx: FloatArray | None = None,
+    rel_step: float = 1.5e-8,
+    scale: FloatArray | float = 1.0,
+    stack: bool = False,
+    max_rows: int = 8192,
+) -> FloatArray:
+    """``fd_jacobian`` (same steps, same bits) returning only the structural non-zeros:
+    (n, nnz) values at ``pattern.nonzeros``, for :func:`sparse_stage_matrix`.
+
+    With ``stack=True`` the colours are evaluated in stacked calls of at most ``max_rows``
+    rows (at least one colour per call), which bounds the memory of a large batch.
+    """
+    x = _as_batch(x)
+    n, m = x.shape
+    if pattern.sparsity.shape != (m, m):
+        raise ValueError(f"pattern is for {pattern.sparsity.shape[0]} states, x has {m}")
+    f0 = f(x) if fx is None else fx
+    d = rel_step * np.maximum(np.abs(x), np.asarray(scale, dtype=np.float64))
+    d = (x + d) - x
+    colours, colour_of = np.unique(pattern.groups, return_inverse=True)
+    rows, cols = pattern.nonzeros
+    entry_colour = colour_of[cols]
+    values = np.empty((n, rows.size))
+    per_call = max(1, max_rows // max(n, 1)) if stack else 1
+    for g0 in range(0, colours.size, per_call):
+        g1 = min(colours.size, g0 + per_call)
+        masks = colour_of[None, :] == np.arange(g0, g1)[:, None]  # (k, m)
+        if stack:
+            xp = x[None] + np.where(masks[:, None, :], d[None], 0.0)  # (k, n, m)
+            df = f(xp.reshape((g1 - g0) * n, m)).reshape(g1 - g0, n, m) - f0[None]
+        else:
+            df = (f(x + np.where(masks[0], d, 0.0)) - f0)[None]
+        sel = np.flatnonzero((entry_colour >= g0) & (entry_colour < g1))
+        # df[colour, :, row] -> (k_sel, n): numpy puts the advanced axes first
+        values[:, sel] = df[entry_colour[sel] - g0, :, rows[sel]].T / d[:, cols[sel]]
+    return values
+
+
 def sparsity_from_samples(
     f: Rhs,
     x: FloatArray,
@@ -219,13 +272,22 @@ class StageMatrix(NamedTuple):
 
     ``method="solve"`` keeps the matrix and solves each stage with ``numpy.linalg.solve``
     (LU per solve); ``"inverse"`` stores its inverse once, so each stage is a matrix-vector
-    product (worth it when the Jacobian is reused over several steps).
+    product (worth it when the Jacobian is reused over several steps); ``"sparse"`` factorises
+    the n matrices once as one block-diagonal sparse matrix (scipy's SuperLU, one call for the
+    batch; see :func:`stage_matrix`), and each stage is one sparse triangular solve.
     """
 
     matrix: FloatArray
-    """(n, m, m) I - gamma h J, or its inverse for method 'inverse'."""
+    """(n, m, m) I - gamma h J, or its inverse for method 'inverse'; for method 'sparse' the
+    stored entries (n, nnz) of I - gamma h J."""
     h: float
     method: str
+    lu: Any = None
+    """Method 'sparse': the SuperLU factors of the block-diagonal, column-permuted matrix."""
+    perm: IntArray | None = None
+    """Method 'sparse': the column order of each block (the same for every plant)."""
+    layout: Any = None
+    """Method 'sparse': the block structure (private)."""
 
 
 def _singular_plants(mat: FloatArray) -> list[int]:
@@ -234,14 +296,143 @@ def _singular_plants(mat: FloatArray) -> list[int]:
     return [int(i) for i in np.flatnonzero(~np.isfinite(cond) | (cond > 1e15))]
 
 
+@dataclass(frozen=True, eq=False)
+class _SparseLayout:
+    """One block's stage-matrix structure (the pattern plus the diagonal) in CSC form, its
+    columns in COLAMD order, and where each entry comes from in the Jacobian's values."""
+
+    m: int
+    order: IntArray
+    """Column k of the permuted block is column order[k] of the stage matrix."""
+    rows: IntArray
+    """(nnz,) row of each stored entry, CSC order of the permuted block."""
+    cols: IntArray
+    """(nnz,) original (unpermuted) column of each stored entry."""
+    indptr: IntArray
+    """(m + 1,) CSC column pointers of one block."""
+    source: IntArray
+    """(nnz,) index of the entry in the pattern's non-zero list (``JacobianPattern.nonzeros``,
+    row-major), or -1 for a diagonal entry that is not in the pattern."""
+    diagonal: BoolArray
+    """(nnz,) the entry is on the diagonal (gets the identity)."""
+
+
+@functools.lru_cache(maxsize=16)
+def _layout(structure: bytes, m: int) -> _SparseLayout:
+    from scipy.sparse import csc_matrix
+    from scipy.sparse.linalg import splu
+
+    pattern = np.frombuffer(structure, dtype=bool).reshape(m, m)
+    full = pattern | np.eye(m, dtype=bool)
+    # COLAMD's order depends on the structure only: take it from a dummy with that structure
+    # and a dominant diagonal. SuperLU's perm_c sends column j to position perm_c[j].
+    dummy = np.where(full, 1.0, 0.0) + (m + 1.0) * np.eye(m)
+    order = np.argsort(splu(csc_matrix(dummy), permc_spec="COLAMD").perm_c).astype(np.int64)
+    block = full[:, order]
+    pcols, rows = np.nonzero(block.T)  # column-major = CSC entry order
+    cols = order[pcols]
+    indptr = np.concatenate([[0], np.cumsum(block.sum(axis=0))]).astype(np.int64)
+    index = np.full((m, m), -1, dtype=np.int64)
+    pr, pc = np.nonzero(pattern)
+    index[pr, pc] = np.arange(pr.size)
+    out = _SparseLayout(
+        m=m,
+        order=order,
+        rows=rows.astype(np.int64),
+        cols=cols.astype(np.int64),
+        indptr=indptr,
+        source=index[rows, cols],
+        diagonal=rows == cols,
+    )
+    for arr in (out.order, out.rows, out.cols, out.indptr, out.source, out.diagonal):
+        arr.setflags(write=False)
+    return out
+
+
+def _pattern_layout(sparsity: BoolArray) -> _SparseLayout:
+    sp = np.ascontiguousarray(sparsity, dtype=bool)
+    return _layout(sp.tobytes(), sp.shape[0])
+
+
+def _dense_blocks(values: FloatArray, layout: _SparseLayout) -> FloatArray:
+    """(n, m, m) dense stage matrices from stored values (n, nnz) (error reports only)."""
+    dense = np.zeros((values.shape[0], layout.m, layout.m))
+    dense[:, layout.rows, layout.cols] = values
+    return dense
+
+
+def _factor_blocks(values: FloatArray, layout: _SparseLayout, h: float) -> StageMatrix:
+    """One SuperLU call on the block-diagonal matrix of n stage matrices (values (n, nnz))."""
+    from scipy.sparse import csc_matrix
+    from scipy.sparse.linalg import splu
+
+    n, nnz = values.shape
+    m = layout.m
+    offsets = np.arange(n, dtype=np.int64) * m
+    indices = (layout.rows[None, :] + offsets[:, None]).reshape(-1)
+    indptr = np.concatenate(
+        [
+            (layout.indptr[None, :-1] + (np.arange(n, dtype=np.int64) * nnz)[:, None]).reshape(-1),
+            [n * nnz],
+        ]
+    )
+    big = csc_matrix((values.reshape(-1), indices, indptr), shape=(n * m, n * m))
+    try:
+        # NATURAL: the column order is ours, the same in every block, so SuperLU works block by
+        # block and a plant's factors do not depend on the rest of the batch; panel_size 1
+        # keeps the blocks' arithmetic apart.
+        lu = splu(big, permc_spec="NATURAL", panel_size=1)
+    except RuntimeError as err:  # SuperLU: "Factor is exactly singular"
+        raise IntegrationError(
+            f"singular ROS2 stage matrix I - gamma h J (h = {h}): plants "
+            f"{_singular_plants(_dense_blocks(values, layout))}"
+        ) from err
+    return StageMatrix(values, float(h), "sparse", lu, layout.order, layout)
+
+
+def sparse_stage_matrix(values: FloatArray, pattern: JacobianPattern, h: float) -> StageMatrix:
+    """The ``"sparse"`` stage matrix from a Jacobian given by its values (n, nnz) at
+    ``pattern.nonzeros`` (what :func:`fd_jacobian_values` returns): no (n, m, m) array is
+    ever formed, so it scales to large batches (n = 1024 dense would be 0.7 GB)."""
+    vals = np.asarray(values, dtype=np.float64)
+    layout = _pattern_layout(pattern.sparsity)
+    n = vals.shape[0]
+    if vals.ndim != 2 or vals.shape[1] != int(pattern.sparsity.sum()):
+        raise ValueError(f"values must be (n, {int(pattern.sparsity.sum())}), got {vals.shape}")
+    _check_finite(vals, "stage matrix (Jacobian)", None)
+    jv = np.where(layout.source >= 0, vals[:, np.maximum(layout.source, 0)], 0.0)
+    stage = np.where(layout.diagonal, 1.0, 0.0) - (GAMMA_ROS2 * h) * jv
+    return _factor_blocks(stage.reshape(n, -1), layout, h)
+
+
 def stage_matrix(
-    jac: FloatArray, h: float, method: Literal["solve", "inverse"] = "solve"
+    jac: FloatArray,
+    h: float,
+    method: Literal["solve", "inverse", "sparse"] = "solve",
+    sparsity: BoolArray | None = None,
 ) -> StageMatrix:
-    """I - gamma h J for a batched Jacobian (n, m, m); raises IntegrationError if singular."""
+    """I - gamma h J for a batched Jacobian (n, m, m); raises IntegrationError if singular.
+
+    ``method="sparse"`` exploits that the plant's units couple only through their streams
+    (the whole plant's Jacobian has about 10 % non-zeros): the n matrices become one
+    block-diagonal sparse matrix, each block's columns in the COLAMD order of the structural
+    ``sparsity`` (m, m) (the ``JacobianPattern``'s; without it, the non-zeros of the batch),
+    factorised by one SuperLU call. Every block gets the same column order and SuperLU then
+    works block by block, so a plant's factors do not depend on the rest of the batch (when
+    ``sparsity`` is given). Measured at plant size (m = 298 with the continuous loops, n = 64,
+    one BLAS thread): factorisation 0.06-0.08 s against 0.4 s for the dense inverse, each
+    stage solve 3-4 ms (the inverse's product 3 ms).
+    """
     jac = np.asarray(jac, dtype=np.float64)
     m = jac.shape[-1]
     mat = np.eye(m) - (GAMMA_ROS2 * h) * jac
     _check_finite(mat.reshape(mat.shape[0], -1), "stage matrix (Jacobian)", None)
+    if method == "sparse":
+        pattern = (jac != 0.0).any(axis=0) if sparsity is None else np.asarray(sparsity, bool)
+        if pattern.shape != (m, m):
+            raise ValueError(f"sparsity is {pattern.shape}, the stage matrix ({m}, {m})")
+        layout = _pattern_layout(pattern)
+        return _factor_blocks(mat[:, layout.rows, layout.cols], layout, h)
     if method == "inverse":
         try:
             inv: FloatArray = np.asarray(np.linalg.inv(mat), dtype=np.float64)
@@ -253,13 +444,24 @@ def stage_matrix(
         _check_finite(inv.reshape(inv.shape[0], -1), "inverse stage matrix", None)
         return StageMatrix(inv, float(h), "inverse")
     if method != "solve":
-        raise ValueError(f"method must be 'solve' or 'inverse', got {method!r}")
+        raise ValueError(f"method must be 'solve', 'inverse' or 'sparse', got {method!r}")
     return StageMatrix(mat, float(h), "solve")
 
 
 def _stage_solve(stage: StageMatrix, rhs: FloatArray, step: int | None) -> FloatArray:
     if stage.method == "inverse":
         out = np.matmul(stage.matrix, rhs[:, :, None])[:, :, 0]
+    elif stage.method == "sparse":
+        assert stage.lu is not None and stage.perm is not None
+        y = np.asarray(stage.lu.solve(np.ascontiguousarray(rhs).reshape(-1)), dtype=np.float64)
+        out = np.empty_like(rhs)
+        out[:, stage.perm] = y.reshape(rhs.shape)
+        if not np.isfinite(out).all():
+            when = f" at step {step}" if step is not None else ""
+            raise IntegrationError(
+                f"singular ROS2 stage matrix I - gamma h J (h = {stage.h}){when}: plants "
+                f"{_singular_plants(_dense_blocks(stage.matrix, stage.layout))}"
+            )
     else:
         try:
             out = np.linalg.solve(stage.matrix, rhs[:, :, None])[:, :, 0]
@@ -303,7 +505,7 @@ def ros2(
     jacobian_every: int = 1,
     pattern: JacobianPattern | None = None,
     jacobian: Callable[[FloatArray], FloatArray] | None = None,
-    method: Literal["solve", "inverse"] = "solve",
+    method: Literal["solve", "inverse", "sparse"] = "solve",
     scale: FloatArray | float = 1.0,
     stack: bool = False,
 ) -> FloatArray:
@@ -324,7 +526,13 @@ def ros2(
     Cost at plant size (n = 64, m = 246; a loaded 2-core machine, one BLAS thread): batched
     ``numpy.linalg.inv`` of the stage matrices 0.4-0.7 s, ``solve`` 0.16-0.3 s per stage, one
     ``inverse`` stage product 2-10 ms. Multi-threaded OpenBLAS on the loaded machine was ~10x
-    slower (set ``OPENBLAS_NUM_THREADS=1``). So refresh rarely, or go block-sparse.
+    slower (set ``OPENBLAS_NUM_THREADS=1``). So refresh rarely, or go block-sparse:
+    ``method="sparse"`` with a ``pattern`` evaluates only the Jacobian's structural non-zeros
+    (``fd_jacobian_values``) and factorises the batch as one block-diagonal SuperLU
+    (``sparse_stage_matrix``); at m = 298 (plant + continuous loops, 8,723 non-zeros,
+    106 colours) and n = 64: factorisation 0.09-0.3 s, stage solve 4-5 ms; at n = 1024:
+    1.7 s and 0.1 s, where the dense (n, m, m) arrays alone would take 0.7 GB each.
+    The Jacobian itself (106 RHS evaluations per plant) is then the dominant cost.
     """
     if jacobian_every < 1:
         raise ValueError("jacobian_every must be >= 1")
@@ -336,12 +544,16 @@ def ros2(
         if k % jacobian_every == 0:
             fx = f(x)
             _check_finite(fx, "derivative", k + 1)
-            jac = (
-                jacobian(x)
-                if jacobian is not None
-                else fd_jacobian(f, x, fx, pattern, scale=scale, stack=stack)
-            )
-            stage = stage_matrix(jac, h, method)
+            if method == "sparse" and jacobian is None and pattern is not None:
+                values = fd_jacobian_values(f, x, pattern, fx, scale=scale, stack=stack)
+                stage = sparse_stage_matrix(values, pattern, h)
+            else:
+                jac = (
+                    jacobian(x)
+                    if jacobian is not None
+                    else fd_jacobian(f, x, fx, pattern, scale=scale, stack=stack)
+                )
+                stage = stage_matrix(jac, h, method, None if pattern is None else pattern.sparsity)
         assert stage is not None
         x = ros2_step(f, x, stage, fx, step=k + 1)
     return x
