@@ -24,9 +24,10 @@ Three RHS calls per step plus the Jacobian refreshes. Every row is computed by t
 row-independent operations whatever the batch, so a batch row equals that plant run alone bit
 for bit, and the same inputs give the same trajectory.
 
-Malfunctions act through ``model.Disturbances`` (helper H's hooks); a running plant turns each
-row's malfunction objects into Disturbances at each step with ``disturbance_builder``
-(default: ``opsynth.simulator.vam.scenarios.disturbances`` when that module provides it).
+Malfunctions (``scenarios.VamMalfunction``) act through ``model.Disturbances``: at each step a
+``scenarios.FaultSchedule`` of the batch captures what a frozen transmitter or a valve stuck
+where it is keeps (``FaultMemory``, part of the state), gives the step's Disturbances and the
+scenario's set-point moves; the Jacobian of a row is refreshed at its schedule's events.
 Trips: W2 Control Requirements a) 1-3 and 11 (``signals``); the interlock (ours) shuts the
 fresh O2 until ``clear_trips``.
 """
@@ -50,6 +51,7 @@ from opsynth.simulator.vam import control as ctl
 from opsynth.simulator.vam import integrate as ig
 from opsynth.simulator.vam import layout as lay
 from opsynth.simulator.vam import model, steady
+from opsynth.simulator.vam.scenarios import FaultMemory, FaultSchedule, VamMalfunction
 from opsynth.simulator.vam.signals import (
     ALARM_LIMITS,
     P_ATM_PSIA,
@@ -64,7 +66,6 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 Rows = Sequence[int] | NDArray[np.integer[Any]]
-DisturbanceBuilder = Callable[[Sequence[Sequence[Any]], float], model.Disturbances]
 
 PLANT_ID = "vam-plant"
 N_MODEL = lay.N_STATES
@@ -158,16 +159,6 @@ def _shift(malfunctions: Iterable[Any], by: float) -> tuple[Any, ...]:
     )
 
 
-def default_disturbance_builder() -> DisturbanceBuilder | None:
-    """``opsynth.simulator.vam.scenarios.disturbances`` if that module provides it."""
-    try:
-        from opsynth.simulator.vam import scenarios  # type: ignore[attr-defined,unused-ignore]
-    except ImportError:
-        return None
-    builder: DisturbanceBuilder | None = getattr(scenarios, "disturbances", None)
-    return builder
-
-
 @dataclass(frozen=True)
 class VamSnapshot:
     """A batch of ``n`` whole plants at one instant, read-only.
@@ -188,7 +179,8 @@ class VamSnapshot:
     stage: FloatArray | None
     jac_age: IntArray
     o2_cut: BoolArray
-    malfunctions: tuple[tuple[Any, ...], ...]
+    memory: FaultMemory
+    malfunctions: tuple[tuple[VamMalfunction, ...], ...]
     trip_since: FloatArray
     alarm_since: FloatArray
 
@@ -219,6 +211,7 @@ class VamSnapshot:
             None if self.stage is None else _frozen(self.stage[idx]),
             _frozen(self.jac_age[idx]),
             _frozen(self.o2_cut[idx]),
+            _tuple_rows(self.memory, idx, frozen=True),
             tuple(self.malfunctions[i] for i in idx),
             _frozen(self.trip_since[idx]),
             _frozen(self.alarm_since[idx]),
@@ -317,8 +310,8 @@ def _readings(res: model.ModelResult) -> Readings:
 class VamPlant:
     """``n`` whole VAM plants stepped together (n = 1 for a single plant).
 
-    ``malfunctions``: one sequence for every plant or one per plant (objects the
-    ``disturbance_builder`` understands; each has an ``onset_min``). ``dt`` is the
+    ``malfunctions``: one sequence of ``VamMalfunction`` for every plant or one per plant
+    (onsets in the plant's time). ``dt`` is the
     integration step (min); ``advance`` takes whole multiples of it. Readings and set values
     are in the signal table's display units (``opsynth.simulator.vam.signals``).
     """
@@ -326,11 +319,10 @@ class VamPlant:
     def __init__(
         self,
         n: int = 1,
-        malfunctions: Sequence[Any] | Sequence[Sequence[Any]] = (),
+        malfunctions: Sequence[VamMalfunction] | Sequence[Sequence[VamMalfunction]] = (),
         *,
         dt: float = 1.0,
         jacobian_every: int = 10,
-        disturbance_builder: DisturbanceBuilder | None = None,
     ) -> None:
         if n < 1:
             raise ValueError(f"n must be >= 1, got {n}")
@@ -342,12 +334,12 @@ class VamPlant:
         self.t = 0.0
         self._dt = float(dt)
         self.jacobian_every = int(jacobian_every)
-        self._builder = disturbance_builder
         self.X, self.control, self.aux = _initial(n)
         self.age = np.zeros(n)
         self.o2_cut = np.zeros(n, dtype=bool)
         self._stage: FloatArray | None = None
         self.jac_age = np.full(n, -1, dtype=np.int64)  # -1: stale, refresh at the next step
+        self.memory = FaultMemory.empty(n)
         self._set_malfunctions(self._per_plant(malfunctions, n))
         self.trip_since = np.full((n, len(TRIP_LIMITS)), np.nan)
         self.alarm_since = np.full((n, len(ALARM_LIMITS)), np.nan)
@@ -387,30 +379,31 @@ class VamPlant:
 
     # ----- malfunctions -----------------------------------------------------------------
     @staticmethod
-    def _per_plant(malfunctions: Sequence[Any], n: int) -> list[tuple[Any, ...]]:
-        if malfunctions and isinstance(malfunctions[0], Sequence):
+    def _per_plant(malfunctions: Sequence[Any], n: int) -> list[tuple[VamMalfunction, ...]]:
+        if malfunctions and not isinstance(malfunctions[0], VamMalfunction):
             lists = [tuple(m) for m in malfunctions]
             if len(lists) != n:
                 raise ValueError(f"{len(lists)} malfunction lists for {n} plants")
-            return lists
-        return [tuple(malfunctions)] * n
+        else:
+            lists = [tuple(malfunctions)] * n
+        for ms in lists:
+            for m in ms:
+                if not isinstance(m, VamMalfunction):
+                    raise InputError(f"{PLANT_ID}: {m!r} is not a VamMalfunction")
+        return lists
 
-    def _set_malfunctions(self, per_plant: Sequence[tuple[Any, ...]]) -> None:
-        if any(per_plant) and self._builder is None:
-            self._builder = default_disturbance_builder()
-            if self._builder is None:
-                raise InputError(
-                    "vam-plant: malfunctions need a disturbance builder "
-                    "(opsynth.simulator.vam.scenarios.disturbances is not available)"
-                )
+    def _set_malfunctions(self, per_plant: Sequence[tuple[VamMalfunction, ...]]) -> None:
         self._malfunctions = tuple(per_plant)
-        self._started = self._started_counts(self.t)
+        self._schedule = FaultSchedule.build(self._malfunctions)
+        self._events = [
+            np.array(FaultSchedule.build([ms]).events(), dtype=np.float64)
+            for ms in self._malfunctions
+        ]
+        self._passed = self._events_passed(self.t)
 
-    def _started_counts(self, t: float) -> IntArray:
-        return np.array(
-            [sum(1 for m in ms if getattr(m, "onset_min", 0.0) <= t) for ms in self._malfunctions],
-            dtype=np.int64,
-        )
+    def _events_passed(self, t: float) -> IntArray:
+        """Per row, how many of its schedule's event times are at or before t."""
+        return np.array([int(np.sum(ev <= t)) for ev in self._events], dtype=np.int64)
 
     @property
     def malfunctions(self) -> tuple[tuple[Any, ...], ...]:
@@ -418,7 +411,9 @@ class VamPlant:
         return self._malfunctions
 
     def set_malfunctions(
-        self, malfunctions: Sequence[Any] | Sequence[Sequence[Any]], plants: Rows | None = None
+        self,
+        malfunctions: Sequence[VamMalfunction] | Sequence[Sequence[VamMalfunction]],
+        plants: Rows | None = None,
     ) -> None:
         """Replace the malfunctions of ``plants`` (all by default): one sequence for every
         selected row or one per selected row; the other rows and the state are untouched."""
@@ -434,14 +429,16 @@ class VamPlant:
         for i, ms in zip(rows, lists, strict=True):
             per_plant[i] = ms
         self._set_malfunctions(per_plant)
+        empty = FaultMemory.empty(len(rows))
+        self.memory = FaultMemory(
+            *(self._put(m, np.asarray(rows), e) for m, e in zip(self.memory, empty, strict=True))
+        )
         self.jac_age[rows] = -1
 
     def _disturbances(self, t: float) -> model.Disturbances:
         if not any(self._malfunctions):
             return model.Disturbances.none(self.n)
-        assert self._builder is not None
-        d = self._builder(self._malfunctions, t)
-        return d
+        return self._schedule.disturbances(t, self.memory)
 
     # ----- integration ------------------------------------------------------------------
     def _evaluate(self) -> Readings:
@@ -493,15 +490,21 @@ class VamPlant:
 
     def _step(self) -> None:
         h, t, n = self._dt, self.t, self.n
-        cs, _ = ctl.step(self.control, self.readings.measurements, t, h, _TABLE, continuous=True)
+        cs = self.control
+        if any(self._malfunctions):
+            r = self.readings
+            self.memory = self._schedule.capture(t, r.measurements, r.delivered_mv, self.memory)
+            for move in self._schedule.setpoints(t):
+                cs = ctl.set_setpoint(cs, move.loop, move.value, move.plants, _TABLE)
+        cs, _ = ctl.step(cs, self.readings.measurements, t, h, _TABLE, continuous=True)
         X = self.X
         man = _CONT[None, :] & (cs.mode == ctl.MANUAL)
         if man.any():  # integrated loops in MAN: their integral follows the bumpless value
             X = X.copy()
             X[:, N_MODEL + N_LOOPS :] = np.where(man, cs.integral, X[:, N_MODEL + N_LOOPS :])
-        started = self._started_counts(t)
-        self.jac_age[started != self._started] = -1
-        self._started = started
+        passed = self._events_passed(t)
+        self.jac_age[passed != self._passed] = -1
+        self._passed = passed
         d = self._disturbances(t)
         time = t + self.age
         args = (cs, d, self.aux, time, self.o2_cut.copy())
@@ -616,6 +619,7 @@ class VamPlant:
             self._stage,
             _frozen(self.jac_age),
             _frozen(self.o2_cut),
+            _tuple_rows(self.memory, slice(None), frozen=True),
             self._malfunctions,
             _frozen(self.trip_since),
             _frozen(self.alarm_since),
@@ -638,6 +642,7 @@ class VamPlant:
             self._stage = s.stage
             self.jac_age = np.array(s.jac_age, copy=True)
             self.o2_cut = np.array(s.o2_cut, copy=True)
+            self.memory = _tuple_rows(s.memory, slice(None))
             self.trip_since = np.array(s.trip_since, copy=True)
             self.alarm_since = np.array(s.alarm_since, copy=True)
             self._set_malfunctions(s.malfunctions)
@@ -677,6 +682,9 @@ class VamPlant:
             self._stage = stage
             self.jac_age[idx] = s.jac_age
         self.o2_cut[idx] = s.o2_cut
+        self.memory = FaultMemory(
+            *(self._put(a, idx, b) for a, b in zip(self.memory, s.memory, strict=True))
+        )
         self.trip_since[idx] = s.trip_since + shift
         self.alarm_since[idx] = s.alarm_since + shift
         per_plant = list(self._malfunctions)
