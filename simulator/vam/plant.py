@@ -726,10 +726,21 @@ class VamPlant:
         col = self._column(controller)
         rows = self._rows(plants)
         code = ctl.AUTO if mode == "AUTO" else ctl.MANUAL
+        was_manual = self.control.mode[rows, col] == ctl.MANUAL
         self.control = ctl.set_mode(self.control, col + 1, code, rows, table=_TABLE)
-        if code == ctl.AUTO and _CONT[col]:
+        back = rows[was_manual]
+        if code == ctl.AUTO and _CONT[col] and back.size:
+            # Bumpless: the integral that gives the held output at the current reading.
+            T = _TABLE
+            y = self.X[back, N_MODEL + col]
+            e = (self.control.setpoint[back, col] - T.y_lo[col]) / (T.y_hi[col] - T.y_lo[col]) - y
+            held = (self.control.output[back, col] - T.u_lo[col]) / (T.u_hi[col] - T.u_lo[col])
+            integral = held - T.kc[col] * T.act[col] * e
             self.X = self.X.copy()
-            self.X[rows, N_MODEL + N_LOOPS + col] = self.control.integral[rows, col]
+            self.X[back, N_MODEL + N_LOOPS + col] = integral
+            ig_ = self.control.integral.copy()
+            ig_[back, col] = integral
+            self.control = self.control._replace(integral=ig_)
         self.jac_age[rows] = -1
 
     def set(self, tag: str, value: ArrayLike, plants: ArrayLike | None = None) -> None:
