@@ -55,9 +55,12 @@ unchanged) [all ours]:
 - ``compressor_head`` (n,): fraction of the compressor's pressure rise (degradation): the
   discharge (= absorber) pressure is P_sep + f (P_out - P_sep). The discharge temperature and
   the cooler are left at the undegraded compression (a second-order effect).
-- ``separator_cooling`` (n,): fraction of the separator cooler's capacity (cooling-water
-  loss). The jacket cannot reach the temperature TC160 asks: T_jacket,eff = T_in - f (T_in -
-  MV 9), with T_in the FEHE hot outlet (the feed), so f = 0 flashes at the feed temperature.
+- ``separator_cooling`` (n,): fraction of the separator jacket's duty still removed
+  (cooling-water loss). W3 removes a constant Q = UA (T_flash - T_jacket) = 5 UA and flashes at
+  T_jacket + 5 whatever the jacket does; the duty not removed, (1 - f) Q, stays in the drum
+  (added to the feed's enthalpy, so the liquid warms). The flash split itself is W3's (set by
+  MV 9). (A hook on the flash temperature instead makes W3's liquid T fall, since there the
+  extra vapour's latent heat comes out of the liquid at constant Q.)
 - ``reactor_cooling`` (n,): fraction of the steam drum's heat removal (loss of boiler feed /
   cooling at the drum): the shell temperature the tubes see is T_mean - f (T_mean - MV 7),
   T_mean the mean of the ten section temperatures, so the total shell duty is f times the
@@ -82,15 +85,16 @@ import numpy as np
 from opsynth.simulator.feed_section import FeedSectionParams
 from opsynth.simulator.vam import constants as c
 from opsynth.simulator.vam import layout as lay
-from opsynth.simulator.vam import steady
+from opsynth.simulator.vam import steady, thermo
 from opsynth.simulator.vam.absorber import absorber
 from opsynth.simulator.vam.column import column, initial_column_temperatures
 from opsynth.simulator.vam.compressor import compressor
 from opsynth.simulator.vam.fehe import fehe
 from opsynth.simulator.vam.gas_removal import co2_removal, gas_removal, mix
 from opsynth.simulator.vam.hac_tank import hac_tank, tank_composition
-from opsynth.simulator.vam.reactor import reactor
-from opsynth.simulator.vam.separator import separator
+from opsynth.simulator.vam.reactor import SECTION_VOLUME, reactor
+from opsynth.simulator.vam.separator import FLASH_OFFSET, separator
+from opsynth.simulator.vam.separator import UA as SEPARATOR_UA
 from opsynth.simulator.vam.streams import FloatArray, Stream
 from opsynth.simulator.vam.vaporizer import vaporizer
 
@@ -112,6 +116,9 @@ def c2h4_valve_shape(p_up: FloatArray, p_down: FloatArray) -> FloatArray:
     result: FloatArray = (1.0 - x / (3.0 * X_CHOKE)) * p_up * np.sqrt(x)
     return result
 
+
+_SEPARATOR_DUTY = float(SEPARATOR_UA * FLASH_OFFSET)
+"""kcal/min the separator jacket removes, W3's constant UA (T_flash - T_jacket) = 5 UA."""
 
 _SHAPE_NOMINAL = float(
     c2h4_valve_shape(np.array([C2H4_SUPPLY_P_NOMINAL]), np.array([LOOP_P_NOMINAL]))[0]
@@ -200,6 +207,12 @@ class ModelResult(NamedTuple):
     """(n, 43) the process values behind ``measurements`` (no transmitter or analyser fault)."""
     delivered_mv: FloatArray
     """(n, 26) what the final elements deliver (stuck elements and factors applied)."""
+    boundary_in: FloatArray
+    """(n, 7) kmol/min of each component entering the plant: fresh O2, C2H4 and HAc."""
+    boundary_out: FloatArray
+    """(n, 7) kmol/min leaving: CO2 removed, purge, organic and aqueous products."""
+    reaction_extents: FloatArray
+    """(n, 2) kmol/min of reactions 1 (VAc) and 2 (combustion), summed over the tube."""
 
 
 def initial_aux(x: FloatArray, u: FloatArray) -> Aux:
@@ -341,11 +354,16 @@ def rhs(
     fh = fehe(x[:, lay.T_FEHE_COLD_OUT : lay.T_FEHE_HOT_OUT + 1], co.to_fehe, rct.outlet)
 
     # --- separator (states 78-93), warm-started flash
-    T_jacket = u[:, 8]
+    sep_feed = fh.hot_out
     if d.separator_cooling is not None:
-        T_in = fh.hot_out.T
-        T_jacket = T_in - d.separator_cooling * (T_in - T_jacket)
-    sep = separator(sep_s, fh.hot_out, F_sep_liq, T_jacket, u[:, 9], beta0=aux.beta_separator)
+        # the duty the jacket fails to remove stays in the drum: W3's energy balance sees it as
+        # feed enthalpy (the isothermal flash at T_jacket + 5 does not use the feed T)
+        F_in = np.maximum(sep_feed.F, 1e-12)
+        H_in = thermo.vapour_enthalpy(sep_feed.x, sep_feed.T)
+        H_in = H_in + (1.0 - d.separator_cooling) * _SEPARATOR_DUTY / F_in
+        T_in = thermo.vapour_temperature_from_enthalpy(sep_feed.x, H_in)
+        sep_feed = Stream(sep_feed.F, sep_feed.x, T_in)
+    sep = separator(sep_s, sep_feed, F_sep_liq, u[:, 8], u[:, 9], beta0=aux.beta_separator)
 
     # --- column + decanter (states 166-234, lag 243), then the HAc tank (235-238)
     col = column(
@@ -417,4 +435,15 @@ def rhs(
         fresh_c2h4=F_c2h4,
         true_measurements=m,
         delivered_mv=u,
+        boundary_in=(
+            o2.F[:, None] * o2.x + F_c2h4[:, None] * y_c2h4 + fresh_hac.F[:, None] * fresh_hac.x
+        ),
+        boundary_out=(
+            co.co2.F[:, None] * co.co2.x
+            + co.purge.F[:, None] * co.purge.x
+            + col.organic_product.F[:, None] * col.organic_product.x
+            + col.aqueous_product.F[:, None] * col.aqueous_product.x
+        ),
+        reaction_extents=np.stack([rct.r1.sum(axis=1), rct.r2.sum(axis=1)], axis=1)
+        * SECTION_VOLUME,
     )
