@@ -207,13 +207,16 @@ def fd_jacobian_values(
     rel_step: float = 1.5e-8,
     scale: FloatArray | float = 1.0,
     stack: bool = False,
-    max_rows: int = 8192,
+    max_rows: int = 1024,
 ) -> FloatArray:
     """``fd_jacobian`` (same steps, same bits) returning only the structural non-zeros:
     (n, nnz) values at ``pattern.nonzeros``, for :func:`sparse_stage_matrix`.
 
     With ``stack=True`` the colours are evaluated in stacked calls of at most ``max_rows``
-    rows (at least one colour per call), which bounds the memory of a large batch.
+    rows (at least one colour per call), which bounds the memory of a large batch. The
+    default 1024 is near the whole plant's cheapest rows: its RHS costs ~20 % more per row
+    at 4096 rows than at 512-1024 (the column's 21 bubble points per row leave the cache),
+    and 60 % more at 128.
     """
     x = _as_batch(x)
     n, m = x.shape
