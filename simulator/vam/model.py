@@ -227,6 +227,49 @@ def _six_to_seven(six: FloatArray) -> FloatArray:
     return np.concatenate([six[:, :3], 1.0 - six.sum(-1, keepdims=True), six[:, 3:]], axis=-1)
 
 
+_W7 = c.MW / c.SPG
+"""m3/kmol x 999: the molar volume weights of W3's density c = 999 / sum x MW/SG."""
+_SIX_VESSELS = (
+    (lay.VAPORIZER.start, lay.VAPORIZER_LEVEL),
+    (lay.SEPARATOR.start, lay.SEPARATOR_LEVEL),
+    (lay.ABSORBER.start + 64, lay.ABSORBER_BASE_LEVEL),
+)
+"""(first of the six fractions O2, CO2, C2H4, VAc, H2O, HAc; level) of the 7-component vessels."""
+_THREE_VESSELS = (
+    (lay.COLUMN_BOTTOM_LEVEL - 2, lay.COLUMN_BOTTOM_LEVEL),
+    (lay.DECANTER_ORGANIC_LEVEL - 2, lay.DECANTER_ORGANIC_LEVEL),
+    (lay.DECANTER_AQUEOUS_LEVEL - 2, lay.DECANTER_AQUEOUS_LEVEL),
+    (lay.HAC_TANK.start, lay.HAC_TANK_LEVEL),
+)
+"""(x_VAc, then x_HAc; level) of the VAc/H2O/HAc vessels (H2O by difference)."""
+_SIX_W = _W7[[c.O2, c.CO2, c.C2H4, c.VAC, c.H2O, c.HAC]] - _W7[c.C2H6]
+_THREE_W = np.array([_W7[c.VAC] - _W7[c.H2O], _W7[c.HAC] - _W7[c.H2O]])
+
+
+def conserve_holdups(x: FloatArray, dx: FloatArray) -> None:
+    """Make every level-based vessel conserve its moles (in place on dx) [ours].
+
+    W3 (and our units, as W3) write dlevel/dt = (dM/dt) / (c V) with the molar density
+    c = 999 / sum x_i MW_i/SG_i held constant, so the holdup c level V drifts from the mole
+    balance whenever the composition moves. With S = sum x_i MW_i/SG_i (c = 999/S), M = c l V
+    has dM/dt = c V dl/dt - c l V (dS/dt)/S, so dl/dt += l (dS/dt)/S makes dM/dt the balance's
+    in - out. At a steady state (dx = 0) nothing changes.
+    """
+    for first, lev in _SIX_VESSELS:
+        six = x[:, first : first + 6]
+        S = six @ _SIX_W + _W7[c.C2H6]
+        dS = dx[:, first : first + 6] @ _SIX_W
+        dx[:, lev] += x[:, lev] * dS / S
+    for first, lev in _THREE_VESSELS:
+        two = x[:, first : first + 2]
+        S = two @ _THREE_W + _W7[c.H2O]
+        dS = dx[:, first : first + 2] @ _THREE_W
+        dx[:, lev] += x[:, lev] * dS / S
+    # gas loop: N = V_gas P / (R (T_V + 273.15)); dN/dt = F_V - V needs dP/dt to follow T_V
+    P = x[:, lay.SEPARATOR_P]
+    dx[:, lay.SEPARATOR_P] += P * dx[:, lay.SEPARATOR_TV] / (x[:, lay.SEPARATOR_TV] + 273.15)
+
+
 def delivered_mvs(u: FloatArray, d: Disturbances) -> FloatArray:
     """(n, 26) what the final elements deliver for controller outputs u (n, 26): the stuck
     value where ``d.mv_stuck`` is set, times ``d.mv_factor``."""
@@ -258,6 +301,7 @@ def rhs(
     d: Disturbances,
     aux: Aux,
     time: FloatArray | float = 0.0,
+    w3_exact: bool = False,
 ) -> ModelResult:
     """Right-hand side of n whole plants (W3 ``VAModel.c``).
 
@@ -267,6 +311,12 @@ def rhs(
         d: disturbances (:class:`Disturbances`), each (n,).
         aux: warm starts (:class:`Aux`, e.g. :func:`initial_aux`, then ``aux_next``).
         time: minutes, the catalyst age the reactor's activity uses (W3 passes the time).
+        w3_exact: W3's balances as coded (for comparing with W3's C model). The default
+            (False) conserves every component [ours]: the separator's consistent gas balances
+            (``separator(w3_exact=False)``), the gas-loop pressure following T_V as well
+            (N = V P/(R T_V) changes only by F_V - V), and the liquid levels carrying the
+            change of the molar density (W3 holds c constant in dlevel/dt; see
+            :func:`conserve_holdups`).
     """
     n = x.shape[0]
     dx = np.empty_like(x)
@@ -363,7 +413,9 @@ def rhs(
         H_in = H_in + (1.0 - d.separator_cooling) * _SEPARATOR_DUTY / F_in
         T_in = thermo.vapour_temperature_from_enthalpy(sep_feed.x, H_in)
         sep_feed = Stream(sep_feed.F, sep_feed.x, T_in)
-    sep = separator(sep_s, sep_feed, F_sep_liq, u[:, 8], u[:, 9], beta0=aux.beta_separator)
+    sep = separator(
+        sep_s, sep_feed, F_sep_liq, u[:, 8], u[:, 9], beta0=aux.beta_separator, w3_exact=w3_exact
+    )
 
     # --- column + decanter (states 166-234, lag 243), then the HAc tank (235-238)
     col = column(
@@ -393,6 +445,8 @@ def rhs(
     dx[:, lay.T_CIRCULATION : lay.T_SCRUB + 1] = ab.dlags
     dx[:, lay.T_DECANTER] = col.dlag_decanter
     dx[:, lay.T_FEHE_COLD_OUT : lay.T_FEHE_HOT_OUT + 1] = fh.dstates
+    if not w3_exact:
+        conserve_holdups(x, dx)
 
     # --- the 43 measurements (W3 VAModel.c order)
     m = np.empty((n, lay.N_MEASUREMENTS))

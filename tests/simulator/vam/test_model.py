@@ -7,6 +7,8 @@ Steady-state tolerances, per minute, by kind of state [scale -> tolerance, why]:
 - holdups M (kmol, absorber and column trays): 5e-3 kmol/min = 4e-4 of the 13.6 kmol absorber
   tray (2e-3 of a 2.3 kmol column tray);
 - liquid and vapour mole fractions: 1e-3 /min;
+- the gas-loop pressure (psia): 5e-3 psia/min = 6e-5 of its 84 psia (with the conserving
+  default, dP/dt carries P dT_V/dt/(T_V + 273.15): W3's T_V residual gives -1.3e-3);
 - reactor concentrations (kmol/m3): 2e-3 kmol/m3/min, 1 % of the ~0.25 kmol/m3 total per
   minute: the convective time constant of a section is 0.007 min (research note §5), so this is
   a steady offset of ~1.4e-5 kmol/m3 (6e-5 of the total) - the reactor feed is made upstream.
@@ -40,10 +42,12 @@ APP3 = np.array([m["value"] for m in REF])
 
 def _kinds() -> dict[str, np.ndarray]:
     names = layout.STATE_NAMES
-    kinds: dict[str, list[int]] = {"T": [], "level": [], "M": [], "x": [], "C": []}
+    kinds: dict[str, list[int]] = {"T": [], "level": [], "M": [], "x": [], "C": [], "P": []}
     for i, nm in enumerate(names):
         leaf = nm.split(".")[-1]
-        if nm.startswith("lag.") or leaf.startswith("T"):
+        if leaf == "P":
+            kinds["P"].append(i)
+        elif nm.startswith("lag.") or leaf.startswith("T"):
             kinds["T"].append(i)
         elif leaf == "level":
             kinds["level"].append(i)
@@ -57,7 +61,7 @@ def _kinds() -> dict[str, np.ndarray]:
 
 
 KINDS = _kinds()
-TOL = {"T": 0.05, "level": 2e-4, "M": 5e-3, "x": 1e-3, "C": 2e-3}
+TOL = {"T": 0.05, "level": 2e-4, "M": 5e-3, "x": 1e-3, "C": 2e-3, "P": 5e-3}
 
 
 @pytest.fixture(scope="module")
@@ -206,7 +210,8 @@ W3_TOL = {
 
 
 def test_rhs_reproduces_w3s_own_c_model_at_its_steady_state(at_steady):
-    _, _, r = at_steady
+    x, u, _ = at_steady
+    r = model.rhs(x, u, model.Disturbances.none(2), model.initial_aux(x, u), w3_exact=True)
     np.testing.assert_allclose(r.measurements[0], steady.W3_MEASUREMENTS, rtol=1e-9, atol=1e-14)
     for unit, sl in layout.UNITS.items():
         diff = np.abs(r.dx[0, sl] - steady.W3_DERIVATIVES[sl])

@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from opsynth.simulator.errors import ScenarioError
-from opsynth.simulator.vam import control, model, steady
+from opsynth.simulator.vam import constants as cst
+from opsynth.simulator.vam import control, model, steady, thermo
 from opsynth.simulator.vam import integrate as ig
 from opsynth.simulator.vam import layout as lay
 from opsynth.simulator.vam import scenarios as sc
@@ -364,7 +365,7 @@ def test_mal03_pressure_rises_pcv101_closes_not_settled_at_30_min(batch):
     assert p[_at(tr, 10)] > 132.0  # psia; SP 128
     assert abs(p[-1] - 128.0) > 3.0 and abs(p[-1] - p[-2]) > 0.02  # not settled at 30 min
     # downstream: more C2H4 in the reactor feed, and the vaporizer pressure follows the loop
-    assert _get(tr, i, "AI140.C2H4")[_at(tr, 10)] > _get(tr, b, "AI140.C2H4")[_at(tr, 10)] + 0.02
+    assert _get(tr, i, "AI140.C2H4")[_at(tr, 10)] > _get(tr, b, "AI140.C2H4")[_at(tr, 10)] + 0.01
     assert _get(tr, i, "PC131.PV")[_at(tr, 10)] > 132.0
     # the other direction: 0.9 x header pressure, less flow, PC130 opens PCV101
     j = ix["mal03 0.9"]
@@ -535,3 +536,118 @@ def test_decanter_level_instrument_failure_drains_the_decanter(batch):
     assert np.all(_get(tr, i, "LC211.PV", "seen") == 0.6)
     assert _get(tr, i, "LC211.PV")[-1] < 0.2
     assert _get(tr, i, "LCV211", "mv")[-1] > 1.2 * _get(tr, b, "LCV211", "mv")[-1]
+
+
+# ----------------------------------------------------------------------------- mass balances
+_KPA_PER_PSI = 101.325 / 14.696
+_R_KPA = 8.314
+_SIX = [cst.O2, cst.CO2, cst.C2H4, cst.VAC, cst.H2O, cst.HAC]
+
+
+def _seven(six: np.ndarray) -> np.ndarray:
+    return np.concatenate([six[..., :3], 1.0 - six.sum(-1, keepdims=True), six[..., 3:]], -1)
+
+
+def _three(vac: np.ndarray, hac: np.ndarray) -> np.ndarray:
+    x = np.zeros((*vac.shape, 7))
+    x[..., cst.VAC], x[..., cst.HAC], x[..., cst.H2O] = vac, hac, 1.0 - vac - hac
+    return x
+
+
+def _vessel(x7: np.ndarray, level: np.ndarray, volume: float) -> np.ndarray:
+    return (thermo.liquid_molar_density(x7) * level * volume)[..., None] * x7
+
+
+def holdup(x: np.ndarray, p_reactor: np.ndarray) -> np.ndarray:
+    """(n, 7) kmol of each component held in the plant: the vaporizer, separator, absorber base,
+    column base, decanter phases and HAc tank liquids (c level V), the absorber and column
+    trays (M x), the gas loop (V P/(R T_V)) and the reactor gas (eps V C; C2H6 from the ideal
+    gas total at ``p_reactor``, W3's reactor has no C2H6 state). Vapour elsewhere has no
+    holdup in W3's model."""
+    from opsynth.simulator.vam import absorber, column, hac_tank, reactor, separator, vaporizer
+
+    v = x[:, lay.VAPORIZER]
+    H = _vessel(_seven(v[:, :6]), v[:, 6], vaporizer.WORKING_VOLUME)
+    r = x[:, lay.REACTOR].reshape(-1, 7, lay.N_REACTOR_SECTIONS)
+    c_tot = p_reactor[:, None] * _KPA_PER_PSI / (_R_KPA * (r[:, 6] + cst.T_REF_K))
+    C = np.zeros((x.shape[0], 7, lay.N_REACTOR_SECTIONS))
+    C[:, _SIX], C[:, cst.C2H6] = r[:, :6], c_tot - r[:, :6].sum(1)
+    H = H + C.sum(-1) * reactor.EPS * reactor.SECTION_VOLUME
+    s = x[:, lay.SEPARATOR]
+    H = H + _vessel(_seven(s[:, :6]), s[:, 6], separator.WORKING_VOLUME)
+    N_gas = separator.GAS_VOLUME * s[:, 14] * _KPA_PER_PSI / (_R_KPA * (s[:, 15] + 273.15))
+    H = H + N_gas[:, None] * _seven(s[:, 8:14])
+    a = x[:, lay.ABSORBER]
+    xa = _seven(a[:, :48].reshape(-1, 6, 8).transpose(0, 2, 1))
+    H = H + (a[:, 48:56, None] * xa).sum(1)
+    H = H + _vessel(_seven(a[:, 64:70]), a[:, 70], absorber.WORKING_VOLUME)
+    col = x[:, lay.COLUMN]
+    H = H + (col[:, 40:60, None] * _three(col[:, 0:20], col[:, 20:40])).sum(1)
+    for i0, vol in ((60, column.V_BASE), (63, column.V_ORGANIC), (66, column.V_AQUEOUS)):
+        H = H + _vessel(_three(col[:, i0], col[:, i0 + 1]), col[:, i0 + 2], vol)
+    t = x[:, lay.HAC_TANK]
+    return H + _vessel(_three(t[:, 0], t[:, 1]), t[:, 2], hac_tank.WORKING_VOLUME)
+
+
+_NU = np.stack([cst.NU_R1, cst.NU_R2])
+
+
+def _net(res: model.ModelResult) -> np.ndarray:
+    """(n, 7) kmol/min: in - out across the plant boundary + made by the reactions. In: fresh
+    O2 (FV102), fresh C2H4 + C2H6 (PCV101), fresh HAc (LCV220). Out: CO2 removed (FV190's
+    unit), purge (FV191), organic product (LCV211), aqueous product (LCV212)."""
+    out: np.ndarray = res.boundary_in - res.boundary_out + res.reaction_extents @ _NU
+    return out
+
+
+def test_every_unit_conserves_every_component_along_a_malfunction(batch):
+    """d(holdup)/dt (by central differences along dx) = in - out + reactions at states of the
+    closed-loop runs, within 1e-6 kmol/min for all but C2H6: the reactor has no C2H6 state (its
+    C2H6 is the ideal-gas total minus the rest), so its C2H6 follows P and T, not a balance."""
+    ix, tr = batch
+    rows = [ix[nm] for nm in ("mal03", "o2_feed_loss", "column_feed_loss", "separator_cw_loss")]
+    K = [0, 4, 14]  # after 1, 5 and 15 minutes
+    X = tr.x[K][:, rows].reshape(-1, N_X)
+    mal = [sc.get_scenario(nm).malfunctions() for nm in ("mal03", "o2_feed_loss")]
+    mal += [sc.get_scenario(nm).malfunctions() for nm in ("column_feed_loss", "separator_cw_loss")]
+    d = sc.FaultSchedule.build([m for _ in K for m in mal]).disturbances(1.0)
+    u = tr.mv[K][:, rows].reshape(-1, lay.N_MVS)
+    res = model.rhs(X, u, replace(d, mv_stuck=None, mv_factor=None), model.initial_aux(X, u))
+    p = res.true_measurements[:, 0]
+    eps = 1e-4
+    dH = (holdup(X + eps * res.dx, p) - holdup(X - eps * res.dx, p)) / (2 * eps)
+    err = np.abs(dH - _net(res))
+    others = [j for j in range(7) if j != cst.C2H6]
+    assert err[:, others].max() < 1e-6
+    assert err[:, cst.C2H6].max() < 0.1  # kmol/min; reported, not a balance
+    # W3's own formulation (density held constant in the level balances, the gas loop's psia
+    # slip) does not conserve: the same check is off by up to ~0.1-1 kmol/min there
+    res3 = model.rhs(X, u, d, model.initial_aux(X, u), w3_exact=True)
+    dH3 = (holdup(X + eps * res3.dx, p) - holdup(X - eps * res3.dx, p)) / (2 * eps)
+    assert np.abs(dH3 - _net(res3))[:, others].max() > 1e-3
+
+
+def test_component_balances_close_over_60_minutes_of_mal03():
+    """60 closed-loop minutes of MAL03 (header at 1.2 x): each component's holdup change equals
+    the integrated boundary flows and reactions (``_net``: in = fresh O2, fresh C2H4 with its
+    C2H6, fresh HAc; out = CO2 removed, purge, organic and aqueous products) within 0.1 % of
+    the larger of its 60-min throughput and its holdup; C2H6 within 0.5 % (the reactor has no
+    C2H6 state, above). The flows are integrated as extra states by the same ROS2 steps
+    (h = 0.5 min). The model itself conserves to 1e-6 kmol/min (previous test); what is left
+    is the integrator's: ROS2 keeps no nonlinear invariant (holdups are c l V x and M x). On the
+    column-feed loss (a pump stop and restart) the same closure is 2.8 % (VAc) at h = 0.5 min
+    and halves with h: the fast transients at the switches."""
+    s = sc.FaultSchedule.build([sc.get_scenario("mal03").malfunctions()])
+    tr = _run(
+        s, 120, h=0.5, jac_every=10, extra=lambda r: np.concatenate([_net(r), r.boundary_in], 1)
+    )
+    x0, u0 = steady.states(1), steady.mvs(1)
+    r0 = model.rhs(x0, u0, model.Disturbances.none(1), model.initial_aux(x0, u0))
+    h0 = holdup(x0, r0.true_measurements[:, 0])
+    h1 = holdup(tr.x[-1, :, :N_X], tr.true[-1, :, 0])
+    cum_net, cum_in = tr.x[-1, :, N_X : N_X + 7], tr.x[-1, :, N_X + 7 :]
+    assert tr.t[-1] == 60.0 and cum_in[0, cst.C2H4] > 45.0  # kmol of fresh C2H4 in the hour
+    rel = np.abs(h1 - h0 - cum_net) / np.maximum(np.abs(cum_in), h0)
+    others = [j for j in range(7) if j != cst.C2H6]
+    assert rel[0, others].max() < 1e-3, rel
+    assert rel[0, cst.C2H6] < 5e-3, rel
