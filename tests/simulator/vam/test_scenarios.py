@@ -651,3 +651,26 @@ def test_component_balances_close_over_60_minutes_of_mal03():
     others = [j for j in range(7) if j != cst.C2H6]
     assert rel[0, others].max() < 1e-3, rel
     assert rel[0, cst.C2H6] < 5e-3, rel
+
+
+def test_vam_plant_runs_the_scenarios_as_this_runner_does(batch):
+    """Helper G's running plant (``VamPlant``) drives the same schedule (capture, disturbances,
+    set-point moves): after 30 min its readings agree with this file's runner within 2 % of
+    each reading's size (both ROS2 at 1 min; the Jacobians are refreshed at other times). The
+    rows chosen trip nothing (a stuck-open PCV101 trips the gas-loop pressure limit at 12 min
+    there, and at 1 min steps the O2-loss restart overshoots the 200 degC peak trip)."""
+    from opsynth.simulator.vam.plant import VamPlant
+
+    ix, tr = batch
+    names = ["mal03", "production_rate_change", "decay+TC140 freeze", "decanter_level_failure"]
+    rows = [
+        tuple(m for p in COMBOS.get(nm, [nm]) for m in sc.get_scenario(p).malfunctions())
+        for nm in names
+    ]
+    plant = VamPlant(len(rows), rows)
+    plant.advance(30)
+    assert plant.trips() == ()
+    ours = tr.seen[-1, [ix[nm] for nm in names]]
+    size = np.abs(tr.seen[:, ix["base"]]).max(axis=0) + 1e-9
+    np.testing.assert_array_less(np.abs(plant.readings.measurements - ours) / size, 2e-2)
+    assert plant.readings.measurements[3, MI["LC211.PV"]] == 0.6  # the failed level reading
