@@ -412,19 +412,28 @@ class FaultSchedule:
                 mat("measurement_hold", lay.N_MEASUREMENTS, np.nan)[i, col] = m.magnitude
         return replace(d, **fields) if fields else d
 
-    def setpoints(self, t: float) -> tuple[SetpointMove, ...]:
+    def setpoints(self, t: float, dt: float = 0.0) -> tuple[SetpointMove, ...]:
         """Set-point moves due at t: each ``setpoint`` malfunction sets its loop's SP to
         normal + (magnitude - normal) x progress while it ramps or returns (apply them with
-        ``control.set_setpoint``); outside those windows it leaves the SP to the operator."""
+        ``control.set_setpoint``); outside those windows it leaves the SP to the operator.
+
+        ``dt``: the caller's step. A move is due while onset <= t <= onset + ramp, or, with
+        dt > 0, onset <= t < onset + ramp + dt, so that a step (or a ramp's end) that falls
+        between two calls is applied at the first call after it (likewise for the return)."""
         table = default_loop_table()
         moves: dict[str, tuple[FloatArray, FloatArray]] = {}
+
+        def due(start: float, ramp: float) -> bool:
+            if dt > 0:
+                return start <= t < start + ramp + dt
+            return start <= t <= start + ramp
+
         for i, m in self._items():
             if m.kind is not K.SETPOINT or t < m.onset_min:
                 continue
             assert m.element is not None
             end = m.onset_min + m.duration_min
-            ramping = t <= m.onset_min + m.ramp_min or (end <= t <= end + m.ramp_min)
-            if not ramping:
+            if not (due(m.onset_min, m.ramp_min) or due(end, m.ramp_min)):
                 continue
             sp0 = float(table.setpoint[table.column(m.element)])
             value, rows = moves.setdefault(m.element, (np.zeros(self.n), np.zeros(self.n)))
@@ -452,6 +461,8 @@ class VamScenario:
     sources: tuple[Mapping[str, Any], ...]
     expected: tuple[str, ...]
     """The response the sources describe (or we expect; each line says which)."""
+    notes: str = ""
+    """What to know when running it (e.g. the step size a transient needs)."""
 
     def param(self, name: str) -> ParamSpec:
         for p in self.params:
@@ -521,6 +532,7 @@ def _load() -> dict[str, VamScenario]:
             tuple(s["malfunctions"]),
             tuple(s["source"]),
             tuple(s["expected"]),
+            s.get("notes", ""),
         )
         if sc.name in out or "start_min" not in {p.name for p in params}:
             raise RuntimeError(f"scenarios.json: {sc.name!r} repeated or without start_min")

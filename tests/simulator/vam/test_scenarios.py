@@ -151,6 +151,7 @@ def test_at_least_15_scenarios_with_params_sources_and_expectations():
     all_sc = sc.scenarios()
     assert len(all_sc) >= 15
     assert sc.DEFAULT_SCENARIO in all_sc
+    assert "0.1 min" in all_sc["o2_feed_loss"].notes
     kinds = set()
     for name, s in all_sc.items():
         assert s.title and "\n" not in s.description and len(s.description) < 220, name
@@ -159,6 +160,7 @@ def test_at_least_15_scenarios_with_params_sources_and_expectations():
             assert p.lo <= p.default <= p.hi and p.unit and p.description, (name, p.name)
         assert s.sources and all(src["document"] in SOURCES for src in s.sources), name
         assert s.expected and all(e for e in s.expected), name
+        assert isinstance(s.notes, str)
         mals = s.malfunctions()
         assert mals
         kinds |= {m.kind for m in mals}
@@ -246,6 +248,11 @@ def test_schedule_maps_malfunctions_to_the_models_hooks():
     assert move.loop == "TC140" and list(move.plants) == [5]
     assert move.value[5] == pytest.approx(159.17 + (151.0 - 159.17) * 0.5)
     assert s.setpoints(6.0)[0].value[5] == pytest.approx(151.0) and s.setpoints(7.0) == ()
+    # off the caller's grid: with its step dt, the ramp's end is applied at the next call
+    assert s.setpoints(6.5) == () and s.setpoints(6.5, dt=1.0)[0].value[5] == pytest.approx(151.0)
+    step = sc.FaultSchedule.build([[sc.VamMalfunction(K.SETPOINT, 160, 2.5, element="TC140")]])
+    assert step.setpoints(3.0) == () and step.setpoints(3.0, dt=1.0)[0].value[0] == 160.0
+    assert step.setpoints(4.0, dt=1.0) == ()
     # an empty schedule gives the base case
     empty = sc.FaultSchedule.build([[], []]).disturbances(3.0)
     for f in fields(empty):
