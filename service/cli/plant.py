@@ -145,7 +145,19 @@ def _vam_ours(settle: float) -> tuple[np.ndarray, str]:
         raise CliError(
             f"{VAM_PLANT}: the running plant does not read App. 3's tags: {exc}"
         ) from exc
-    ours = np.array([float(np.asarray(values[t]).reshape(-1)[0]) for t in tags])
+    from opsynth.simulator.vam.signals import P_ATM_PSIA
+
+    # the plant shows display units (MPaG, %, kmol/h, mol%): back to W3's, as App. 3 has them
+    ours = np.array(
+        [
+            float(
+                definition.signal(t).scaling.to_internal(
+                    np.asarray(values[t], dtype=np.float64).reshape(-1)[0], P_ATM_PSIA
+                )
+            )
+            for t in tags
+        ]
+    )
     return ours, f"the running plant after {settle:g} min closed loop from W3's steady state"
 
 

@@ -64,3 +64,13 @@ def test_feed_section_against_its_signal_normals(capsys):
 def test_bad_input_is_a_one_line_error(capsys, argv, message):
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_vam_plant_after_settling_closed_loop(capsys):
+    """The running plant's readings (display units, converted back) after 5 min closed loop."""
+    code, out, _ = _json(capsys, ["plant", "check", "vam-plant", "--json", "--settle", "5"])
+    assert code == 0, out["failed"]
+    assert "after 5 min" in out["ours"]
+    rows = {m["tag"]: m for m in out["measurements"]}
+    assert rows["PC131.PV"]["ours"] == pytest.approx(128.0, rel=2e-3)  # psia, not MPaG
+    assert rows["AI140.O2"]["ours"] == pytest.approx(0.075, rel=5e-3)  # fraction, not mol%
