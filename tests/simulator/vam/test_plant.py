@@ -220,3 +220,22 @@ def test_the_whole_plant_is_registered_and_drives_through_the_protocol():
     assert isinstance(plant.alarms(), tuple) and isinstance(plant.trips(), tuple)
     with pytest.raises(KeyError, match="valid tags"):
         definition.signal("XX.PV")
+
+
+def test_a_malfunction_acts_on_its_row_only_and_a_clean_row_equals_a_clean_plant():
+    mal03 = VAM_PLANT.scenario("mal03").malfunctions({"magnitude": 1.2})
+    batch = VamPlant(2, [(), mal03])
+    clean = VamPlant(1)
+    batch.advance(8.0)
+    clean.advance(8.0)
+    np.testing.assert_array_equal(batch.state[0], clean.state[0])
+    r = batch.read(["FI101.PV", "PC130.PV", "PC130.MV"])
+    # the header pressure up 20 %: more C2H4 flows, the loop pressure rises, PC130 closes
+    assert r["FI101.PV"][1] > r["FI101.PV"][0] + 2.0
+    assert r["PC130.PV"][1] > r["PC130.PV"][0] + 0.005
+    assert r["PC130.MV"][1] < r["PC130.MV"][0]
+    # started later on the clean row, it acts from then on
+    late = [type(m)(**{**m.__dict__, "onset_min": 9.0}) for m in mal03]
+    batch.set_malfunctions(late, plants=[0])
+    batch.advance(5.0)
+    assert batch.read(["FI101.PV"])["FI101.PV"][0] > r["FI101.PV"][0] + 2.0
