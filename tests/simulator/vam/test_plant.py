@@ -149,7 +149,7 @@ def test_snapshot_and_restore_continue_exactly():
     other.advance(5.0)
     other.restore(snap.take([0]), rows=[2])
     other.advance(12.0)
-    np.testing.assert_array_equal(other.state[2, : lay.N_STATES], after[0, : lay.N_STATES])
+    np.testing.assert_array_equal(other.state[2], after[0])
     with pytest.raises(ValueError, match="rows but a snapshot"):
         other.restore(snap, rows=[0])
 
