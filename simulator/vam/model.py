@@ -253,17 +253,18 @@ def conserve_holdups(x: FloatArray, dx: FloatArray) -> None:
     c = 999 / sum x_i MW_i/SG_i held constant, so the holdup c level V drifts from the mole
     balance whenever the composition moves. With S = sum x_i MW_i/SG_i (c = 999/S), M = c l V
     has dM/dt = c V dl/dt - c l V (dS/dt)/S, so dl/dt += l (dS/dt)/S makes dM/dt the balance's
-    in - out. At a steady state (dx = 0) nothing changes.
+    in - out. At a steady state (dx = 0) nothing changes. Row-wise sums (no BLAS), so rows
+    do not depend on the batch size.
     """
     for first, lev in _SIX_VESSELS:
         six = x[:, first : first + 6]
-        S = six @ _SIX_W + _W7[c.C2H6]
-        dS = dx[:, first : first + 6] @ _SIX_W
+        S = (six * _SIX_W).sum(axis=1) + _W7[c.C2H6]
+        dS = (dx[:, first : first + 6] * _SIX_W).sum(axis=1)
         dx[:, lev] += x[:, lev] * dS / S
     for first, lev in _THREE_VESSELS:
         two = x[:, first : first + 2]
-        S = two @ _THREE_W + _W7[c.H2O]
-        dS = dx[:, first : first + 2] @ _THREE_W
+        S = (two * _THREE_W).sum(axis=1) + _W7[c.H2O]
+        dS = (dx[:, first : first + 2] * _THREE_W).sum(axis=1)
         dx[:, lev] += x[:, lev] * dS / S
     # gas loop: N = V_gas P / (R (T_V + 273.15)); dN/dt = F_V - V needs dP/dt to follow T_V
     P = x[:, lay.SEPARATOR_P]
