@@ -181,6 +181,7 @@ def vam_closed_loop(
     h: float = 1.0,
     jacobian_every: int = 10,
     setpoints: dict[str, float] | None = None,
+    reuse_readings: bool = False,
 ) -> tuple[np.ndarray, float, int]:
     """Run n whole plants closed loop from W3's steady state for ``minutes``; returns the final
     [plant | loop] states (n, 298), the wall time of the run and the RHS calls (batch-sized).
@@ -189,6 +190,12 @@ def vam_closed_loop(
     (``control.step(..., continuous=True)``), then one ROS2 step (two RHS; the Jacobian every
     ``jacobian_every`` steps, its non-zeros by coloured finite differences in stacked calls,
     then one block-diagonal SuperLU for the batch).
+
+    ``reuse_readings``: between Jacobian refreshes the first stage takes the derivative of the
+    readings' evaluation (the MVs before this step's discrete update: analyser outputs and
+    loop 5's tracked set point enter from the second stage on), so two RHS per step, not
+    three. Measured on the set-point transient: as accurate at h = 1 min (1.5e-4 of the MV
+    ranges against 1.6e-4); 7e-4 at h = 2 min (4e-4 with three).
     """
     from opsynth.simulator.vam import control, integrate
 
@@ -201,12 +208,17 @@ def vam_closed_loop(
     t0 = time.perf_counter()
     for k in range(steps):
         t = k * h
-        _, meas = _ClosedLoopRhs(cs, d, aux, t).evaluate(x)
+        fx_readings, meas = _ClosedLoopRhs(cs, d, aux, t).evaluate(x)
         cs, _ = control.step(cs, meas, t, h, continuous=True)
         f = _ClosedLoopRhs(cs, d, aux, t)
-        fx = f(x)
-        calls += 2
-        if k % jacobian_every == 0:
+        refresh = k % jacobian_every == 0
+        if reuse_readings and not refresh:
+            fx = fx_readings
+            calls += 1
+        else:
+            fx = f(x)
+            calls += 2
+        if refresh:
             values = integrate.fd_jacobian_values(f, x, pattern, fx, scale=scale, stack=True)
             stage = integrate.sparse_stage_matrix(values, pattern, h)
             calls += pattern.n_groups
@@ -247,13 +259,15 @@ def _vam_reference(
     return sol.x[-1], time.perf_counter() - t0, sol.n_rhs
 
 
-VAM_SCHEMES: dict[str, tuple[float, int]] = {
-    "h=1 J/10": (1.0, 10),
-    "h=2 J/15": (2.0, 15),
-    "h=5 J/6": (5.0, 6),
+VAM_SCHEMES: dict[str, tuple[float, int, bool]] = {
+    "h=1 J/10": (1.0, 10, False),
+    "h=1 J/10, 2 RHS": (1.0, 10, True),
+    "h=2 J/15": (2.0, 15, False),
+    "h=5 J/6": (5.0, 6, False),
 }
-"""Fixed-step schemes measured: step (min) and Jacobian refresh (steps). The first is the one
-validated against W3s's 1-s run (helper E: within 2e-3 of every MV range over 60 min)."""
+"""Fixed-step schemes measured: step (min), Jacobian refresh (steps), readings reused as the
+first stage (``vam_closed_loop``). The first is the one validated against W3s's 1-s run
+(helper E: within 2e-3 of every MV range over 60 min) and the running plant's."""
 
 
 def run_vam_plant(repeats: int = 3) -> dict[str, Any]:
@@ -273,7 +287,7 @@ def run_vam_plant(repeats: int = 3) -> dict[str, Any]:
     ref_mv = mvs(ref_x[None])
     moved = float(np.max(np.abs(ref_mv - mvs(_vam_start(1, SETPOINT_STEPS)[0])) / span))
     schemes: dict[str, Any] = {}
-    for name, (h, every) in VAM_SCHEMES.items():
+    for name, (h, every, reuse) in VAM_SCHEMES.items():
         rates: dict[str, float] = {}
         calls: dict[str, float] = {}
         for n in sizes:
@@ -281,11 +295,12 @@ def run_vam_plant(repeats: int = 3) -> dict[str, Any]:
             runs = [vam_closed_loop(n, minutes, h, every, SETPOINT_STEPS) for _ in range(repeats)]
             rates[f"n={n}"] = statistics.median(n * minutes / wall for _, wall, _ in runs)
             calls[f"n={n}"] = runs[0][2] / minutes
-        x30, _, _ = vam_closed_loop(1, accuracy_minutes, h, every, SETPOINT_STEPS)
+        x30, _, _ = vam_closed_loop(1, accuracy_minutes, h, every, SETPOINT_STEPS, reuse)
         rel = np.abs(x30[0, :_NX] - ref_x[:_NX]) / np.maximum(np.abs(ref_x[:_NX]), 1e-2)
         schemes[name] = {
             "step_min": h,
             "jacobian_every_steps": every,
+            "readings_reused_as_first_stage": reuse,
             "plant_minutes_per_second": rates,
             "rhs_evaluations_per_simulated_minute": calls["n=1"],
             "max_mv_error_fraction_of_range_at_30_min": float(
