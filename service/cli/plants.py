@@ -44,6 +44,14 @@ def describe() -> list[dict[str, Any]]:
     return out
 
 
+def _controllers(ids: list[str], shown: int = 4) -> str:
+    """The controllers for the table: all of a few, else the count and the first ones
+    (``--json`` lists them all)."""
+    if len(ids) <= shown:
+        return ", ".join(ids)
+    return f"{len(ids)}: {', '.join(ids[:shown])}, ..."
+
+
 def run(args: argparse.Namespace) -> int:
     plants = describe()
     if args.json:
@@ -55,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
             p.get("title", f"(does not load: {p.get('error')})"),
             len(p.get("scenarios", ())),
             p.get("signals", ""),
-            ", ".join(p.get("controllers", ())),
+            _controllers(p.get("controllers", [])),
             p["package"] or "built in",
         ]
         for p in plants

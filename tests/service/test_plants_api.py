@@ -47,4 +47,4 @@ def test_an_unknown_plant_is_a_422_naming_the_query_parameter(client, path):
     assert r.status_code == 422
     (problem,) = r.json()["detail"]
     assert problem["loc"] == ["query", "plant"]
-    assert problem["msg"] == "unknown plant 'nope'; known plants: vam-feed-section"
+    assert problem["msg"] == "unknown plant 'nope'; known plants: vam-feed-section, vam-plant"
