@@ -141,6 +141,45 @@ class MalfunctionFile(_Strict):
     citations: list[CitationFile] = Field(default_factory=list)
 
 
+class ActuatorFile(_Strict):
+    """Format 2: an actuator (a valve's travel) and its limits.
+
+    ``quantity`` is what the actuator moves (the valve position); ``tag`` the tag whose reading
+    tells where it is (a position or the controller output driving it); ``limits`` its travel
+    in that tag's unit (default: the tag's span); ``controller`` the controller that drives it.
+    A reading within ``tolerance`` (a fraction of the travel) of a limit qualifies as
+    at-high-limit / at-low-limit.
+    """
+
+    element: Identifier
+    quantity: Identifier
+    tag: str | None = None
+    controller: Identifier | None = None
+    limits: tuple[float, float] | None = None
+    tolerance: float = Field(default=0.005, ge=0, lt=0.5)
+    citations: list[CitationFile] = Field(default_factory=list)
+
+
+EquipmentStateName = Literal["in-service", "out-of-service", "locked"]
+
+
+class EquipmentStateFile(_Strict):
+    """Format 2: the state of a piece of equipment as the documents record it."""
+
+    element: Identifier
+    state: EquipmentStateName
+    note: str = ""
+    citations: list[CitationFile] = Field(default_factory=list)
+
+
+class ConstraintFile(_Strict):
+    """Format 2: a one-sided constraint: ``tag`` must not move ``must_not`` (up or down)."""
+
+    tag: str
+    must_not: DirectionName
+    citations: list[CitationFile] = Field(default_factory=list)
+
+
 class PlannerFile(_Strict):
     max_path_length: int = Field(default=12, ge=1, le=200)
     max_steps: int = Field(default=4, ge=1, le=50)
@@ -151,7 +190,9 @@ class PlannerFile(_Strict):
 class KnowledgeBaseFile(_Strict):
     """A knowledge base for one plant section (``base.yaml``)."""
 
-    format_version: Literal[1]
+    format_version: Literal[1, 2] = Field(
+        description="1: the original format; 2 adds actuators, equipment and constraints"
+    )
     name: Identifier
     title: str
     version: str
@@ -166,6 +207,12 @@ class KnowledgeBaseFile(_Strict):
     manipulables: list[ManipulableFile] = Field(default_factory=list)
     rules: list[RuleFile]
     malfunctions: list[MalfunctionFile] = Field(default_factory=list)
+    actuators: list[ActuatorFile] = Field(default_factory=list)
+    equipment: list[EquipmentStateFile] = Field(default_factory=list)
+    constraints: list[ConstraintFile] = Field(default_factory=list)
+
+
+V2_SECTIONS = ("actuators", "equipment", "constraints")
 
 
 def json_schema() -> dict[str, object]:

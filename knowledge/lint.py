@@ -4,7 +4,8 @@ Codes: ``duplicate-id``, ``unknown-tag``, ``not-in-simulator``, ``unknown-quanti
 ``unknown-element``, ``unknown-controller``, ``unknown-mode``, ``unknown-rule``,
 ``missing-citation``, ``dangling-citation``, ``excerpt-not-found``, ``contradictory-rules``,
 ``duplicate-rule``, ``self-loop``, ``no-causal-path``, ``inconsistent-manipulable``,
-``quantity-read-twice``, ``disagrees-with-simulator``.
+``quantity-read-twice``, ``disagrees-with-simulator``; for format 2: ``needs-format-2`` (a
+format-2 section in a version-1 file), ``inconsistent-actuator``.
 
 The paired simulator's signal table comes in as plain data (``known_tags``): a collection of
 tag names checks that every tag exists; a mapping tag -> signal (anything with the attributes
@@ -21,7 +22,7 @@ from typing import Any, Protocol
 
 from opsynth.knowledge.documents import ParsedDocument, find_excerpt
 from opsynth.knowledge.errors import LintIssue
-from opsynth.knowledge.files import CitationFile, KnowledgeBaseFile
+from opsynth.knowledge.files import V2_SECTIONS, CitationFile, KnowledgeBaseFile
 
 LineOf = Callable[[tuple[str | int, ...]], int | None]
 
@@ -108,7 +109,55 @@ class _Linter:
         self.malfunction_checks()
         self.citation_checks()
         self.simulator_checks()
+        self.format_2_checks()
         return self.issues
+
+    # -- format 2: actuators, equipment states, one-sided constraints ---------------------------
+
+    def format_2_checks(self) -> None:
+        if self.m.format_version < 2:
+            for section in V2_SECTIONS:
+                if getattr(self.m, section):
+                    self.add(
+                        "needs-format-2",
+                        f"{section}: this section needs format_version: 2",
+                        (section,),
+                    )
+        elements = {e.id for e in self.m.elements}
+        for i, a in enumerate(self.m.actuators):
+            path: tuple[str | int, ...] = ("actuators", i)
+            if a.element not in elements:
+                self.add("unknown-element", f"actuator: unknown element {a.element!r}", path)
+            self.need_quantity(a.quantity, (*path, "quantity"), f"actuator {a.element}")
+            if a.tag is not None:
+                self.need_tag(a.tag, (*path, "tag"), f"actuator {a.element}")
+            if a.controller is not None and a.controller not in self.controllers:
+                self.add(
+                    "unknown-controller",
+                    f"actuator {a.element}: unknown controller {a.controller!r}",
+                    (*path, "controller"),
+                )
+            if a.limits is not None and not a.limits[0] < a.limits[1]:
+                self.add(
+                    "inconsistent-actuator",
+                    f"actuator {a.element}: limits {a.limits} must be low < high",
+                    (*path, "limits"),
+                )
+            if a.limits is None and a.tag is None:
+                self.add(
+                    "inconsistent-actuator",
+                    f"actuator {a.element}: give limits or a tag whose span they are",
+                    path,
+                )
+        for i, e in enumerate(self.m.equipment):
+            if e.element not in elements:
+                self.add(
+                    "unknown-element",
+                    f"equipment state: unknown element {e.element!r}",
+                    ("equipment", i, "element"),
+                )
+        for i, c in enumerate(self.m.constraints):
+            self.need_tag(c.tag, ("constraints", i, "tag"), "constraint")
 
     # -- ids -------------------------------------------------------------------------------
 
@@ -379,13 +428,15 @@ class _Linter:
             ("controllers", self.m.controllers),
             ("manipulables", self.m.manipulables),
             ("malfunctions", self.m.malfunctions),
+            ("actuators", self.m.actuators),
+            ("equipment", self.m.equipment),
+            ("constraints", self.m.constraints),
         ]
         for section, items in owners:
             for i, item in enumerate(items):
+                name = getattr(item, "id", None) or getattr(item, "element", None) or item.tag
                 for j, c in enumerate(item.citations):
-                    self.check_citation(
-                        c, (section, i, "citations", j), f"{section[:-1]} {item.id}"
-                    )
+                    self.check_citation(c, (section, i, "citations", j), f"{section[:-1]} {name}")
 
     # -- the paired simulator's signal table -------------------------------------------------
 

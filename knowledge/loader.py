@@ -23,7 +23,9 @@ from opsynth.knowledge.errors import KnowledgeError, LintIssue
 from opsynth.knowledge.files import CitationFile, KnowledgeBaseFile
 from opsynth.knowledge.lint import lint_model
 from opsynth.knowledge.model import (
+    Actuator,
     Citation,
+    Constraint,
     Controller,
     DelayClass,
     Direction,
@@ -31,6 +33,8 @@ from opsynth.knowledge.model import (
     Effect,
     Element,
     ElementKind,
+    EquipmentState,
+    EquipmentStatus,
     KnowledgeBase,
     Malfunction,
     Manipulable,
@@ -339,7 +343,33 @@ def _convert(
         rules=tuple(rules),
         malfunctions=tuple(malfunctions),
         planner=PlannerSettings(p.max_path_length, p.max_steps, p.max_causes, p.timeout_s),
+        actuators=tuple(
+            Actuator(
+                element=a.element,
+                quantity=a.quantity,
+                tag=a.tag,
+                controller=a.controller,
+                limits=a.limits or (_span(model, a.tag) if a.tag else None),
+                tolerance=a.tolerance,
+                citations=_citations(a.citations, docs),
+            )
+            for a in model.actuators
+        ),
+        equipment=tuple(
+            EquipmentStatus(
+                e.element, EquipmentState(e.state), e.note, _citations(e.citations, docs)
+            )
+            for e in model.equipment
+        ),
+        constraints=tuple(
+            Constraint(c.tag, Direction(c.must_not), _citations(c.citations, docs))
+            for c in model.constraints
+        ),
     )
+
+
+def _span(model: KnowledgeBaseFile, tag: str) -> tuple[float, float] | None:
+    return next((t.span for t in model.tags if t.tag == tag), None)
 
 
 def _analyse(

@@ -32,6 +32,48 @@ class Direction(StrEnum):
         return Direction.from_sign(-self.sign)
 
 
+class Reading(StrEnum):
+    """What an observation says about a tag: a deviation, or an actuator at a limit.
+
+    ``at-high-limit``/``at-low-limit`` are deviations up/down that also say the actuator cannot
+    move further that way (a valve fully open or shut).
+    """
+
+    UP = "up"
+    DOWN = "down"
+    NORMAL = "normal"
+    AT_HIGH_LIMIT = "at-high-limit"
+    AT_LOW_LIMIT = "at-low-limit"
+
+    @property
+    def direction(self) -> Direction:
+        """The deviation the reading shows (at-high-limit is up, at-low-limit down)."""
+        return {
+            "up": Direction.UP,
+            "down": Direction.DOWN,
+            "normal": Direction.NORMAL,
+            "at-high-limit": Direction.UP,
+            "at-low-limit": Direction.DOWN,
+        }[self.value]
+
+    @property
+    def limit(self) -> Direction | None:
+        """The direction the actuator can no longer move (None when not at a limit)."""
+        if self is Reading.AT_HIGH_LIMIT:
+            return Direction.UP
+        if self is Reading.AT_LOW_LIMIT:
+            return Direction.DOWN
+        return None
+
+
+class EquipmentState(StrEnum):
+    """Whether a piece of equipment can act (format 2)."""
+
+    IN_SERVICE = "in-service"
+    OUT_OF_SERVICE = "out-of-service"  # under maintenance, isolated
+    LOCKED = "locked"  # locked in its position (a valve locked open or shut)
+
+
 class DelayClass(StrEnum):
     """How soon an effect shows after its cause.
 
@@ -293,6 +335,39 @@ class Malfunction:
 
 
 @dataclass(frozen=True)
+class Actuator:
+    """An actuator (format 2): ``element`` moves ``quantity`` within ``limits`` (in the unit of
+    ``tag``, the reading that tells where it is); ``controller`` drives it, if any."""
+
+    element: str
+    quantity: str
+    tag: str | None = None
+    controller: str | None = None
+    limits: tuple[float, float] | None = None
+    tolerance: float = 0.005
+    citations: tuple[Citation, ...] = ()
+
+
+@dataclass(frozen=True)
+class EquipmentStatus:
+    """The recorded state of a piece of equipment (format 2), with where it is written."""
+
+    element: str
+    state: EquipmentState
+    note: str = ""
+    citations: tuple[Citation, ...] = ()
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """A one-sided constraint (format 2): ``tag`` must not move ``must_not``."""
+
+    tag: str
+    must_not: Direction
+    citations: tuple[Citation, ...] = ()
+
+
+@dataclass(frozen=True)
 class PlannerSettings:
     """Planner defaults a knowledge base may set.
 
@@ -327,6 +402,37 @@ class KnowledgeBase:
     malfunctions: tuple[Malfunction, ...]
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     description: str = ""
+    actuators: tuple[Actuator, ...] = ()
+    equipment: tuple[EquipmentStatus, ...] = ()
+    constraints: tuple[Constraint, ...] = ()
+
+    @cached_property
+    def elements_by_id(self) -> dict[str, Element]:
+        return {e.id: e for e in self.elements}
+
+    @cached_property
+    def actuator_of_tag(self) -> dict[str, Actuator]:
+        """The actuator each tag reads the travel of (a position or a driving output)."""
+        return {a.tag: a for a in self.actuators if a.tag is not None}
+
+    def element_quantities(self, element: str) -> tuple[str, ...]:
+        """The quantities that stop moving when ``element`` is out of service or locked: its
+        actuators' quantities and the quantities the base assigns to it."""
+        out = [a.quantity for a in self.actuators if a.element == element]
+        out += [q.id for q in self.quantities if q.element == element]
+        return tuple(dict.fromkeys(out))
+
+    def element_manipulables(self, element: str) -> tuple[str, ...]:
+        """The value manipulables that act on ``element`` itself (its own tags' or quantities')."""
+        el = self.elements_by_id.get(element)
+        tags = set(el.tags) if el is not None else set()
+        quantities = set(self.element_quantities(element))
+        return tuple(
+            m.id
+            for m in self.manipulables
+            if m.kind is not ManipulableKind.MODE
+            and (m.tag in tags or (m.quantity is not None and m.quantity in quantities))
+        )
 
     @cached_property
     def tags_by_name(self) -> dict[str, Tag]:

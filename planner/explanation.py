@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import astuple, dataclass, field
 
 from opsynth.knowledge.model import Citation, Direction
+from opsynth.planner.restrictions import Restriction
 
 
 @dataclass(frozen=True)
@@ -165,6 +166,17 @@ class Alternative:
 
 
 @dataclass(frozen=True)
+class RoutedAround:
+    """A restriction (an actuator at a limit, equipment out of service or locked) and how the
+    plan routes around it: the elements it rules out and what is moved instead."""
+
+    restriction: Restriction
+    left_out: tuple[str, ...]
+    moved_instead: tuple[str, ...]
+    text: str
+
+
+@dataclass(frozen=True)
 class GoalState:
     """A goal tag, its deviation now, and where that deviation is known from."""
 
@@ -219,6 +231,7 @@ class Plan:
     reasoning: tuple[ReasoningStep, ...]
     cost: PlanCost = field(default_factory=PlanCost)
     timings_s: dict[str, float] = field(default_factory=dict, compare=False)
+    restrictions: tuple[RoutedAround, ...] = ()
 
     @property
     def elements(self) -> tuple[str, ...]:

@@ -12,6 +12,7 @@ from collections.abc import Iterable, Mapping
 from clingo import Function, Number, String, Symbol
 
 from opsynth.knowledge.model import KnowledgeBase, ManipulableKind
+from opsynth.planner.restrictions import Restriction
 
 Term = str | int
 
@@ -76,8 +77,14 @@ def plan_facts(
     forced: Iterable[str],
     horizon: int,
     max_steps: int,
+    restrictions: Iterable[Restriction] = (),
+    one_sided: Mapping[str, int] | None = None,
 ) -> list[Symbol]:
-    """Manipulables, goals and protected quantities (by quantity), restrictions, bounds."""
+    """Manipulables, goals and protected quantities (by quantity), restrictions, bounds.
+
+    ``restrictions``: actuator limits and equipment states (``planner.restrictions``);
+    ``one_sided``: quantity -> the direction (+1/-1) it must not move.
+    """
     out = [atom("horizon", horizon), atom("max_steps", max_steps)]
     for m in kb.manipulables:
         if m.kind is ManipulableKind.MODE:
@@ -99,4 +106,12 @@ def plan_facts(
     out.extend(atom("excluded", e) for e in excluded)
     out.extend(atom("hold", c) for c in held)
     out.extend(atom("forced", e) for e in forced)
+    for r in restrictions:
+        out.append(atom("restriction", r.id))
+        if r.kind == "state":
+            out.append(atom("state", r.id))
+        for q in r.quantities:
+            out.extend(atom("blocks", r.id, q, d.sign) for d in r.blocked)
+        out.extend(atom("unavailable", r.id, e) for e in r.manipulables)
+    out.extend(atom("one_sided", q, d) for q, d in (one_sided or {}).items())
     return out

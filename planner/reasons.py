@@ -18,6 +18,8 @@ chain followed) always; per argument ``name`` of kind
   ``{name_malfunction_title}`` the diagnosed malfunction that breaks it (empty if none),
   ``{name_blocked_by}`` why it does not hold (the ``why_blocked`` reasons, joined);
 - ``CONTROLLER``: ``{name}``, ``{name_mode}`` its mode now;
+- ``LIMIT``: ``{name}`` the restriction in plant terms (which valve is at which limit or out
+  of service, which controller therefore cannot act which way), ``{name_element}`` its element;
 - ``ELEMENT``, ``MODE``, ``NUMBER``: ``{name}`` as written.
 
 ``why_blocked`` templates see the blocked rule as argument ``rule`` (without ``_blocked_by``).
@@ -41,6 +43,7 @@ class Arg(StrEnum):
     ELEMENT = "element"
     MODE = "mode"
     NUMBER = "number"
+    LIMIT = "limit"
 
 
 FIELD_SUFFIXES: dict[Arg, tuple[str, ...]] = {
@@ -52,6 +55,7 @@ FIELD_SUFFIXES: dict[Arg, tuple[str, ...]] = {
     Arg.ELEMENT: ("",),
     Arg.MODE: ("",),
     Arg.NUMBER: ("",),
+    Arg.LIMIT: ("", "_element"),
 }
 ALWAYS_FIELDS = ("element", "horizon")
 
@@ -113,6 +117,22 @@ REJECTION_REASONS: tuple[ReasonTemplate, ...] = (
         ("rule", Arg.RULE),
         evidence=Evidence.RULE,
     ),
+    _t(
+        "at_limit",
+        "moving it would need {quantity} to go {direction} on the way to {goal_now}, but {limit}",
+        ("goal", Arg.GOAL),
+        ("quantity", Arg.QUANTITY),
+        ("direction", Arg.SIGN),
+        ("limit", Arg.LIMIT),
+    ),
+    _t(
+        "out_of_service",
+        "its causal path to {goal_now} runs through {quantity}, which cannot move: {limit}",
+        ("goal", Arg.GOAL),
+        ("quantity", Arg.QUANTITY),
+        ("limit", Arg.LIMIT),
+    ),
+    _t("unavailable", "it cannot be moved: {limit}", ("limit", Arg.LIMIT)),
     _t(
         "ambiguous",
         "its effect on {goal_now} is undetermined: causal chains of equal length move it both ways",
@@ -186,6 +206,13 @@ ASSUMPTIONS: tuple[ReasonTemplate, ...] = (
     _t("excluded_on", "{other} is excluded by the operator", ("other", Arg.ELEMENT)),
     _t("hold_on", "{controller} must stay in {controller_mode}", ("controller", Arg.CONTROLLER)),
     _t("forced_on", "{other} must be used", ("other", Arg.ELEMENT)),
+    _t("limit_on", "{limit}", ("limit", Arg.LIMIT)),
+    _t(
+        "mode_at",
+        "{controller} is in {mode} now",
+        ("controller", Arg.CONTROLLER),
+        ("mode", Arg.MODE),
+    ),
 )
 
 

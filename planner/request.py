@@ -5,16 +5,30 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
-from opsynth.knowledge.model import Direction, KnowledgeBase, ManipulableKind, Observability
+from opsynth.knowledge.model import (
+    Direction,
+    EquipmentState,
+    KnowledgeBase,
+    ManipulableKind,
+    Observability,
+    Reading,
+)
 from opsynth.planner.errors import InvalidRequestError
+from opsynth.planner.restrictions import Restriction, restrictions_of
+
+ObservationValue = Reading | Direction | str
 
 
 @dataclass(frozen=True)
 class PlanRequest:
     """A planning request.
 
-    ``observations``: tag -> direction (up/down/normal); tags not listed are unobserved.
-    ``goals``: tags that must end normal. ``protect``: tags to leave undisturbed beside the
+    ``observations``: tag -> direction (up/down/normal); tags not listed are unobserved;
+    ``readings`` the same as given (at-high-limit / at-low-limit kept). ``goals``: tags that
+    must end normal; ``auto_goals``: whether, with no goal given, protected tags observed
+    off-normal became the goals (``goals`` then lists them). ``equipment``: equipment states
+    the request states (over the base's); ``restrictions``: every actuator limit and equipment
+    state that holds (``planner.restrictions``). ``protect``: tags to leave undisturbed beside the
     base's protected tags. ``modes``: current controller modes (default: each controller's
     normal mode). ``exclude``: manipulables the operator will not use; ``hold_modes``:
     controllers whose mode must not change. ``max_steps``/``timeout_s``/``max_causes`` default
@@ -32,6 +46,10 @@ class PlanRequest:
     max_causes: int | None = None
     timeout_s: float | None = None
     forced: tuple[str, ...] = field(default=(), compare=False)
+    readings: tuple[tuple[str, Reading], ...] = ()
+    equipment: tuple[tuple[str, EquipmentState], ...] = ()
+    auto_goals: bool = True
+    restrictions: tuple[Restriction, ...] = ()
 
     @property
     def timeout(self) -> float:
@@ -54,7 +72,7 @@ class PlanRequest:
         return dict(self.observations)
 
 
-def _direction(value: Direction | str, field_name: str, tag: str) -> Direction:
+def _direction(value: ObservationValue, field_name: str, tag: str) -> Direction:
     if isinstance(value, Direction):
         return value
     try:
@@ -65,9 +83,31 @@ def _direction(value: Direction | str, field_name: str, tag: str) -> Direction:
         ) from None
 
 
+def _reading(value: ObservationValue, tag: str) -> Reading:
+    text = str(value.value if isinstance(value, Direction) else value).strip().lower()
+    text = {"high-limit": "at-high-limit", "low-limit": "at-low-limit"}.get(text, text)
+    try:
+        return Reading(text)
+    except ValueError:
+        raise InvalidRequestError(
+            "observations",
+            f"{tag}={value}",
+            "direction must be up, down or normal (or at-high-limit / at-low-limit: an "
+            "actuator at the end of its travel)",
+        ) from None
+
+
+def _pairs(
+    observations: Mapping[str, ObservationValue] | Iterable[tuple[str, ObservationValue]],
+) -> list[tuple[str, ObservationValue]]:
+    if isinstance(observations, Mapping):
+        return list(observations.items())
+    return list(observations)
+
+
 def make_request(
     kb: KnowledgeBase,
-    observations: Mapping[str, Direction | str],
+    observations: Mapping[str, ObservationValue] | Iterable[tuple[str, ObservationValue]],
     goals: Iterable[str] | Mapping[str, Direction | str],
     *,
     protect: Iterable[str] = (),
@@ -77,20 +117,34 @@ def make_request(
     max_steps: int | None = None,
     max_causes: int | None = None,
     timeout_s: float | None = None,
+    equipment: Mapping[str, EquipmentState | str] | None = None,
+    auto_goals: bool = True,
 ) -> PlanRequest:
     """Validate and build a request; bad input raises ``InvalidRequestError`` naming the field.
 
-    ``goals`` may be a list of tags or a mapping tag -> "normal" (the only goal direction).
+    ``observations`` is a mapping or a sequence of (tag, reading) pairs; the same tag observed
+    twice with different readings is an error naming it. ``goals`` may be a list of tags or a
+    mapping tag -> "normal" (the only goal direction). ``equipment``: element -> in-service /
+    out-of-service / locked. With no goal given and ``auto_goals``, every protected tag (of the
+    base or ``protect``) observed off-normal is a goal.
     """
-    obs: list[tuple[str, Direction]] = []
-    for tag, raw in observations.items():
+    readings: dict[str, Reading] = {}
+    for tag, raw in _pairs(observations):
         if tag not in kb.tags_by_name:
             raise InvalidRequestError("observations", tag, _unknown(kb, tag))
         if kb.tags_by_name[tag].observability is Observability.HIDDEN:
             raise InvalidRequestError(
                 "observations", tag, "this tag is not measured (hidden); it cannot be observed"
             )
-        obs.append((tag, _direction(raw, "observations", tag)))
+        reading = _reading(raw, tag)
+        if tag in readings and readings[tag] is not reading:
+            raise InvalidRequestError(
+                "observations",
+                tag,
+                f"contradictory observations of {tag}: {readings[tag].value} and {reading.value}",
+            )
+        readings[tag] = reading
+    obs = [(tag, r.direction) for tag, r in readings.items()]
     goal_tags: list[str] = []
     goal_items = goals.items() if isinstance(goals, Mapping) else ((g, "normal") for g in goals)
     for tag, raw in goal_items:
@@ -124,6 +178,29 @@ def make_request(
     for controller in hold_modes:
         if controller not in kb.controllers_by_id:
             raise InvalidRequestError("hold_modes", controller, "unknown controller")
+    states: list[tuple[str, EquipmentState]] = []
+    for element, raw_state in (equipment or {}).items():
+        if element not in kb.elements_by_id:
+            known = ", ".join(kb.elements_by_id) or "none"
+            raise InvalidRequestError("equipment", element, f"unknown element (known: {known})")
+        try:
+            states.append((element, EquipmentState(str(raw_state).strip().lower())))
+        except ValueError:
+            raise InvalidRequestError(
+                "equipment",
+                f"{element}={raw_state}",
+                "state must be in-service, out-of-service or locked",
+            ) from None
+    if not goal_tags and auto_goals:
+        protected = [t.tag for t in kb.tags if t.protected] + list(protect)
+        forbidden = {c.tag: c.must_not for c in kb.constraints}
+        for tag, direction in obs:
+            if direction is Direction.NORMAL:
+                continue
+            if tag in protected or forbidden.get(tag) is direction:
+                goal_tags.append(tag)
+    reading_items = tuple(readings.items())
+    state_items = tuple(states)
     return PlanRequest(
         kb=kb,
         observations=tuple(obs),
@@ -135,6 +212,10 @@ def make_request(
         max_steps=max_steps,
         max_causes=max_causes,
         timeout_s=timeout_s,
+        readings=reading_items,
+        equipment=state_items,
+        auto_goals=auto_goals,
+        restrictions=restrictions_of(kb, reading_items, state_items),
     )
 
 

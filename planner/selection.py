@@ -28,6 +28,7 @@ from opsynth.planner.explanation import (
     PlanCost,
     Reason,
     ReasoningStep,
+    RoutedAround,
     RuleStep,
     SideEffect,
     WhyNot,
@@ -44,6 +45,7 @@ from opsynth.planner.reasons import (
     ReasonTemplate,
 )
 from opsynth.planner.request import PlanRequest
+from opsynth.planner.restrictions import Restriction
 from opsynth.planner.solving import GroundProgram, Model, value
 
 logger = logging.getLogger(__name__)
@@ -65,6 +67,8 @@ class _Context:
     goal_quantities: tuple[str, ...]
     protected: tuple[str, ...]
     disabled: dict[str, str]  # rule id -> malfunction that breaks it
+    restrictions: dict[str, Restriction]  # restriction id -> what cannot act
+    one_sided: dict[str, int]  # quantity -> the direction it must not move
 
 
 def plan(request: PlanRequest) -> Plan:
@@ -170,6 +174,8 @@ def _context(request: PlanRequest, result: DiagnosisResult) -> _Context:
         goal_quantities=goal_quantities,
         protected=protected,
         disabled=disabled,
+        restrictions={r.id: r for r in request.restrictions},
+        one_sided={kb.tag(c.tag).quantity: c.must_not.sign for c in kb.constraints},
     )
 
 
@@ -184,6 +190,8 @@ def _assumptions(context: _Context) -> list[tuple[Symbol, bool]]:
     out += [(atom("excluded_on", e), True) for e in request.exclude]
     out += [(atom("hold_on", c), True) for c in request.hold_modes]
     out += [(atom("forced_on", e), True) for e in request.forced]
+    out += [(atom("limit_on", r), True) for r in context.restrictions]
+    out += [(atom("mode_at", c, m), True) for c, m in request.current_modes().items()]
     return out
 
 
@@ -202,6 +210,8 @@ def _program(context: _Context) -> GroundProgram:
         forced=request.forced,
         horizon=kb.planner.max_path_length,
         max_steps=request.steps,
+        restrictions=context.restrictions.values(),
+        one_sided=context.one_sided,
     )
     return GroundProgram(
         PLAN_ENCODINGS, facts, options=["--opt-mode=opt"], stage="selection", levels=(5, 4, 3, 2)
@@ -229,10 +239,14 @@ def _select(context: _Context, start: float) -> Plan:
     return _fold_plan(context, model, timings)
 
 
-def _chains(model: Model) -> dict[str, ChainMap]:
-    links: dict[str, ChainMap] = {}
-    for e, q, sg, r, x, sgx, n in model.atoms("chain", 7):
-        links.setdefault(str(value(e)), {})[(str(value(q)), int(value(sg)))] = (
+Links = dict[tuple[str, int], ChainMap]  # (element, direction moved) -> its chain links
+
+
+def _chains(model: Model) -> Links:
+    links: Links = {}
+    for e, dr, q, sg, r, x, sgx, n in model.atoms("chain", 8):
+        key = (str(value(e)), int(value(dr)))
+        links.setdefault(key, {})[(str(value(q)), int(value(sg)))] = (
             str(value(r)),
             str(value(x)),
             int(value(sgx)),
@@ -273,7 +287,9 @@ def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Pl
         for goal, _n in sorted(serves.get(element, [])):
             goal_sign = -context.current[goal]  # the manipulation moves the goal back
             relative = goal_sign * direction
-            chain = _oriented(fold_chain(kb, links.get(element, {}), goal, relative), direction)
+            chain = _oriented(
+                fold_chain(kb, links.get((element, direction), {}), goal, relative), direction
+            )
             chains.append(GoalChain(kb.label(goal), Direction.from_sign(goal_sign), chain))
         because: list[RuleStep] = []
         for goal_chain in chains:
@@ -281,7 +297,8 @@ def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Pl
         effects = []
         for quantity, sign, delay in sorted(side.get(element, [])):
             chain = _oriented(
-                fold_chain(kb, links.get(element, {}), quantity, sign * direction), direction
+                fold_chain(kb, links.get((element, direction), {}), quantity, sign * direction),
+                direction,
             )
             effects.append(
                 SideEffect(
@@ -354,6 +371,7 @@ def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Pl
         )
     manipulations = tuple(m for _, m in sorted(steps, key=lambda s: s[0]))
     alternatives = _alternatives(context, model, links)
+    routed = _routed(context, model, manipulations)
     status = "planned" if manipulations else "satisfied"
     return Plan(
         knowledge_base=kb.name,
@@ -365,10 +383,31 @@ def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Pl
         discriminators=context.diagnosis.discriminators,
         manipulations=manipulations,
         alternatives=alternatives,
-        reasoning=_reasoning(context, manipulations, alternatives),
+        reasoning=_reasoning(context, manipulations, alternatives, routed),
         cost=PlanCost.of(model.cost),
         timings_s=timings,
+        restrictions=routed,
     )
+
+
+def _routed(
+    context: _Context, model: Model, manipulations: tuple[Manipulation, ...]
+) -> tuple[RoutedAround, ...]:
+    """Every restriction of the request, with the elements it rules out (``routed/2``) and
+    what the plan moves instead."""
+    left_out: dict[str, list[str]] = {}
+    for r, e in model.atoms("routed", 2):
+        left_out.setdefault(str(value(r)), []).append(str(value(e)))
+    moved = tuple(m.element for m in manipulations if m.action == "move")
+    out = []
+    for rid, restriction in context.restrictions.items():
+        elements = tuple(sorted(left_out.get(rid, [])))
+        text = restriction.text
+        if elements:
+            text += f"; therefore {', '.join(elements)} cannot serve"
+            text += f", and {', '.join(moved)} is moved instead" if moved else ""
+        out.append(RoutedAround(restriction, elements, moved if elements else (), text))
+    return tuple(out)
 
 
 # --- rejected alternatives ---------------------------------------------------------------------
@@ -388,9 +427,7 @@ def _rule_ref(kb: KnowledgeBase, rule_id: str) -> RuleStep:
     )
 
 
-def _alternatives(
-    context: _Context, model: Model, links: dict[str, ChainMap]
-) -> tuple[Alternative, ...]:
+def _alternatives(context: _Context, model: Model, links: Links) -> tuple[Alternative, ...]:
     kb = context.request.kb
     blocked_by = _blocked_texts(context, model)
     options: dict[str, list[tuple[int, str, int]]] = {}
@@ -439,6 +476,9 @@ def _fields(
                 out[f"{name}_blocked_by"] = "; ".join(blocked_by.get(rule.id, [])) or "inactive"
         elif kind is Arg.CONTROLLER:
             out[f"{name}_mode"] = context.request.current_modes().get(str(v), "?")
+        elif kind is Arg.LIMIT:
+            restriction = context.restrictions[str(v)]
+            out[name], out[f"{name}_element"] = restriction.text, restriction.element
     return out
 
 
@@ -477,7 +517,7 @@ def _reason(
     why: Symbol,
     blocked_by: dict[str, list[str]],
     options: dict[str, list[tuple[int, str, int]]],
-    links: dict[str, ChainMap],
+    links: Links,
 ) -> Reason:
     kb = context.request.kb
     entry, raw, text = _render(
@@ -491,12 +531,12 @@ def _reason(
         for dr, g, _n in options.get(element, []):
             if g == goal:
                 relative = -context.current[goal] * dr
-                chain = _oriented(fold_chain(kb, links.get(element, {}), goal, relative), dr)
+                chain = _oriented(fold_chain(kb, links.get((element, dr), {}), goal, relative), dr)
                 break
     elif entry.evidence is Evidence.CHAIN_TO_QUANTITY:
         quantity, p = str(raw["quantity"]), int(str(raw["direction"]))
         for dr, _g, _n in options.get(element, [])[:1]:
-            chain = _oriented(fold_chain(kb, links.get(element, {}), quantity, p * dr), dr)
+            chain = _oriented(fold_chain(kb, links.get((element, dr), {}), quantity, p * dr), dr)
     return Reason(entry.code, text, chain)
 
 
@@ -504,8 +544,12 @@ def _reason(
 
 
 def _core_text(context: _Context, symbol: Symbol) -> str:
-    """An assumption of an unsat core as a sentence (``planner.reasons.ASSUMPTIONS``)."""
-    return _render(context, ASSUMPTIONS_BY_CODE.get(symbol.name), symbol, {"element": ""})[2]
+    """An assumption of an unsat core as a sentence (``planner.reasons.ASSUMPTIONS``); a
+    restriction is named with the citations it rests on."""
+    extra: dict[str, object] = {"element": ""}
+    if symbol.name == "limit_on":
+        extra["limit"] = context.restrictions[str(value(symbol.arguments[0]))].cited_text
+    return _render(context, ASSUMPTIONS_BY_CODE.get(symbol.name), symbol, extra)[2]
 
 
 def _no_plan(
@@ -561,6 +605,7 @@ def _reasoning(
     context: _Context,
     manipulations: tuple[Manipulation, ...],
     alternatives: tuple[Alternative, ...],
+    routed: tuple[RoutedAround, ...] = (),
 ) -> tuple[ReasoningStep, ...]:
     diagnoses = context.diagnosis.diagnoses
     if diagnoses:
@@ -582,6 +627,8 @@ def _reasoning(
     else:
         selected = "every goal is already normal; no manipulation is needed"
     selected += f" ({len(alternatives)} alternatives rejected)"
+    for r in routed:
+        selected += f"; {r.text}"
     order = "; ".join(_step_text(m) for m in manipulations) or "no steps"
     cited = {(c.document, c.section) for m in manipulations for s in m.because for c in s.citations}
     explanation = (

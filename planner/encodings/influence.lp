@@ -11,6 +11,10 @@
 %         delay(R,K)         delay class of rule R: 0 immediate, 1 fast, 2 slow
 %         use(S,R)           rule R holds for source S (defined by the including encoding)
 %         horizon(H)         longest rule chain followed
+%         srcdir(S,Dr)       source S is moved in direction Dr (optional: sources without one
+%                            are followed as if nothing were at a limit)
+%         stuck(X,D)         X cannot move in direction D (an actuator at its limit, equipment
+%                            out of service or locked; defined by the including encoding)
 % Output  reached(S,Q)       Q is reached from S within the horizon
 %         eff(S,Q,Sg,N)      primary effect on Q has sign Sg at distance N (rules)
 %         amb(S,Q)           both signs arrive at the shortest distance
@@ -18,9 +22,17 @@
 %         via(S,Q,Sg,R,X,SgX,N)  the last rule R (from X with sign SgX) of the shortest chain
 %                            chosen to explain sign Sg at Q; the smallest rule id wins ties
 
+#defined srcdir/2.
+#defined stuck/2.
+
+% A push that would move a stuck quantity further into its limit stops there (halt/3: the
+% sign relative to the source moving up, as everywhere here).
+halt(S,X,D*Dr) :- srcdir(S,Dr), stuck(X,D).
+
 reach(S,Q,1,0,0) :- src(S,Q).
 reach(S,Y,Sg*Sa,N+1,(K+Ka+|K-Ka|)/2) :-
-    reach(S,X,Sg,N,K), arc(R,X,Y,Sa), use(S,R), delay(R,Ka), horizon(H), N < H.
+    reach(S,X,Sg,N,K), not halt(S,X,Sg), arc(R,X,Y,Sa), use(S,R), delay(R,Ka), horizon(H), N < H.
+stopped(S,X,Sg) :- reach(S,X,Sg,_,_), halt(S,X,Sg).
 reached(S,Q) :- reach(S,Q,_,_,_).
 
 seen_before(S,Q,N+1) :- reach(S,Q,_,N,_), horizon(H), N < H.

@@ -9,20 +9,28 @@
 %         cond(R,C,Mo)        rule R holds only while C is in mode Mo
 %         goal(Q)             Q must end normal; cur(Q,D): Q's deviation now (observed or predicted)
 %         protect(Q)          Q should not be disturbed
+%         one_sided(Q,P)      Q must not move in direction P (a one-sided constraint)
+%         restriction(L)      L is an actuator limit or an equipment state (out of service, locked)
+%         blocks(L,Q,D)       ... under which Q cannot move in direction D
+%         unavailable(L,E)    ... under which E cannot be moved at all (its equipment is out)
+%         state(L)            L is an equipment state (else an actuator at a limit)
 %         disabled(R)         rule R is broken by the diagnosed malfunction
 %         excluded(E), hold(C), forced(E)   operator restrictions (assumptions below)
 %         max_steps(K), horizon(H), arc/4, delay/2
 % Assumptions (externals, set by the driver; unsat cores are taken over them)
 %         goal_on(G)  broken(R)  excluded_on(E)  hold_on(C)  forced_on(E)
+%         limit_on(L)  the restriction L holds;  mode_at(C,Mo)  C is in mode Mo now
 % Shown   act(E,Dr,T)         at step T move E in direction Dr (1 up, -1 down)
 %         switch(C,Mo,T)      at step T switch C to mode Mo
 %         enables(C,Mo,T,E)   the switch at T is the precondition of moving E
 %         serves(E,G,N)       E counteracts goal G's deviation through a chain of N rules
 %         side(E,Q,P,K)       E moves watched quantity Q in direction P (delay class K)
 %         adverse(E,Q)        ... and that disturbs Q
+%         routed(L,E)         restriction L is why E is left out (the plan routes around it)
 %         rejected(E,Why)     why the candidate E is not part of the plan
 %         why_blocked(R,Why)  why rule R does not hold
-%         chain(E,Q,Sg,R,X,SgX,N)  rule R carries X (sign SgX) to Q (sign Sg), relative to E up
+%         chain(E,Dr,Q,Sg,R,X,SgX,N)  rule R carries X (sign SgX) to Q (sign Sg), relative to E
+%                             up, when E is moved Dr
 
 dir(1;-1).
 step(1..K) :- max_steps(K).
@@ -32,16 +40,26 @@ step(1..K) :- max_steps(K).
 #external excluded_on(E) : excluded(E). [free]
 #external hold_on(C) : hold(C). [free]
 #external forced_on(E) : forced(E). [free]
+#external limit_on(L) : restriction(L). [free]
+#external mode_at(C,Mo) : mode_init(C,Mo). [free]
+
+stuck(Q,D) :- blocks(L,Q,D), limit_on(L).
 
 deviating(G,D) :- goal(G), cur(G,D), D != 0.
-watch(Q) :- protect(Q), not goal(Q).
-watch(G) :- goal(G), cur(G,0).
+two_sided(Q) :- protect(Q), not goal(Q).
+two_sided(G) :- goal(G), cur(G,0).
+watch(Q) :- two_sided(Q).
+watch(Q) :- one_sided(Q,_), not deviating(Q,_).
 
 % Only manipulables within the horizon upstream of a deviating goal are candidates.
 near(G,G,0) :- deviating(G,_).
 near(G,X,N+1) :- near(G,Y,N), arc(_,X,Y,_), horizon(H), N < H.
 relevant(E) :- manip(E,Q), near(_,Q,_).
-src(m(E),Q) :- relevant(E), manip(E,Q).
+src(m(E,Dr),Q) :- relevant(E), manip(E,Q), dir(Dr).
+srcdir(m(E,Dr),Dr) :- relevant(E), dir(Dr).
+% the same element followed as if nothing were at a limit (only to say what a limit blocks)
+touches(E) :- stopped(m(E,_),_,_).
+src(free(E),Q) :- touches(E), manip(E,Q).
 
 % --- steps and modes ---------------------------------------------------------------------
 switchable(C) :- switch_cost(C,_), requires(E,C,_), relevant(E).
@@ -51,9 +69,11 @@ used(T) :- switch(_,_,T).
 :- used(T), T > 1, not used(T-1).
 :- act(E,_,T1), act(E,_,T2), T1 < T2.
 :- act(E,_,_), excluded_on(E).
+out_of_use(E,L) :- unavailable(L,E), limit_on(L).
+:- act(E,_,_), out_of_use(E,_).
 :- switch(C,_,_), hold_on(C).
 
-mode(C,Mo,0) :- mode_init(C,Mo).
+mode(C,Mo,0) :- mode_at(C,Mo).
 switched(C,T) :- switch(C,_,T).
 mode(C,Mo,T) :- switch(C,Mo,T).
 mode(C,Mo,T) :- mode(C,Mo,T-1), step(T), not switched(C,T).
@@ -65,48 +85,72 @@ enables(C,Mo,T,E) :- switch(C,Mo,T), act(E,_,T2), T < T2, requires(E,C,Mo).
 
 % --- effects under the final modes ---------------------------------------------------------
 fails(R) :- cond(R,C,Mo), not final(C,Mo).
-use(m(E),R) :- relevant(E), reached(m(E),X), arc(R,X,_,_), not fails(R), not broken(R).
+use(m(E,Dr),R) :- relevant(E), dir(Dr), reached(m(E,Dr),X), arc(R,X,_,_), not fails(R), not broken(R).
+use(free(E),R) :- touches(E), reached(free(E),X), arc(R,X,_,_), not fails(R), not broken(R).
 
 chosen(E) :- act(E,_,_).
-serves(E,G,N) :- act(E,Dr,_), deviating(G,D), eff(m(E),G,Sg,N), not amb(m(E),G), Dr*Sg = -D.
+serves(E,G,N) :- act(E,Dr,_), deviating(G,D), eff(m(E,Dr),G,Sg,N), not amb(m(E,Dr),G), Dr*Sg = -D.
 covered(G) :- serves(_,G,_).
 :- goal_on(G), not covered(G).
-worsens(E,G) :- act(E,Dr,_), deviating(G,D), cls(m(E),G,Sg,K), K <= 1, not amb(m(E),G), Dr*Sg = D.
+worsens(E,G) :- act(E,Dr,_), deviating(G,D), cls(m(E,Dr),G,Sg,K), K <= 1, not amb(m(E,Dr),G), Dr*Sg = D.
 :- worsens(E,G), goal_on(G).
 :- act(E,_,_), not serves(E,_,_).
 :- forced_on(E), not chosen(E).
 
-side(E,Q,Dr*Sg,K) :- act(E,Dr,_), watch(Q), cls(m(E),Q,Sg,K), not amb(m(E),Q).
-adverse(E,Q) :- side(E,Q,P,K), K <= 1, cur(Q,C), P != -C.
+side(E,Q,Dr*Sg,K) :- act(E,Dr,_), watch(Q), cls(m(E,Dr),Q,Sg,K), not amb(m(E,Dr),Q).
+adverse(E,Q) :- side(E,Q,P,K), K <= 1, two_sided(Q), cur(Q,C), P != -C.
+adverse(E,Q) :- side(E,Q,P,K), K <= 1, one_sided(Q,P).
 
 #minimize { 1@5,E,Q : adverse(E,Q) }.
 #minimize { 1@4,E : chosen(E) }.
 #minimize { X@3,E : chosen(E), cost(E,X) ; X@3,C,T : switch(C,_,T), switch_cost(C,X) }.
 #minimize { N@2,E,G : serves(E,G,N) }.
 
+#defined unavailable/2.
+#defined state/1.
+#defined one_sided/2.
+
 % --- contrastive reasons for every candidate left out -----------------------------------------
 candidate(E) :- manip(E,_).
-option(E,Dr,G,N) :- relevant(E), dir(Dr), deviating(G,D), eff(m(E),G,Sg,N), not amb(m(E),G), Dr*Sg = -D.
+option(E,Dr,G,N) :- relevant(E), dir(Dr), deviating(G,D), eff(m(E,Dr),G,Sg,N), not amb(m(E,Dr),G),
+                    Dr*Sg = -D, not out_of_use(E,_).
 serving(E) :- option(E,_,_,_).
 extra_cost(E,S) :- requires(E,C,Mo), not mode_init(C,Mo), switch_cost(C,S).
 extra_cost(E,0) :- manip(E,_), not needs_switch(E).
 needs_switch(E) :- requires(E,C,Mo), not mode_init(C,Mo).
 total_cost(E,X+S) :- cost(E,X), extra_cost(E,S).
-reached_goal(E,G) :- relevant(E), deviating(G,_), reached(m(E),G).
-blocked_by(E,G,R) :- relevant(E), deviating(G,_), reached(m(E),X), arc(R,X,Y,_), near(G,Y,_),
-                     not use(m(E),R), not reached_goal(E,G).
+reached_goal(E,G) :- relevant(E), deviating(G,_), reached(m(E,_),G).
+blocked_by(E,G,R) :- relevant(E), deviating(G,_), reached(m(E,Dr),X), arc(R,X,Y,_), near(G,Y,_),
+                     not use(m(E,Dr),R), not reached_goal(E,G).
+% moved Dr, E would counteract G if nothing were at a limit, but its push stops at X, which
+% cannot move Dx under restriction L
+would_serve(E,Dr,G) :- touches(E), dir(Dr), deviating(G,D), eff(free(E),G,Sg,_), not amb(free(E),G),
+                       Dr*Sg = -D.
+stops_at(E,Dr,G,X,Dr*Sx) :- would_serve(E,Dr,G), not option(E,Dr,G,_), stopped(m(E,Dr),X,Sx),
+                            near(G,X,_).
 blocked(E,G) :- blocked_by(E,G,_).
 left_out(E) :- candidate(E), not chosen(E).
 
 rejected(E,not_needed) :- left_out(E), not deviating(_,_).
 rejected(E,excluded) :- left_out(E), excluded_on(E).
-rejected(E,no_path(G)) :- left_out(E), deviating(G,_), not reached_goal(E,G), not blocked(E,G).
+rejected(E,no_path(G)) :- left_out(E), deviating(G,_), not reached_goal(E,G), not blocked(E,G),
+                          not stops_at(E,_,G,_,_).
+rejected(E,at_limit(G,X,Dx,L)) :- left_out(E), stops_at(E,_,G,X,Dx), blocks(L,X,Dx), limit_on(L),
+                                  not state(L).
+rejected(E,out_of_service(G,X,L)) :- left_out(E), stops_at(E,_,G,X,Dx), blocks(L,X,Dx), limit_on(L),
+                                     state(L), not out_of_use(E,_).
+rejected(E,unavailable(L)) :- left_out(E), out_of_use(E,L).
+routed(L,E) :- rejected(E,at_limit(_,_,_,L)).
+routed(L,E) :- rejected(E,out_of_service(_,_,L)).
+routed(L,E) :- rejected(E,unavailable(L)).
 rejected(E,blocked(G,R)) :- left_out(E), blocked_by(E,G,R).
-rejected(E,ambiguous(G)) :- left_out(E), deviating(G,_), amb(m(E),G).
-rejected(E,adverse(Q,P)) :- left_out(E), option(E,Dr,_,_), watch(Q), cls(m(E),Q,Sg,K), K <= 1,
-                            not amb(m(E),Q), cur(Q,C), P = Dr*Sg, P != -C.
-rejected(E,worsens(G)) :- left_out(E), option(E,Dr,_,_), deviating(G,D), cls(m(E),G,Sg,K), K <= 1,
-                          not amb(m(E),G), Dr*Sg = D.
+rejected(E,ambiguous(G)) :- left_out(E), deviating(G,_), amb(m(E,1),G).
+rejected(E,adverse(Q,P)) :- left_out(E), option(E,Dr,_,_), two_sided(Q), cls(m(E,Dr),Q,Sg,K), K <= 1,
+                            not amb(m(E,Dr),Q), cur(Q,C), P = Dr*Sg, P != -C.
+rejected(E,adverse(Q,P)) :- left_out(E), option(E,Dr,_,_), one_sided(Q,P), cls(m(E,Dr),Q,Sg,K),
+                            K <= 1, not amb(m(E,Dr),Q), P = Dr*Sg.
+rejected(E,worsens(G)) :- left_out(E), option(E,Dr,_,_), deviating(G,D), cls(m(E,Dr),G,Sg,K), K <= 1,
+                          not amb(m(E,Dr),G), Dr*Sg = D.
 rejected(E,needs_mode(C,Mo)) :- left_out(E), serving(E), requires(E,C,Mo), not mode_init(C,Mo).
 rejected(E,held(C)) :- left_out(E), serving(E), requires(E,C,Mo), not mode_init(C,Mo), hold_on(C).
 rejected(E,costlier(E0,X,X0)) :- left_out(E), option(E,_,G,_), serves(E0,G,_),
@@ -118,12 +162,13 @@ why_blocked(R,needs_mode(C,Mo)) :- blocked_by(_,_,R), cond(R,C,Mo), not final(C,
 option_shown(E,Dr,G,N) :- left_out(E), option(E,Dr,G,N).
 
 % --- explanation chains -----------------------------------------------------------------------
-need(m(E),G,Sg) :- serves(E,G,_), eff(m(E),G,Sg,_).
-need(m(E),Q,Sg) :- act(E,_,_), side(E,Q,_,_), eff(m(E),Q,Sg,_).
-need(m(E),G,Sg) :- left_out(E), option(E,_,G,_), eff(m(E),G,Sg,_).
-need(m(E),Q,Sg) :- rejected(E,adverse(Q,_)), eff(m(E),Q,Sg,_).
+need(m(E,Dr),G,Sg) :- serves(E,G,_), act(E,Dr,_), eff(m(E,Dr),G,Sg,_).
+need(m(E,Dr),Q,Sg) :- act(E,Dr,_), side(E,Q,_,_), eff(m(E,Dr),Q,Sg,_).
+need(m(E,Dr),G,Sg) :- left_out(E), option(E,Dr,G,_), eff(m(E,Dr),G,Sg,_).
+need(m(E,Dr),Q,Sg) :- rejected(E,adverse(Q,_)), option(E,Dr,_,_), eff(m(E,Dr),Q,Sg,_).
+need(m(E,Dr),X,Sx) :- stops_at(E,Dr,_,X,_), stopped(m(E,Dr),X,Sx).
 need(S,X,SgX) :- need(S,Q,Sg), via(S,Q,Sg,_,X,SgX,_).
-chain(E,Q,Sg,R,X,SgX,N) :- need(m(E),Q,Sg), via(m(E),Q,Sg,R,X,SgX,N).
+chain(E,Dr,Q,Sg,R,X,SgX,N) :- need(m(E,Dr),Q,Sg), via(m(E,Dr),Q,Sg,R,X,SgX,N).
 
 #show act/3.
 #show switch/3.
@@ -132,6 +177,8 @@ chain(E,Q,Sg,R,X,SgX,N) :- need(m(E),Q,Sg), via(m(E),Q,Sg,R,X,SgX,N).
 #show side/4.
 #show adverse/2.
 #show rejected/2.
+#show routed/2.
+#show stops_at/5.
 #show why_blocked/2.
 #show option_shown/4.
-#show chain/7.
+#show chain/8.

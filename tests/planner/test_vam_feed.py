@@ -336,6 +336,6 @@ def test_every_known_malfunction_reproduces_its_own_symptoms(vam) -> None:
                 for s in mal.symptoms_for(direction)
                 if vam.tag(s.tag).observability.value != "hidden"
             }
-            result = plan(make_request(vam, symptoms, []))
+            result = plan(make_request(vam, symptoms, [], auto_goals=False))
             found = [(c.malfunction, c.direction) for d in result.diagnosis for c in d.causes]
             assert (mal.id, direction) in found, (mal.id, direction, found)
