@@ -20,12 +20,14 @@ from opsynth.planner.explanation import (
     Plan,
     Reason,
     ReasoningStep,
+    RoutedAround,
     RuleStep,
     SideEffect,
     WhyNot,
 )
-from opsynth.planner.qualify import qualify_reading, qualify_readings
+from opsynth.planner.qualify import qualify_observations, qualify_reading, qualify_readings
 from opsynth.planner.request import PlanRequest, make_request
+from opsynth.planner.restrictions import Restriction
 from opsynth.planner.selection import plan, why_not
 
 __all__ = [
@@ -45,6 +47,8 @@ __all__ = [
     "PlanningTimeoutError",
     "Reason",
     "ReasoningStep",
+    "Restriction",
+    "RoutedAround",
     "RuleStep",
     "SideEffect",
     "Unsatisfiable",
@@ -52,6 +56,7 @@ __all__ = [
     "diagnose",
     "make_request",
     "plan",
+    "qualify_observations",
     "qualify_reading",
     "qualify_readings",
     "why_not",

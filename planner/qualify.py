@@ -1,8 +1,11 @@
-"""Qualify a numeric sensor snapshot into observations (up / down / normal).
+"""Qualify a numeric sensor snapshot into observations (up / down / normal / at a limit).
 
 A reading is normal while ``|value - normal| <= band``; the normal value and band of each tag
 come from the knowledge base. ``tolerance`` overrides every band with a fraction of the tag's
-instrument span (for example 0.01 = 1 % of span).
+instrument span (for example 0.01 = 1 % of span). ``qualify_observations`` also judges
+actuator travel: a reading of an actuator's tag (format 2 ``actuators``, or any controller's
+output tag, whose travel is its span) within the actuator's tolerance of the end of its travel
+is ``at-high-limit`` / ``at-low-limit``, not plain up / down.
 """
 
 from __future__ import annotations
@@ -10,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 
-from opsynth.knowledge.model import Direction, KnowledgeBase, Observability
+from opsynth.knowledge.model import Direction, KnowledgeBase, Observability, Reading
 from opsynth.planner.errors import InvalidRequestError
 
 
@@ -21,6 +24,44 @@ def qualify_reading(value: float, normal: float, band: float) -> Direction:
     if value < normal - band:
         return Direction.DOWN
     return Direction.NORMAL
+
+
+def travel_limits(kb: KnowledgeBase, tag: str) -> tuple[float, float, float] | None:
+    """(low, high, tolerance in the tag's unit) of the actuator ``tag`` reads, or None."""
+    actuator = kb.actuator_of_tag.get(tag)
+    if actuator is not None and actuator.limits is not None:
+        lo, hi = actuator.limits
+        return lo, hi, actuator.tolerance * (hi - lo)
+    if any(c.mv == tag for c in kb.controllers) and tag in kb.tags_by_name:
+        lo, hi = kb.tags_by_name[tag].span
+        return lo, hi, 0.005 * (hi - lo)
+    return None
+
+
+def qualify_observations(
+    readings: Mapping[str, float],
+    kb: KnowledgeBase,
+    tolerance: float | None = None,
+    *,
+    include_hidden: bool = False,
+    tags: Iterable[str] | None = None,
+) -> dict[str, Reading]:
+    """As ``qualify_readings``, with actuators at the end of their travel qualified as
+    at-high-limit / at-low-limit (arguments and errors the same)."""
+    directions = qualify_readings(readings, kb, tolerance, include_hidden=include_hidden, tags=tags)
+    out: dict[str, Reading] = {}
+    for tag, direction in directions.items():
+        reading = Reading(direction.value)
+        limits = travel_limits(kb, tag)
+        if limits is not None:
+            lo, hi, tol = limits
+            value = float(readings[tag])
+            if value >= hi - tol:
+                reading = Reading.AT_HIGH_LIMIT
+            elif value <= lo + tol:
+                reading = Reading.AT_LOW_LIMIT
+        out[tag] = reading
+    return out
 
 
 def qualify_readings(

@@ -14,6 +14,7 @@ from opsynth.knowledge.model import (
     Reading,
 )
 from opsynth.planner.errors import InvalidRequestError
+from opsynth.planner.qualify import travel_limits
 from opsynth.planner.restrictions import Restriction, restrictions_of
 
 ObservationValue = Reading | Direction | str
@@ -97,6 +98,18 @@ def _reading(value: ObservationValue, tag: str) -> Reading:
         ) from None
 
 
+def _deviation(kb: KnowledgeBase, tag: str, reading: Reading) -> Direction:
+    """The deviation a reading shows: at a limit is up / down, unless the tag's normal value
+    is at that limit already (a bypass valve normally shut)."""
+    limits = travel_limits(kb, tag)
+    if reading.limit is None or limits is None:
+        return reading.direction
+    lo, hi, tol = limits
+    normal = kb.tags_by_name[tag].normal
+    at_normal = normal >= hi - tol if reading.limit is Direction.UP else normal <= lo + tol
+    return Direction.NORMAL if at_normal else reading.direction
+
+
 def _pairs(
     observations: Mapping[str, ObservationValue] | Iterable[tuple[str, ObservationValue]],
 ) -> list[tuple[str, ObservationValue]]:
@@ -144,7 +157,7 @@ def make_request(
                 f"contradictory observations of {tag}: {readings[tag].value} and {reading.value}",
             )
         readings[tag] = reading
-    obs = [(tag, r.direction) for tag, r in readings.items()]
+    obs = [(tag, _deviation(kb, tag, r)) for tag, r in readings.items()]
     goal_tags: list[str] = []
     goal_items = goals.items() if isinstance(goals, Mapping) else ((g, "normal") for g in goals)
     for tag, raw in goal_items:

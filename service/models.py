@@ -17,8 +17,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from opsynth.agent.procedure import Kpis, Procedure
 from opsynth.knowledge.model import (
     Controller,
+    EquipmentState,
     Manipulable,
     Quantity,
+    Reading,
     Rule,
     Section,
     Tag,
@@ -118,6 +120,13 @@ class TrainingRequest(BaseModel):
     )
 
 
+class ObservationRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    tag: str = Field(description="an observable tag of the knowledge base", examples=["FI101.PV"])
+    reading: Reading = Field(description="up, down, normal, at-high-limit or at-low-limit")
+
+
 class SynthesizeCreate(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
@@ -139,6 +148,32 @@ class SynthesizeCreate(BaseModel):
     force_element: str | None = Field(
         None, description="plan with this element forced in (what why-not with train asks)"
     )
+    observations: list[ObservationRequest] = Field(
+        default_factory=list,
+        description="the operator's own observations (field checks, a valve seen at its "
+        "limit), over the simulator's qualified readings; a tag given twice with different "
+        "readings is a 422 naming it",
+        examples=[[{"tag": "PCV101.POS", "reading": "at-high-limit"}]],
+    )
+    equipment: dict[str, EquipmentState] = Field(
+        default_factory=dict,
+        description="equipment states now, over the knowledge base's (element -> in-service, "
+        "out-of-service or locked)",
+        examples=[{"PCV101": "out-of-service"}],
+    )
+
+    @field_validator("observations")
+    @classmethod
+    def _no_contradictions(cls, v: list[ObservationRequest]) -> list[ObservationRequest]:
+        seen: dict[str, Reading] = {}
+        for o in v:
+            if o.tag in seen and seen[o.tag] is not o.reading:
+                raise ValueError(
+                    f"contradictory observations of {o.tag}: {seen[o.tag].value} and "
+                    f"{o.reading.value}"
+                )
+            seen[o.tag] = o.reading
+        return v
 
     @model_validator(mode="after")
     def _ranges_cover_the_request(self) -> SynthesizeCreate:

@@ -136,7 +136,12 @@ def run_pipeline(
 
     # 3. plan (or, for a why-not training, the plan re-solved with the element forced)
     try:
-        plan_request = make_request(kb, seen.qualified, [objective.target])
+        operator = [(o.tag, o.reading) for o in req.observations]
+        given = {tag for tag, _ in operator}
+        simulated = [(t, d) for t, d in seen.qualified.items() if t not in given]
+        plan_request = make_request(
+            kb, [*simulated, *operator], [objective.target], equipment=req.equipment
+        )
         if req.force_element:
             forced = why_not(plan_request, req.force_element)
             if forced.forced_plan is None:

@@ -74,6 +74,9 @@ out_of_use(E,L) :- unavailable(L,E), limit_on(L).
 :- switch(C,_,_), hold_on(C).
 
 mode(C,Mo,0) :- mode_at(C,Mo).
+% without the assumption of its current mode a controller may be in any of its modes
+has_mode(C) :- mode_at(C,_).
+1 { mode(C,Mo,0) : mode_opt(C,Mo) } 1 :- mode_init(C,_), not has_mode(C).
 switched(C,T) :- switch(C,_,T).
 mode(C,Mo,T) :- switch(C,Mo,T).
 mode(C,Mo,T) :- mode(C,Mo,T-1), step(T), not switched(C,T).

@@ -15,7 +15,7 @@ from opsynth.planner import (
     Unsatisfiable,
     make_request,
     plan,
-    qualify_readings,
+    qualify_observations,
     why_not,
 )
 from opsynth.service.cli.common import CliError, parse_key_values, print_json
@@ -33,6 +33,7 @@ OPTION_OF_FIELD = {
     "element": "--why-not",
     "readings": "--readings",
     "tolerance": "--tolerance",
+    "equipment": "--equipment",
 }
 
 
@@ -47,8 +48,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--observe",
         action="append",
-        metavar="TAG=up|down|normal",
-        help="a qualitative observation (repeat)",
+        metavar="TAG=up|down|normal|at-high-limit|at-low-limit",
+        help="a qualitative observation (repeat); at-high-limit / at-low-limit: an actuator at "
+        "the end of its travel",
     )
     p.add_argument(
         "--readings",
@@ -70,6 +72,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="current controller mode (default: its normal mode)",
     )
     p.add_argument("--exclude", action="append", metavar="ELEMENT", help="do not use this element")
+    p.add_argument(
+        "--equipment",
+        action="append",
+        metavar="ELEMENT=in-service|out-of-service|locked",
+        help="the state of a piece of equipment now (over the knowledge base's; repeat)",
+    )
+    p.add_argument(
+        "--no-protected-goals",
+        dest="protected_goals",
+        action="store_false",
+        help="with no --goal, do not make protected tags observed off-normal the goals",
+    )
     p.add_argument(
         "--hold-mode",
         action="append",
@@ -112,6 +126,14 @@ def _readings(path: str) -> dict[str, float]:
     return out
 
 
+def parse_pairs(items: list[str] | None, option: str) -> list[tuple[str, str]]:
+    """Repeated ``KEY=VALUE`` options in order, repeats kept (the request judges them)."""
+    out: list[tuple[str, str]] = []
+    for item in items or ():
+        out.extend(parse_key_values([item], option).items())
+    return out
+
+
 def _invalid(exc: InvalidRequestError) -> CliError:
     option = OPTION_OF_FIELD.get(exc.field, exc.field)
     return CliError(f"{option} {exc.item!r}: {exc.reason}")
@@ -122,14 +144,16 @@ def run(args: argparse.Namespace) -> int:
     observations: dict[str, str] = {}
     try:
         if args.readings:
-            qualified = qualify_readings(_readings(args.readings), kb, args.tolerance)
+            qualified = qualify_observations(_readings(args.readings), kb, args.tolerance)
             observations.update({t: d.value for t, d in qualified.items()})
-        observations.update(parse_key_values(args.observe, "--observe"))
+        observed = parse_pairs(args.observe, "--observe")
+        for tag, _ in observed:
+            observations.pop(tag, None)  # an explicit observation replaces the reading
         goals = parse_key_values(args.goal, "--goal")
         modes = parse_key_values(args.mode, "--mode")
         request = make_request(
             kb,
-            observations,
+            [*observations.items(), *observed],
             goals,
             protect=args.protect or (),
             modes=modes,
@@ -137,6 +161,8 @@ def run(args: argparse.Namespace) -> int:
             hold_modes=args.hold_mode or (),
             max_steps=args.max_steps,
             timeout_s=args.timeout,
+            equipment=parse_key_values(args.equipment, "--equipment"),
+            auto_goals=args.protected_goals,
         )
     except InvalidRequestError as exc:
         raise _invalid(exc) from None
@@ -185,6 +211,7 @@ def _report_unsatisfiable(args: argparse.Namespace, exc: Unsatisfiable) -> int:
         )
         return 1
     print(f"No plan ({exc.stage}): {exc.reason}")
+    print("Every fact of the unsatisfiable core:")
     for item in exc.core:
         print(f"  - {item}")
     if exc.diagnosis:
@@ -218,6 +245,8 @@ def format_plan(p: Plan) -> str:
     """The plan as a readable explanation, in the order of the reasoning steps."""
     obs = ", ".join(f"{t} {d.value}" for t, d in p.observations.items())
     lines = [f"Knowledge base {p.knowledge_base} {p.knowledge_base_version}", f"Observed: {obs}"]
+    for r in p.restrictions:
+        lines.append(f"Cannot act: {r.text}")
     for g in p.goals:
         lines.append(f"Goal: {g.tag} normal (now {g.current.value}, {g.source})")
     lines += ["", "1. Diagnosis (fewest known malfunctions explaining the observations)"]
@@ -231,6 +260,13 @@ def format_plan(p: Plan) -> str:
             for e in c.explains:
                 rules = ", ".join(s.rule for s in e.rules) or "(read directly)"
                 lines.append(f"      explains {e.tag} {e.direction.value} via {rules}")
+            for e in c.weakly_explains:
+                rules = ", ".join(s.rule for s in e.rules) or "(read directly)"
+                lines.append(
+                    f"      explains {e.tag} {e.direction.value} only weakly via {rules} "
+                    "(its predicted effect is undetermined: chains of equal length move it "
+                    "both ways)"
+                )
             for e in c.masked:
                 lines.append(f"      {e.tag} held at its set point by its controller")
     for disc in p.discriminators:
