@@ -1,6 +1,6 @@
 # Knowledge base of the VAM raw-material feed section (V130, PC130 -> PCV101, LC130 -> LCV130).
 # Format: docs/knowledge-and-planner.md; schema: knowledge/schema/knowledge-base.schema.json.
-format_version: 1
+format_version: 2
 name: vam-feed
 title: VAM raw-material feed section (vaporizer V130)
 version: "1.0.0"
@@ -522,3 +522,36 @@ malfunctions:
       - {tag: FI130.PV, direction: down}
     citations:
       - {document: manual, section: c2h4-uptake, excerpt: "When the reactor takes up less ethylene, the V130 pressure rises and PC130 closes PCV101, so FI101 falls; in MAL03, by contrast, FI101 rises."}
+
+# Format 2: the valves' travel. A reading of a tag at the end of its travel (or an observation
+# at-high-limit / at-low-limit) says the valve cannot move further that way.
+actuators:
+  - element: PCV101
+    quantity: pcv101_position
+    tag: PC130.MV
+    controller: PC130
+    citations:
+      - {document: manual, section: valve-travel, excerpt: "A valve at 100 % cannot open any further, and a valve at 0 % cannot close any further: its controller then cannot act any further in that direction."}
+  - element: PCV101
+    quantity: pcv101_position
+    tag: PCV101.POS
+    controller: PC130
+    citations:
+      - {document: manual, section: valve-travel, excerpt: "PCV101 and LCV130 travel from 0 % (shut) to 100 % (fully open), as their controller outputs do."}
+  - element: LCV130
+    quantity: lcv130_position
+    tag: LC130.MV
+    controller: LC130
+    citations:
+      - {document: manual, section: valve-travel, excerpt: "A valve at 100 % cannot open any further, and a valve at 0 % cannot close any further: its controller then cannot act any further in that direction."}
+  - element: LCV130
+    quantity: lcv130_position
+    tag: LCV130.POS
+    controller: LC130
+    citations:
+      - {document: manual, section: valve-travel, excerpt: "PCV101 and LCV130 travel from 0 % (shut) to 100 % (fully open), as their controller outputs do."}
+  - element: HV130
+    quantity: hv130_opening
+    tag: HV130.MV
+    citations:
+      - {document: manual, section: valve-travel, excerpt: "HV130 travels from 0 to 100 % as well."}
