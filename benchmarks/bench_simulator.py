@@ -292,7 +292,9 @@ def run_vam_plant(repeats: int = 3) -> dict[str, Any]:
         calls: dict[str, float] = {}
         for n in sizes:
             minutes = 10 if (n >= 1024 and h < 2) else 30
-            runs = [vam_closed_loop(n, minutes, h, every, SETPOINT_STEPS) for _ in range(repeats)]
+            runs = [
+                vam_closed_loop(n, minutes, h, every, SETPOINT_STEPS, reuse) for _ in range(repeats)
+            ]
             rates[f"n={n}"] = statistics.median(n * minutes / wall for _, wall, _ in runs)
             calls[f"n={n}"] = runs[0][2] / minutes
         x30, _, _ = vam_closed_loop(1, accuracy_minutes, h, every, SETPOINT_STEPS, reuse)
