@@ -115,9 +115,7 @@ def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path):
             "--param",
             "magnitude=1.2",
             "--timesteps",
-            "60000",
-            "--wall-time",
-            "15",  # the run after the restart trains for 15 s at most
+            "4096",  # the server is killed at the first progress point, a quarter in at most
             "--json",
         )
         assert sub.returncode == 0, sub.stderr
