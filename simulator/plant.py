@@ -15,13 +15,15 @@ import logging
 import math
 import numbers
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from enum import StrEnum
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from opsynth.simulator import batch
+from opsynth.simulator.batch import Limit, any_time, first_time, limit_events, row_index
 from opsynth.simulator.errors import InputError, SetpointError
 from opsynth.simulator.feed_section import FeedSectionModel, Inputs, S
 from opsynth.simulator.malfunctions import DisturbanceSet, Malfunction
@@ -44,6 +46,10 @@ from opsynth.simulator.signals import (
 
 logger = logging.getLogger(__name__)
 
+# the columns of Plant.trip_since and Plant.alarm_since
+_TRIP_COLUMNS = tuple(Limit(t.tag, f"trip_{t.side.value}", t.limit, t.action) for t in TRIPS)
+_ALARM_COLUMNS = tuple(Limit(a.tag, f"alarm_{a.side.value}", a.limit) for a in ALARM_LIMITS)
+
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 Rows = Sequence[int] | NDArray[np.integer[Any]]
@@ -52,16 +58,6 @@ Rows = Sequence[int] | NDArray[np.integer[Any]]
 class Mode(StrEnum):
     AUTO = "AUTO"
     MAN = "MAN"
-
-
-def _frozen(a: NDArray[Any]) -> NDArray[Any]:
-    out = np.array(a, copy=True)
-    out.flags.writeable = False
-    return out
-
-
-def _shift(malfunctions: Iterable[Malfunction], by: float) -> tuple[Malfunction, ...]:
-    return tuple(replace(m, onset_min=m.onset_min + by) for m in malfunctions)
 
 
 @dataclass(frozen=True)
@@ -89,41 +85,28 @@ class PlantSnapshot:
     @property
     def tripped(self) -> BoolArray:
         """Whether each plant has tripped, shape (n,)."""
-        return _any_time(self.trip_since)
+        return any_time(self.trip_since)
 
     @property
     def trip_time(self) -> FloatArray:
         """When each plant first tripped (minutes, NaN if never), shape (n,)."""
-        return _first_time(self.trip_since)
+        return first_time(self.trip_since)
 
     def take(self, rows: Rows) -> PlantSnapshot:
         """The snapshot of ``rows`` (repeats allowed), at the same time ``t``."""
-        idx = np.asarray(rows, dtype=np.int64).reshape(-1)
-        if len(idx) and (idx.min() < -self.n or idx.max() >= self.n):
-            raise IndexError(f"rows {idx.tolist()} out of range for a snapshot of {self.n} plants")
+        idx = row_index(rows, self.n)
         return PlantSnapshot(
             self.t,
-            _frozen(self.x[idx]),
+            batch.frozen(self.x[idx]),
             _inputs_rows(self.inputs, idx, frozen=True),
             tuple(self.malfunctions[i] for i in idx),
-            _frozen(self.trip_since[idx]),
-            _frozen(self.alarm_since[idx]),
+            batch.frozen(self.trip_since[idx]),
+            batch.frozen(self.alarm_since[idx]),
         )
 
 
-def _any_time(since: FloatArray) -> BoolArray:
-    out: BoolArray = np.any(~np.isnan(since), axis=1, keepdims=False)
-    return out
-
-
-def _first_time(since: FloatArray) -> FloatArray:
-    first = np.where(np.isnan(since), np.inf, since).min(axis=1, initial=np.inf)
-    out: FloatArray = np.where(np.isinf(first), np.nan, first)
-    return out
-
-
 def _inputs_rows(inputs: Inputs, rows: Any, frozen: bool = False) -> Inputs:
-    take = _frozen if frozen else np.copy
+    take = batch.frozen if frozen else np.copy
     return Inputs(**{f.name: take(getattr(inputs, f.name)[rows]) for f in fields(inputs)})
 
 
@@ -184,41 +167,20 @@ class Plant:
     @property
     def tripped(self) -> BoolArray:
         """Whether each plant has tripped (any trip of ``TRIPS``), shape (n,)."""
-        return _any_time(self.trip_since)
+        return any_time(self.trip_since)
 
     @property
     def trip_time(self) -> FloatArray:
         """When each plant first tripped (minutes, NaN if never), shape (n,)."""
-        return _first_time(self.trip_since)
+        return first_time(self.trip_since)
 
     def trips(self) -> tuple[LimitEvent, ...]:
         """Every trip that has fired (and still holds its trip valve shut), by plant row."""
-        out = []
-        for i, j in zip(*np.nonzero(~np.isnan(self.trip_since)), strict=True):
-            tr = TRIPS[j]
-            out.append(
-                LimitEvent(
-                    int(i),
-                    tr.tag,
-                    f"trip_{tr.side.value}",
-                    tr.limit,
-                    float(self.trip_since[i, j]),
-                    tr.action,
-                )
-            )
-        return tuple(out)
+        return limit_events(self.trip_since, _TRIP_COLUMNS)
 
     def alarms(self) -> tuple[LimitEvent, ...]:
         """Every alarm active now (the reading beyond the limit at the last scan), by row."""
-        out = []
-        for i, j in zip(*np.nonzero(~np.isnan(self.alarm_since)), strict=True):
-            a = ALARM_LIMITS[j]
-            out.append(
-                LimitEvent(
-                    int(i), a.tag, f"alarm_{a.side.value}", a.limit, float(self.alarm_since[i, j])
-                )
-            )
-        return tuple(out)
+        return limit_events(self.alarm_since, _ALARM_COLUMNS)
 
     def _trip_values(self, x: FloatArray) -> FloatArray:
         """The true values the trips read (internal units), shape (n, len(TRIPS))."""
@@ -289,11 +251,11 @@ class Plant:
         """A read-only copy of the whole batch, or of ``rows`` (repeats allowed)."""
         snap = PlantSnapshot(
             self.t,
-            _frozen(self.x),
+            batch.frozen(self.x),
             _inputs_rows(self.inputs, slice(None), frozen=True),
             self._malfunctions,
-            _frozen(self.trip_since),
-            _frozen(self.alarm_since),
+            batch.frozen(self.trip_since),
+            batch.frozen(self.alarm_since),
         )
         return snap if rows is None else snap.take(rows)
 
@@ -332,7 +294,7 @@ class Plant:
         self.alarm_since[idx] = snapshot.alarm_since + shift
         per_plant = list(self._malfunctions)
         for j, i in enumerate(idx.tolist()):
-            per_plant[i] = _shift(snapshot.malfunctions[j], shift)
+            per_plant[i] = batch.shift_onsets(snapshot.malfunctions[j], shift)
         self._set_malfunctions(per_plant)
 
     def clear_trips(self, rows: Rows | None = None) -> None:

@@ -37,13 +37,15 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from functools import cache
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from opsynth.simulator import batch
+from opsynth.simulator.batch import Limit, any_time, first_time, limit_events, row_index
 from opsynth.simulator.errors import InputError, IntegrationError, SetpointError
 from opsynth.simulator.plants import LimitEvent
 from opsynth.simulator.signals import Origin, Signal, SignalKind
@@ -83,6 +85,9 @@ LEVEL_STATES: tuple[int, ...] = (
 )
 """Level states (fraction of the working volume), saturated to [0, 1] after each step."""
 MODES = ("AUTO", "MAN")
+# the columns of VamPlant.trip_since and VamPlant.alarm_since
+_TRIP_COLUMNS = tuple(Limit(a.tag, "trip_hi", a.limit, TRIP_ACTION) for a in TRIP_LIMITS)
+_ALARM_COLUMNS = tuple(Limit(a.tag, f"alarm_{a.side.value}", a.limit) for a in ALARM_LIMITS)
 
 _TABLE = ctl.default_loop_table()
 _CONT = ctl.continuous_loops(_TABLE)
@@ -112,15 +117,9 @@ def _rows_of(a: Any, idx: Any) -> Any:
     return np.array(a[idx], copy=True)
 
 
-def _frozen(a: NDArray[Any]) -> NDArray[Any]:
-    out = np.array(a, copy=True)
-    out.flags.writeable = False
-    return out
-
-
 def _tuple_rows(t: Any, idx: Any, frozen: bool = False) -> Any:
     """Rows ``idx`` of every array field of a NamedTuple (copies)."""
-    take = _frozen if frozen else np.copy
+    take = batch.frozen if frozen else np.copy
     return type(t)(*(take(np.asarray(a)[idx]) for a in t))
 
 
@@ -139,24 +138,6 @@ def _dist_tile(d: model.Disturbances, r: int) -> model.Disturbances:
     if r == 1:
         return d
     return model.Disturbances(**{f.name: _tile_rows(getattr(d, f.name), r) for f in fields(d)})
-
-
-def _any_time(since: FloatArray) -> BoolArray:
-    out: BoolArray = np.any(~np.isnan(since), axis=1)
-    return out
-
-
-def _first_time(since: FloatArray) -> FloatArray:
-    first = np.where(np.isnan(since), np.inf, since).min(axis=1, initial=np.inf)
-    out: FloatArray = np.where(np.isinf(first), np.nan, first)
-    return out
-
-
-def _shift(malfunctions: Iterable[Any], by: float) -> tuple[Any, ...]:
-    return tuple(
-        replace(m, onset_min=m.onset_min + by) if hasattr(m, "onset_min") else m
-        for m in malfunctions
-    )
 
 
 @dataclass(frozen=True)
@@ -190,31 +171,29 @@ class VamSnapshot:
 
     @property
     def tripped(self) -> BoolArray:
-        return _any_time(self.trip_since)
+        return any_time(self.trip_since)
 
     @property
     def trip_time(self) -> FloatArray:
-        return _first_time(self.trip_since)
+        return first_time(self.trip_since)
 
     def take(self, rows: Rows) -> VamSnapshot:
         """The snapshot of ``rows`` (repeats allowed), at the same time ``t``."""
-        idx = np.asarray(rows, dtype=np.int64).reshape(-1)
-        if len(idx) and (idx.min() < -self.n or idx.max() >= self.n):
-            raise IndexError(f"rows {idx.tolist()} out of range for a snapshot of {self.n} plants")
+        idx = row_index(rows, self.n)
         return VamSnapshot(
             self.t,
-            _frozen(self.X[idx]),
+            batch.frozen(self.X[idx]),
             _tuple_rows(self.control, idx, frozen=True),
             _tuple_rows(self.aux, idx, frozen=True),
-            _frozen(self.age[idx]),
+            batch.frozen(self.age[idx]),
             _tuple_rows(self.readings, idx, frozen=True),
-            None if self.stage is None else _frozen(self.stage[idx]),
-            _frozen(self.jac_age[idx]),
-            _frozen(self.o2_cut[idx]),
+            None if self.stage is None else batch.frozen(self.stage[idx]),
+            batch.frozen(self.jac_age[idx]),
+            batch.frozen(self.o2_cut[idx]),
             _tuple_rows(self.memory, idx, frozen=True),
             tuple(self.malfunctions[i] for i in idx),
-            _frozen(self.trip_since[idx]),
-            _frozen(self.alarm_since[idx]),
+            batch.frozen(self.trip_since[idx]),
+            batch.frozen(self.alarm_since[idx]),
         )
 
 
@@ -371,11 +350,11 @@ class VamPlant:
 
     @property
     def tripped(self) -> BoolArray:
-        return _any_time(self.trip_since)
+        return any_time(self.trip_since)
 
     @property
     def trip_time(self) -> FloatArray:
-        return _first_time(self.trip_since)
+        return first_time(self.trip_since)
 
     # ----- malfunctions -----------------------------------------------------------------
     @staticmethod
@@ -574,30 +553,11 @@ class VamPlant:
 
     def trips(self) -> tuple[LimitEvent, ...]:
         """Every trip that has fired (its interlock still holds), by plant row."""
-        return tuple(
-            LimitEvent(
-                int(i),
-                TRIP_LIMITS[j].tag,
-                "trip_hi",
-                TRIP_LIMITS[j].limit,
-                float(self.trip_since[i, j]),
-                TRIP_ACTION,
-            )
-            for i, j in zip(*np.nonzero(~np.isnan(self.trip_since)), strict=True)
-        )
+        return limit_events(self.trip_since, _TRIP_COLUMNS)
 
     def alarms(self) -> tuple[LimitEvent, ...]:
         """Every alarm active now (the reading beyond its limit after the last step)."""
-        return tuple(
-            LimitEvent(
-                int(i),
-                ALARM_LIMITS[j].tag,
-                f"alarm_{ALARM_LIMITS[j].side.value}",
-                ALARM_LIMITS[j].limit,
-                float(self.alarm_since[i, j]),
-            )
-            for i, j in zip(*np.nonzero(~np.isnan(self.alarm_since)), strict=True)
-        )
+        return limit_events(self.alarm_since, _ALARM_COLUMNS)
 
     def clear_trips(self, rows: Rows | None = None) -> None:
         """Reset the trips of ``rows`` (all by default): the interlock lets the O2 in again."""
@@ -611,18 +571,18 @@ class VamPlant:
         """A read-only copy of the whole batch, or of ``rows`` (repeats allowed)."""
         snap = VamSnapshot(
             self.t,
-            _frozen(self.X),
+            batch.frozen(self.X),
             _tuple_rows(self.control, slice(None), frozen=True),
             _tuple_rows(self.aux, slice(None), frozen=True),
-            _frozen(self.age),
+            batch.frozen(self.age),
             _tuple_rows(self.readings, slice(None), frozen=True),
             self._stage,
-            _frozen(self.jac_age),
-            _frozen(self.o2_cut),
+            batch.frozen(self.jac_age),
+            batch.frozen(self.o2_cut),
             _tuple_rows(self.memory, slice(None), frozen=True),
             self._malfunctions,
-            _frozen(self.trip_since),
-            _frozen(self.alarm_since),
+            batch.frozen(self.trip_since),
+            batch.frozen(self.alarm_since),
         )
         return snap if rows is None else snap.take(rows)
 
@@ -689,7 +649,7 @@ class VamPlant:
         self.alarm_since[idx] = s.alarm_since + shift
         per_plant = list(self._malfunctions)
         for j, i in enumerate(idx.tolist()):
-            per_plant[i] = _shift(s.malfunctions[j], shift)
+            per_plant[i] = batch.shift_onsets(s.malfunctions[j], shift)
         self._set_malfunctions(per_plant)
 
     @staticmethod
