@@ -32,6 +32,44 @@ START = ParamSpec(
 )
 
 
+def param_of(scenario: str, params: tuple[ParamSpec, ...], name: str) -> ParamSpec:
+    """The parameter ``name`` of a scenario; ScenarioError listing the valid ones."""
+    for p in params:
+        if p.name == name:
+            return p
+    raise ScenarioError(
+        f"scenario {scenario!r} has no parameter {name!r}; "
+        f"valid: {', '.join(p.name for p in params)}"
+    )
+
+
+def resolve_params(
+    scenario: str, params: tuple[ParamSpec, ...], values: Mapping[str, Any] | None
+) -> dict[str, float]:
+    """Every parameter of a scenario with defaults filled in, each checked against its range:
+    ScenarioError names the first unknown, non-numeric or out-of-range one. Any plant's
+    scenarios resolve their parameters here."""
+    given = dict(values or {})
+    for name in given:
+        param_of(scenario, params, name)
+    out: dict[str, float] = {}
+    for p in params:
+        raw = given.get(p.name, p.default)
+        try:
+            v = float(raw)
+        except (TypeError, ValueError):
+            raise ScenarioError(
+                f"scenario {scenario!r}: parameter {p.name!r} must be a number, got {raw!r}"
+            ) from None
+        if not p.lo <= v <= p.hi:
+            raise ScenarioError(
+                f"scenario {scenario!r}: parameter {p.name!r} = {v:g} is outside its range "
+                f"{p.lo:g}..{p.hi:g} {p.unit}"
+            )
+        out[p.name] = v
+    return out
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A named malfunction scenario: parameters with ranges and how they become malfunctions.
@@ -47,35 +85,11 @@ class Scenario:
     build: Callable[[Mapping[str, float]], tuple[Malfunction, ...]]
 
     def param(self, name: str) -> ParamSpec:
-        for p in self.params:
-            if p.name == name:
-                return p
-        raise ScenarioError(
-            f"scenario {self.name!r} has no parameter {name!r}; "
-            f"valid: {', '.join(p.name for p in self.params)}"
-        )
+        return param_of(self.name, self.params, name)
 
     def resolve(self, values: Mapping[str, Any] | None = None) -> dict[str, float]:
         """All parameters with defaults filled in; raises ScenarioError naming bad ones."""
-        values = dict(values or {})
-        out: dict[str, float] = {}
-        for name in values:
-            self.param(name)
-        for p in self.params:
-            raw = values.get(p.name, p.default)
-            try:
-                v = float(raw)
-            except (TypeError, ValueError):
-                raise ScenarioError(
-                    f"scenario {self.name!r}: parameter {p.name!r} must be a number, got {raw!r}"
-                ) from None
-            if not p.lo <= v <= p.hi:
-                raise ScenarioError(
-                    f"scenario {self.name!r}: parameter {p.name!r} = {v:g} is outside its range "
-                    f"{p.lo:g}..{p.hi:g} {p.unit}"
-                )
-            out[p.name] = v
-        return out
+        return resolve_params(self.name, self.params, values)
 
     def malfunctions(self, values: Mapping[str, Any] | None = None) -> tuple[Malfunction, ...]:
         return self.build(self.resolve(values))

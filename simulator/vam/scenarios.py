@@ -66,7 +66,7 @@ from numpy.typing import NDArray
 
 from opsynth.simulator.errors import ScenarioError
 from opsynth.simulator.plants import MalfunctionHook
-from opsynth.simulator.scenarios import ParamSpec
+from opsynth.simulator.scenarios import ParamSpec, param_of, resolve_params
 from opsynth.simulator.vam import constants as cst
 from opsynth.simulator.vam import layout as lay
 from opsynth.simulator.vam import model
@@ -465,35 +465,11 @@ class VamScenario:
     """What to know when running it (e.g. the step size a transient needs)."""
 
     def param(self, name: str) -> ParamSpec:
-        for p in self.params:
-            if p.name == name:
-                return p
-        raise ScenarioError(
-            f"scenario {self.name!r} has no parameter {name!r}; "
-            f"valid: {', '.join(p.name for p in self.params)}"
-        )
+        return param_of(self.name, self.params, name)
 
     def resolve(self, values: Mapping[str, Any] | None = None) -> dict[str, float]:
         """Every parameter with defaults filled in; ScenarioError names a bad one."""
-        given = dict(values or {})
-        for name in given:
-            self.param(name)
-        out: dict[str, float] = {}
-        for p in self.params:
-            raw = given.get(p.name, p.default)
-            try:
-                v = float(raw)
-            except (TypeError, ValueError):
-                raise ScenarioError(
-                    f"scenario {self.name!r}: parameter {p.name!r} must be a number, got {raw!r}"
-                ) from None
-            if not p.lo <= v <= p.hi:
-                raise ScenarioError(
-                    f"scenario {self.name!r}: parameter {p.name!r} = {v:g} is outside its range "
-                    f"{p.lo:g}..{p.hi:g} {p.unit}"
-                )
-            out[p.name] = v
-        return out
+        return resolve_params(self.name, self.params, values)
 
     def malfunctions(self, values: Mapping[str, Any] | None = None) -> tuple[VamMalfunction, ...]:
         v = self.resolve(values)
