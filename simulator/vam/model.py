@@ -81,6 +81,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 from opsynth.simulator.feed_section import FeedSectionParams
 from opsynth.simulator.vam import constants as c
@@ -93,6 +94,7 @@ from opsynth.simulator.vam.fehe import fehe
 from opsynth.simulator.vam.gas_removal import co2_removal, gas_removal, mix
 from opsynth.simulator.vam.hac_tank import hac_tank, tank_composition
 from opsynth.simulator.vam.reactor import SECTION_VOLUME, reactor
+from opsynth.simulator.vam.reactor import pressure_drop as reactor_pressure_drop
 from opsynth.simulator.vam.separator import FLASH_OFFSET, separator
 from opsynth.simulator.vam.separator import UA as SEPARATOR_UA
 from opsynth.simulator.vam.streams import FloatArray, Stream
@@ -271,6 +273,42 @@ def conserve_holdups(x: FloatArray, dx: FloatArray) -> None:
     dx[:, lay.SEPARATOR_P] += P * dx[:, lay.SEPARATOR_TV] / (x[:, lay.SEPARATOR_TV] + 273.15)
 
 
+def _fraction_groups() -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    six = [list(range(first, first + 6)) for first, _ in _SIX_VESSELS]
+    six.append(list(range(lay.SEPARATOR.start + 8, lay.SEPARATOR.start + 14)))  # gas loop y
+    a0 = lay.ABSORBER.start
+    six += [[a0 + 8 * j + k for j in range(6)] for k in range(lay.N_ABSORBER_STAGES)]
+    c0 = lay.COLUMN.start
+    two = [[c0 + k, c0 + 20 + k] for k in range(lay.N_COLUMN_TRAYS)]
+    two += [[first, first + 1] for first, _ in _THREE_VESSELS]
+    return np.array(six, dtype=np.intp), np.array(two, dtype=np.intp)
+
+
+_FRACTIONS_6, _FRACTIONS_2 = _fraction_groups()
+"""Mole-fraction states of each vessel or stage (the last component by difference)."""
+_NON_NEGATIVE = np.concatenate(
+    [
+        np.arange(lay.REACTOR.start, lay.REACTOR.start + 60),  # reactor concentrations
+        np.arange(lay.ABSORBER.start + 48, lay.ABSORBER.start + 56),  # absorber stage holdups
+        np.arange(lay.COLUMN.start + 40, lay.COLUMN.start + 60),  # column tray holdups
+    ]
+)
+
+
+def physical_states(x: FloatArray) -> FloatArray:
+    """x (n, 246) projected onto the physical set [ours]: every vessel's mole fractions in
+    [0, 1] with the one by difference >= 0 (negative fractions set to 0, then the fractions
+    divided by their sum where it exceeds 1), concentrations and holdups >= 0. A physical
+    state is returned unchanged (bit for bit); rows are treated independently."""
+    out = x.copy()
+    for groups in (_FRACTIONS_6, _FRACTIONS_2):
+        f = np.maximum(out[:, groups], 0.0)
+        total = f.sum(axis=2, keepdims=True)
+        out[:, groups] = np.where(total > 1.0, f / np.where(total > 1.0, total, 1.0), f)
+    out[:, _NON_NEGATIVE] = np.maximum(out[:, _NON_NEGATIVE], 0.0)
+    return out
+
+
 def delivered_mvs(u: FloatArray, d: Disturbances) -> FloatArray:
     """(n, 26) what the final elements deliver for controller outputs u (n, 26): the stuck
     value where ``d.mv_stuck`` is set, times ``d.mv_factor``."""
@@ -294,6 +332,27 @@ def seen_measurements(m: FloatArray, d: Disturbances) -> FloatArray:
     if d.measurement_hold is not None:
         seen = np.where(np.isnan(d.measurement_hold), seen, d.measurement_hold)
     return seen
+
+
+def vapour_exit_limit(
+    F_vapour: FloatArray,
+    F_o2: FloatArray,
+    feed: Stream,
+    P_vaporizer: FloatArray,
+    P_separator: FloatArray,
+) -> FloatArray:
+    """The vaporizer vapour (MV 5, kmol/min) the path through the reactor passes [ours]: the
+    reactor's pressure drop f rho V^2 (W2 Eq. 6) grows with the square of its feed
+    ``feed.F`` = MV 5 + O2, and the gas reaches the separator, so the drop cannot exceed
+    P_vaporizer - P_separator; at a larger asked-for MV 5 the flow is the one whose drop equals
+    that difference (no difference, no flow). At the base case the limit is ~7 % above MV 5."""
+    drop = reactor_pressure_drop(feed, P_vaporizer)
+    avail = np.maximum(P_vaporizer - P_separator, 0.0)
+    over = drop > avail
+    ratio = np.sqrt(avail / np.where(over, drop, 1.0))
+    F_max = np.maximum(feed.F * ratio - F_o2, 0.0)
+    out: FloatArray = np.where(over, np.minimum(F_vapour, F_max), F_vapour)
+    return out
 
 
 def rhs(
@@ -397,6 +456,22 @@ def rhs(
     )
     o2 = Stream(u[:, 0] * d.o2_feed, np.tile(c.FRESH_O2_X, (n, 1)), _full(n, c.FEED_T))
     rct_feed = mix(vap.heater_out, o2, vapour=True)
+    # the vaporizer exit valve passes no more than the pressure across the reactor drives:
+    # the tube's drop f rho V^2 cannot exceed vaporizer minus separator pressure [ours]
+    F_vap = vapour_exit_limit(u[:, 4], o2.F, rct_feed, vap.P, P_sep)
+    if np.any(F_vap < u[:, 4]):
+        u = u.copy()
+        u[:, 4] = F_vap
+        vap = vaporizer(
+            x[:, lay.VAPORIZER],
+            x[:, lay.T_VAP_HEATER_OUT],
+            vap_gas,
+            Stream(u[:, 25], x_tank, T_tank),
+            u[:, 4],
+            u[:, 3],
+            u[:, 5],
+        )
+        rct_feed = mix(vap.heater_out, o2, vapour=True)
     T_shell = u[:, 6]
     if d.reactor_cooling is not None:
         T_mean = x[:, lay.REACTOR][:, 60:70].mean(axis=1)

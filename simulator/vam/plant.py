@@ -290,6 +290,61 @@ def _make_rhs(
     return f
 
 
+_SUBSTEPS = 4
+"""A rejected step is redone in this many sub-steps (ours)."""
+_SUBSTEP_DEPTH = 3
+"""... and a rejected sub-step split again, at most this deep (h / 64 at 1-min steps)."""
+_REJECT = 1e-2
+"""A step is rejected where a mole fraction leaves [0, 1] (or a holdup or concentration
+falls below 0) by more than this: the step left the region its Jacobian describes."""
+
+
+def _ros2(
+    f: Callable[[FloatArray], FloatArray],
+    X: FloatArray,
+    f0: FloatArray,
+    inv: FloatArray,
+    h: float,
+) -> FloatArray:
+    """One ROS2 step from X (f0 = f(X), inv = (I - gamma h J)^-1); non-finite where the second
+    stage is."""
+    k1 = np.matmul(inv, f0[:, :, None])[:, :, 0]
+    f1 = f(X + h * k1)
+    k2 = np.matmul(inv, (f1 - 2.0 * k1)[:, :, None])[:, :, 0]
+    out: FloatArray = X + (1.5 * h) * k1 + (0.5 * h) * k2
+    return out
+
+
+def _rejected(X: FloatArray) -> BoolArray:
+    """Rows whose step must be redone: a non-finite state, or a composition, holdup or
+    concentration far outside its physical range (``_REJECT``)."""
+    finite = np.isfinite(X).all(axis=1)
+    m = np.where(np.isfinite(X[:, :N_MODEL]), X[:, :N_MODEL], 0.0)
+    far = (np.abs(model.physical_states(m) - m) > _REJECT).any(axis=1)
+    out: BoolArray = ~finite | far
+    return out
+
+
+def _physical(X: FloatArray) -> FloatArray:
+    """Levels saturated at the vessel limits, compositions, holdups and concentrations
+    projected onto their physical ranges (``model.physical_states``)."""
+    out = X.copy()
+    out[:, :N_MODEL] = model.physical_states(X[:, :N_MODEL])
+    out[:, LEVEL_STATES] = np.clip(out[:, LEVEL_STATES], 0.0, 1.0)
+    return out
+
+
+def _rows_args(args: tuple[Any, ...], rows: IntArray) -> tuple[Any, ...]:
+    cs, d, aux, time, o2 = args
+    return (
+        _tuple_rows(cs, rows),
+        _dist_rows(d, rows),
+        _tuple_rows(aux, rows),
+        time[rows],
+        o2[rows],
+    )
+
+
 def _first_row(res: model.ModelResult) -> model.ModelResult:
     parts: list[Any] = [
         type(v)(*(a[:1] for a in v)) if isinstance(v, tuple) else v[:1] for v in res
@@ -518,13 +573,13 @@ class VamPlant:
                 self._refresh(due, f0, args)
             assert self._stage is not None
             inv = self._stage
-            k1 = np.matmul(inv, f0[:, :, None])[:, :, 0]
-            f1 = f(X + h * k1)
-            self._check(f1, "derivative (stage 2)")
-            k2 = np.matmul(inv, (f1 - 2.0 * k1)[:, :, None])[:, :, 0]
-            X_new = X + (1.5 * h) * k1 + (0.5 * h) * k2
+            X_new = _ros2(f, X, f0, inv, h)
+            bad = np.flatnonzero(_rejected(X_new))
+            if bad.size:  # those rows again in shorter steps, each with a fresh Jacobian
+                X_new[bad] = self._substeps(bad, X[bad], args, h, _SUBSTEP_DEPTH)
+                self.jac_age[bad] = -1
             self._check(X_new, "state")
-        X_new[:, LEVEL_STATES] = np.clip(X_new[:, LEVEL_STATES], 0.0, 1.0)
+        X_new = _physical(X_new)
         self.jac_age += 1
         self.X = X_new
         self.control = ctl.unpack(cs, X_new[:, N_MODEL:], _TABLE)
@@ -535,6 +590,38 @@ class VamPlant:
         self.aux = res.aux_next
         self.readings = _readings(res)
         self._judge(n)
+
+    def _substeps(
+        self, rows: IntArray, X: FloatArray, args: tuple[Any, ...], h: float, depth: int
+    ) -> FloatArray:
+        """``rows`` (states X) integrated over h in _SUBSTEPS steps, each with a fresh
+        Jacobian; a sub-step that is rejected again is split again, ``depth`` times."""
+        sub_args = _rows_args(args, rows)
+        f = _make_rhs(*sub_args)
+        hs = h / _SUBSTEPS
+        for _ in range(_SUBSTEPS):
+            f0 = f(X)
+            self._check(f0, "derivative (sub-step)")
+            jac = ig.fd_jacobian(f, X, f0, jacobian_pattern(), scale=_SCALE, stack=True)
+            try:
+                inv = ig.stage_matrix(jac, hs, "inverse").matrix
+            except IntegrationError as err:
+                raise IntegrationError(
+                    f"{PLANT_ID} at t = {self.t:g} min, rows {rows.tolist()}: {err}"
+                ) from err
+            X_next = _ros2(f, X, f0, inv, hs)
+            again = np.flatnonzero(_rejected(X_next))
+            if again.size:
+                if depth <= 1:
+                    raise IntegrationError(
+                        f"{PLANT_ID}: the step from t = {self.t:g} min leaves the physical "
+                        f"states even in steps of {hs:g} min: plants {rows[again].tolist()}"
+                    )
+                X_next[again] = self._substeps(
+                    again, X[again], _rows_args(sub_args, again), hs, depth - 1
+                )
+            X = _physical(X_next)
+        return X
 
     def advance(self, minutes: float) -> None:
         """Run ``minutes`` of simulation time (a whole number of steps ``dt``; 0 does nothing)."""
