@@ -576,7 +576,7 @@ class VamPlant:
             X_new = _ros2(f, X, f0, inv, h)
             bad = np.flatnonzero(_rejected(X_new))
             if bad.size:  # those rows again in shorter steps, each with a fresh Jacobian
-                X_new[bad] = self._substeps(bad, X[bad], args, h, _SUBSTEP_DEPTH)
+                X_new[bad] = self._substeps(bad, X[bad], _rows_args(args, bad), h, _SUBSTEP_DEPTH)
                 self.jac_age[bad] = -1
             self._check(X_new, "state")
         X_new = _physical(X_new)
@@ -592,12 +592,12 @@ class VamPlant:
         self._judge(n)
 
     def _substeps(
-        self, rows: IntArray, X: FloatArray, args: tuple[Any, ...], h: float, depth: int
+        self, plants: IntArray, X: FloatArray, args: tuple[Any, ...], h: float, depth: int
     ) -> FloatArray:
-        """``rows`` (states X) integrated over h in _SUBSTEPS steps, each with a fresh
-        Jacobian; a sub-step that is rejected again is split again, ``depth`` times."""
-        sub_args = _rows_args(args, rows)
-        f = _make_rhs(*sub_args)
+        """Plants ``plants`` (states X, step arguments ``args`` already taken at their rows)
+        integrated over h in ``_SUBSTEPS`` steps, each with a fresh Jacobian; a sub-step
+        rejected again is split again, ``depth`` levels in all."""
+        f = _make_rhs(*args)
         hs = h / _SUBSTEPS
         for _ in range(_SUBSTEPS):
             f0 = f(X)
@@ -607,7 +607,7 @@ class VamPlant:
                 inv = ig.stage_matrix(jac, hs, "inverse").matrix
             except IntegrationError as err:
                 raise IntegrationError(
-                    f"{PLANT_ID} at t = {self.t:g} min, rows {rows.tolist()}: {err}"
+                    f"{PLANT_ID} at t = {self.t:g} min, plants {plants.tolist()}: {err}"
                 ) from err
             X_next = _ros2(f, X, f0, inv, hs)
             again = np.flatnonzero(_rejected(X_next))
@@ -615,10 +615,10 @@ class VamPlant:
                 if depth <= 1:
                     raise IntegrationError(
                         f"{PLANT_ID}: the step from t = {self.t:g} min leaves the physical "
-                        f"states even in steps of {hs:g} min: plants {rows[again].tolist()}"
+                        f"states even in steps of {hs:g} min: plants {plants[again].tolist()}"
                     )
                 X_next[again] = self._substeps(
-                    again, X[again], _rows_args(sub_args, again), hs, depth - 1
+                    plants[again], X[again], _rows_args(args, again), hs, depth - 1
                 )
             X = _physical(X_next)
         return X
