@@ -65,6 +65,12 @@ unchanged) [all ours]:
   cooling at the drum): the shell temperature the tubes see is T_mean - f (T_mean - MV 7),
   T_mean the mean of the ten section temperatures, so the total shell duty is f times the
   normal duty at the same tube temperatures (the profile's shape is kept).
+- The vaporizer exit (MV 5) passes no more than the pressure across the reactor drives
+  (``vapour_exit_limit``) [ours]: W3 takes MV 5 as a flow whatever the pressures, so a loop
+  pressure that falls at once (a compressor losing head, a PC130 transmitter reading low:
+  loop 5's set point tracks it) opened PCV131 to its 50 kmol/min limit, the reactor's
+  f rho V^2 drop exceeded its inlet pressure and the outlet compositions went negative. At
+  the base case the limit is ~7 % above MV 5 and inactive.
 - ``catalyst_age`` (n,): minutes added to the catalyst age (``time``) the activity uses
   (W1 Eq. 8 / W3 ``reaction_rate.c``): a catalyst-decay scenario in compressed time.
 - ``measurement_bias`` (n, 43): added to the readings (transmitter bias, engineering units);

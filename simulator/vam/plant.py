@@ -16,13 +16,23 @@ One step of size ``dt`` (1 min by default) from time t (research note §5; contr
    pattern found once numerically) REUSED over ``jacobian_every`` steps (default 10; E measured
    the 1-s reference followed within 2e-3 of every MV range over 60 min that way) and refreshed
    early, per row, after a set-point, output or mode change, a malfunction onset or a restore;
-3. levels saturate at the vessel limits (0..1 of the working volume between the level taps,
-   W1 §4.2 p.874; ours: above the upper tap the vessel is full), then the readings of t + dt
-   (one more RHS call), trips and alarms.
+3. a row whose step is rejected (a non-finite state, or a mole fraction, holdup or
+   concentration more than ``_REJECT`` outside its physical range: the step left the region
+   its Jacobian describes, e.g. a reactor running away on a loss of drum cooling or a
+   decanter phase pumped dry) is redone alone in ``_SUBSTEPS`` sub-steps, each with a fresh
+   Jacobian, split again if rejected again (at most ``_SUBSTEP_DEPTH`` levels, then
+   ``IntegrationError``) [ours];
+4. levels saturate at the vessel limits (0..1 of the working volume between the level taps,
+   W1 §4.2 p.874; ours: above the upper tap the vessel is full) and the small excursions an
+   accepted step leaves are projected away (``model.physical_states``: mole fractions in
+   [0, 1], holdups and concentrations >= 0), then the readings of t + dt (one more RHS call),
+   trips and alarms. Readings saturate at their instrument spans (the signal table's lo..hi),
+   as a 4-20 mA signal does; the controllers see the saturated readings too [ours].
 
-Three RHS calls per step plus the Jacobian refreshes. Every row is computed by the same
-row-independent operations whatever the batch, so a batch row equals that plant run alone bit
-for bit, and the same inputs give the same trajectory.
+Three RHS calls per step plus the Jacobian refreshes (and the sub-steps of rejected rows).
+Every row is computed by the same row-independent operations whatever the batch (a rejected
+row is redone on its own), so a batch row equals that plant run alone bit for bit, and the
+same inputs give the same trajectory.
 
 Malfunctions (``scenarios.VamMalfunction``) act through ``model.Disturbances``: at each step a
 ``scenarios.FaultSchedule`` of the batch captures what a frozen transmitter or a valve stuck
@@ -275,12 +285,14 @@ def _make_rhs(
         z = X[:, N_MODEL:]
         mv = ctl.continuous_mv(z, cs_r, _TABLE)
         mv[:, 0] = np.where(_tile_rows(o2_cut, r), 0.0, mv[:, 0])
-        res = model.rhs(
-            X[:, :N_MODEL],
-            mv,
-            _dist_tile(d, r),
-            model.Aux(*(_tile_rows(a, r) for a in aux)),
-            _tile_rows(time, r),
+        res = _transmitted(
+            model.rhs(
+                X[:, :N_MODEL],
+                mv,
+                _dist_tile(d, r),
+                model.Aux(*(_tile_rows(a, r) for a in aux)),
+                _tile_rows(time, r),
+            )
         )
         dz = ctl.continuous_rhs(z, res.measurements, cs_r, _TABLE)
         if keep is not None:
@@ -343,6 +355,28 @@ def _rows_args(args: tuple[Any, ...], rows: IntArray) -> tuple[Any, ...]:
         time[rows],
         o2[rows],
     )
+
+
+def _spans() -> tuple[FloatArray, FloatArray]:
+    lo = np.full(lay.N_MEASUREMENTS, -np.inf)
+    hi = np.full(lay.N_MEASUREMENTS, np.inf)
+    for sig in VAM_SIGNALS:
+        if sig.read.origin is Origin.TRANSMITTER and sig.read.name in lay.MEASUREMENT_INDEX:
+            i = lay.MEASUREMENT_INDEX[sig.read.name]
+            a, b = (float(sig.scaling.to_internal(v, P_ATM_PSIA)) for v in (sig.lo, sig.hi))
+            lo[i], hi[i] = min(a, b), max(a, b)
+    return lo, hi
+
+
+_SPAN_LO, _SPAN_HI = _spans()
+"""Each measurement's instrument span (the signal table's lo..hi) in model units."""
+
+
+def _transmitted(res: model.ModelResult) -> model.ModelResult:
+    """The readings as the instruments send them: saturated at their spans, as a 4-20 mA
+    signal is (the controllers and the operator see these; the process values stay in
+    ``true_measurements``) [ours]."""
+    return res._replace(measurements=np.clip(res.measurements, _SPAN_LO, _SPAN_HI))
 
 
 def _first_row(res: model.ModelResult) -> model.ModelResult:
