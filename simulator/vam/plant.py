@@ -333,7 +333,7 @@ def _rejected(X: FloatArray) -> BoolArray:
     finite = np.isfinite(X).all(axis=1)
     m = np.where(np.isfinite(X[:, :N_MODEL]), X[:, :N_MODEL], 0.0)
     far = (np.abs(model.physical_states(m) - m) > _REJECT).any(axis=1)
-    out: BoolArray = ~finite | far
+    out: BoolArray = np.asarray(~finite | far, dtype=np.bool_)
     return out
 
 
