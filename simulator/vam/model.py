@@ -414,8 +414,12 @@ def rhs(
         u[:, 10],
     )
     P_abs = comp.discharge_pressure
+    # (each equipment hook leaves a row at its normal value 1 bit for bit as without the hook,
+    # so that a batch mixing scenarios equals its plants run alone)
     if d.compressor_head is not None:
-        P_abs = P_sep + d.compressor_head * (P_abs - P_sep)
+        P_abs = np.where(
+            d.compressor_head == 1.0, P_abs, P_sep + d.compressor_head * (P_abs - P_sep)
+        )
 
     # --- HAc tank composition (its derivatives come last, after the column)
     tank_s = x[:, lay.HAC_TANK]
@@ -481,7 +485,9 @@ def rhs(
     T_shell = u[:, 6]
     if d.reactor_cooling is not None:
         T_mean = x[:, lay.REACTOR][:, 60:70].mean(axis=1)
-        T_shell = T_mean - d.reactor_cooling * (T_mean - T_shell)
+        T_shell = np.where(
+            d.reactor_cooling == 1.0, T_shell, T_mean - d.reactor_cooling * (T_mean - T_shell)
+        )
     rct = reactor(x[:, lay.REACTOR], rct_feed, vap.P, T_shell, time)
     fh = fehe(x[:, lay.T_FEHE_COLD_OUT : lay.T_FEHE_HOT_OUT + 1], co.to_fehe, rct.outlet)
 
@@ -494,7 +500,9 @@ def rhs(
         H_in = thermo.vapour_enthalpy(sep_feed.x, sep_feed.T)
         H_in = H_in + (1.0 - d.separator_cooling) * _SEPARATOR_DUTY / F_in
         T_in = thermo.vapour_temperature_from_enthalpy(sep_feed.x, H_in)
-        sep_feed = Stream(sep_feed.F, sep_feed.x, T_in)
+        sep_feed = Stream(
+            sep_feed.F, sep_feed.x, np.where(d.separator_cooling == 1.0, sep_feed.T, T_in)
+        )
     sep = separator(
         sep_s, sep_feed, F_sep_liq, u[:, 8], u[:, 9], beta0=aux.beta_separator, w3_exact=w3_exact
     )
