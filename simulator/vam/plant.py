@@ -16,12 +16,13 @@ One step of size ``dt`` (1 min by default) from time t (research note §5; contr
    pattern found once numerically) REUSED over ``jacobian_every`` steps (default 10; E measured
    the 1-s reference followed within 2e-3 of every MV range over 60 min that way) and refreshed
    early, per row, after a set-point, output or mode change, a malfunction onset or a restore;
-3. a row whose step is rejected (a non-finite state, or a mole fraction, holdup or
-   concentration more than ``_REJECT`` outside its physical range: the step left the region
-   its Jacobian describes, e.g. a reactor running away on a loss of drum cooling or a
-   decanter phase pumped dry) is redone alone in ``_SUBSTEPS`` sub-steps, each with a fresh
-   Jacobian, split again if rejected again (at most ``_SUBSTEP_DEPTH`` levels, then
-   ``IntegrationError``) [ours];
+3. a row whose step is rejected (a non-finite state, a mole fraction, holdup or
+   concentration more than ``_REJECT`` outside its physical range, or a local error estimate
+   |X_ROS2 - X_ROS1| above ``_ERROR_TOL`` times the state's normal magnitude: the step left
+   the region its Jacobian describes, e.g. a reactor running away on a loss of drum cooling
+   or a decanter phase pumped dry) is redone alone in ``_SUBSTEPS`` sub-steps, each with a
+   fresh Jacobian, split again if rejected again (at most ``_SUBSTEP_DEPTH`` levels; an
+   unphysical shortest sub-step raises ``IntegrationError``) [ours];
 4. levels saturate at the vessel limits (0..1 of the working volume between the level taps,
    W1 §4.2 p.874; ours: above the upper tap the vessel is full) and the small excursions an
    accepted step leaves are projected away (``model.physical_states``: mole fractions in
@@ -302,13 +303,18 @@ def _make_rhs(
     return f
 
 
-_SUBSTEPS = 4
-"""A rejected step is redone in this many sub-steps (ours)."""
-_SUBSTEP_DEPTH = 3
-"""... and a rejected sub-step split again, at most this deep (h / 64 at 1-min steps)."""
 _REJECT = 1e-2
 """A step is rejected where a mole fraction leaves [0, 1] (or a holdup or concentration
-falls below 0) by more than this: the step left the region its Jacobian describes."""
+falls below 0) by more than this ..."""
+_ERROR_TOL = 1.0
+"""... or where its local error estimate exceeds this many times a state's normal magnitude
+(``_SCALE``): the step left the region its (reused) Jacobian describes. With 1, every
+scenario at its default parameters runs without a sub-step [ours]."""
+_SUBSTEPS = 4
+"""A rejected step is redone in this many sub-steps, each with a fresh Jacobian [ours] ..."""
+_SUBSTEP_DEPTH = 3
+"""... and a rejected sub-step split again, this many levels in all (h / 64 at 1-min steps);
+the shortest sub-steps are accepted if physical whatever their error estimate."""
 
 
 def _ros2(
@@ -317,23 +323,33 @@ def _ros2(
     f0: FloatArray,
     inv: FloatArray,
     h: float,
-) -> FloatArray:
-    """One ROS2 step from X (f0 = f(X), inv = (I - gamma h J)^-1); non-finite where the second
-    stage is."""
+) -> tuple[FloatArray, FloatArray]:
+    """One ROS2 step from X (f0 = f(X), inv = (I - gamma h J)^-1), non-finite where the second
+    stage is, and each row's local error estimate: the largest |X_new - X_ROS1| = h |k1 + k2| / 2
+    (the embedded first-order solution X + h k1) in units of the states' magnitudes."""
     k1 = np.matmul(inv, f0[:, :, None])[:, :, 0]
     f1 = f(X + h * k1)
     k2 = np.matmul(inv, (f1 - 2.0 * k1)[:, :, None])[:, :, 0]
     out: FloatArray = X + (1.5 * h) * k1 + (0.5 * h) * k2
-    return out
+    with np.errstate(invalid="ignore"):
+        err = np.max(np.abs((0.5 * h) * (k1 + k2)) / _SCALE, axis=1)
+    return out, np.where(np.isfinite(err), err, np.inf)
 
 
-def _rejected(X: FloatArray) -> BoolArray:
-    """Rows whose step must be redone: a non-finite state, or a composition, holdup or
-    concentration far outside its physical range (``_REJECT``)."""
+def _unphysical(X: FloatArray) -> BoolArray:
+    """Rows with a non-finite state, or a composition, holdup or concentration far outside its
+    physical range (``_REJECT``)."""
     finite = np.isfinite(X).all(axis=1)
     m = np.where(np.isfinite(X[:, :N_MODEL]), X[:, :N_MODEL], 0.0)
     far = (np.abs(model.physical_states(m) - m) > _REJECT).any(axis=1)
     out: BoolArray = np.asarray(~finite | far, dtype=np.bool_)
+    return out
+
+
+def _rejected(X: FloatArray, err: FloatArray) -> BoolArray:
+    """Rows whose step must be redone: unphysical (``_unphysical``) or with a local error
+    estimate above ``_ERROR_TOL``."""
+    out: BoolArray = np.asarray(_unphysical(X) | (err > _ERROR_TOL), dtype=np.bool_)
     return out
 
 
@@ -607,8 +623,8 @@ class VamPlant:
                 self._refresh(due, f0, args)
             assert self._stage is not None
             inv = self._stage
-            X_new = _ros2(f, X, f0, inv, h)
-            bad = np.flatnonzero(_rejected(X_new))
+            X_new, error = _ros2(f, X, f0, inv, h)
+            bad = np.flatnonzero(_rejected(X_new, error))
             if bad.size:  # those rows again in shorter steps, each with a fresh Jacobian
                 X_new[bad] = self._substeps(bad, X[bad], _rows_args(args, bad), h, _SUBSTEP_DEPTH)
                 self.jac_age[bad] = -1
@@ -643,14 +659,16 @@ class VamPlant:
                 raise IntegrationError(
                     f"{PLANT_ID} at t = {self.t:g} min, plants {plants.tolist()}: {err}"
                 ) from err
-            X_next = _ros2(f, X, f0, inv, hs)
-            again = np.flatnonzero(_rejected(X_next))
-            if again.size:
-                if depth <= 1:
+            X_next, error = _ros2(f, X, f0, inv, hs)
+            if depth <= 1:  # the shortest sub-step: accepted if physical, whatever its error
+                lost = np.flatnonzero(_unphysical(X_next))
+                if lost.size:
                     raise IntegrationError(
                         f"{PLANT_ID}: the step from t = {self.t:g} min leaves the physical "
-                        f"states even in steps of {hs:g} min: plants {plants[again].tolist()}"
+                        f"states even in steps of {hs:g} min: plants {plants[lost].tolist()}"
                     )
+            again = np.flatnonzero(_rejected(X_next, error)) if depth > 1 else np.array([], np.intp)
+            if again.size:
                 X_next[again] = self._substeps(
                     plants[again], X[again], _rows_args(args, again), hs, depth - 1
                 )
