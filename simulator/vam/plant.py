@@ -16,13 +16,24 @@ One step of size ``dt`` (1 min by default) from time t (research note §5; contr
    pattern found once numerically) REUSED over ``jacobian_every`` steps (default 10; E measured
    the 1-s reference followed within 2e-3 of every MV range over 60 min that way) and refreshed
    early, per row, after a set-point, output or mode change, a malfunction onset or a restore;
-3. levels saturate at the vessel limits (0..1 of the working volume between the level taps,
-   W1 §4.2 p.874; ours: above the upper tap the vessel is full), then the readings of t + dt
-   (one more RHS call), trips and alarms.
+3. a row whose step is rejected (a non-finite state, a mole fraction, holdup or
+   concentration more than ``_REJECT`` outside its physical range, or a local error estimate
+   |X_ROS2 - X_ROS1| above ``_ERROR_TOL`` times the state's normal magnitude: the step left
+   the region its Jacobian describes, e.g. a reactor running away on a loss of drum cooling
+   or a decanter phase pumped dry) is redone alone in ``_SUBSTEPS`` sub-steps, each with a
+   fresh Jacobian, split again if rejected again (at most ``_SUBSTEP_DEPTH`` levels; an
+   unphysical shortest sub-step raises ``IntegrationError``) [ours];
+4. levels saturate at the vessel limits (0..1 of the working volume between the level taps,
+   W1 §4.2 p.874; ours: above the upper tap the vessel is full) and the small excursions an
+   accepted step leaves are projected away (``model.physical_states``: mole fractions in
+   [0, 1], holdups and concentrations >= 0), then the readings of t + dt (one more RHS call),
+   trips and alarms. Readings saturate at their instrument spans (the signal table's lo..hi),
+   as a 4-20 mA signal does; the controllers see the saturated readings too [ours].
 
-Three RHS calls per step plus the Jacobian refreshes. Every row is computed by the same
-row-independent operations whatever the batch, so a batch row equals that plant run alone bit
-for bit, and the same inputs give the same trajectory.
+Three RHS calls per step plus the Jacobian refreshes (and the sub-steps of rejected rows).
+Every row is computed by the same row-independent operations whatever the batch (a rejected
+row is redone on its own), so a batch row equals that plant run alone bit for bit, and the
+same inputs give the same trajectory.
 
 Malfunctions (``scenarios.VamMalfunction``) act through ``model.Disturbances``: at each step a
 ``scenarios.FaultSchedule`` of the batch captures what a frozen transmitter or a valve stuck
@@ -254,12 +265,14 @@ def _make_rhs(
         z = X[:, N_MODEL:]
         mv = ctl.continuous_mv(z, cs_r, _TABLE)
         mv[:, 0] = np.where(_tile_rows(o2_cut, r), 0.0, mv[:, 0])
-        res = model.rhs(
-            X[:, :N_MODEL],
-            mv,
-            _dist_tile(d, r),
-            model.Aux(*(_tile_rows(a, r) for a in aux)),
-            _tile_rows(time, r),
+        res = _transmitted(
+            model.rhs(
+                X[:, :N_MODEL],
+                mv,
+                _dist_tile(d, r),
+                model.Aux(*(_tile_rows(a, r) for a in aux)),
+                _tile_rows(time, r),
+            )
         )
         dz = ctl.continuous_rhs(z, res.measurements, cs_r, _TABLE)
         if keep is not None:
@@ -267,6 +280,98 @@ def _make_rhs(
         return np.concatenate([res.dx, dz], axis=1)
 
     return f
+
+
+_REJECT = 1e-2
+"""A step is rejected where a mole fraction leaves [0, 1] (or a holdup or concentration
+falls below 0) by more than this ..."""
+_ERROR_TOL = 1.0
+"""... or where its local error estimate exceeds this many times a state's normal magnitude
+(``_SCALE``): the step left the region its (reused) Jacobian describes. With 1, every
+scenario at its default parameters runs without a sub-step [ours]."""
+_SUBSTEPS = 4
+"""A rejected step is redone in this many sub-steps, each with a fresh Jacobian [ours] ..."""
+_SUBSTEP_DEPTH = 3
+"""... and a rejected sub-step split again, this many levels in all (h / 64 at 1-min steps);
+the shortest sub-steps are accepted if physical whatever their error estimate."""
+
+
+def _ros2(
+    f: Callable[[FloatArray], FloatArray],
+    X: FloatArray,
+    f0: FloatArray,
+    inv: FloatArray,
+    h: float,
+) -> tuple[FloatArray, FloatArray]:
+    """One ROS2 step from X (f0 = f(X), inv = (I - gamma h J)^-1), non-finite where the second
+    stage is, and each row's local error estimate: the largest |X_new - X_ROS1| = h |k1 + k2| / 2
+    (the embedded first-order solution X + h k1) in units of the states' magnitudes."""
+    k1 = np.matmul(inv, f0[:, :, None])[:, :, 0]
+    f1 = f(X + h * k1)
+    k2 = np.matmul(inv, (f1 - 2.0 * k1)[:, :, None])[:, :, 0]
+    out: FloatArray = X + (1.5 * h) * k1 + (0.5 * h) * k2
+    with np.errstate(invalid="ignore"):
+        err = np.max(np.abs((0.5 * h) * (k1 + k2)) / _SCALE, axis=1)
+    return out, np.where(np.isfinite(err), err, np.inf)
+
+
+def _unphysical(X: FloatArray) -> BoolArray:
+    """Rows with a non-finite state, or a composition, holdup or concentration far outside its
+    physical range (``_REJECT``)."""
+    finite = np.isfinite(X).all(axis=1)
+    m = np.where(np.isfinite(X[:, :N_MODEL]), X[:, :N_MODEL], 0.0)
+    far = (np.abs(model.physical_states(m) - m) > _REJECT).any(axis=1)
+    out: BoolArray = np.asarray(~finite | far, dtype=np.bool_)
+    return out
+
+
+def _rejected(X: FloatArray, err: FloatArray) -> BoolArray:
+    """Rows whose step must be redone: unphysical (``_unphysical``) or with a local error
+    estimate above ``_ERROR_TOL``."""
+    out: BoolArray = np.asarray(_unphysical(X) | (err > _ERROR_TOL), dtype=np.bool_)
+    return out
+
+
+def _physical(X: FloatArray) -> FloatArray:
+    """Levels saturated at the vessel limits, compositions, holdups and concentrations
+    projected onto their physical ranges (``model.physical_states``)."""
+    out = X.copy()
+    out[:, :N_MODEL] = model.physical_states(X[:, :N_MODEL])
+    out[:, LEVEL_STATES] = np.clip(out[:, LEVEL_STATES], 0.0, 1.0)
+    return out
+
+
+def _rows_args(args: tuple[Any, ...], rows: IntArray) -> tuple[Any, ...]:
+    cs, d, aux, time, o2 = args
+    return (
+        _tuple_rows(cs, rows),
+        _dist_rows(d, rows),
+        _tuple_rows(aux, rows),
+        time[rows],
+        o2[rows],
+    )
+
+
+def _spans() -> tuple[FloatArray, FloatArray]:
+    lo = np.full(lay.N_MEASUREMENTS, -np.inf)
+    hi = np.full(lay.N_MEASUREMENTS, np.inf)
+    for sig in VAM_SIGNALS:
+        if sig.read.origin is Origin.TRANSMITTER and sig.read.name in lay.MEASUREMENT_INDEX:
+            i = lay.MEASUREMENT_INDEX[sig.read.name]
+            a, b = (float(sig.scaling.to_internal(v, P_ATM_PSIA)) for v in (sig.lo, sig.hi))
+            lo[i], hi[i] = min(a, b), max(a, b)
+    return lo, hi
+
+
+_SPAN_LO, _SPAN_HI = _spans()
+"""Each measurement's instrument span (the signal table's lo..hi) in model units."""
+
+
+def _transmitted(res: model.ModelResult) -> model.ModelResult:
+    """The readings as the instruments send them: saturated at their spans, as a 4-20 mA
+    signal is (the controllers and the operator see these; the process values stay in
+    ``true_measurements``) [ours]."""
+    return res._replace(measurements=np.clip(res.measurements, _SPAN_LO, _SPAN_HI))
 
 
 def _first_row(res: model.ModelResult) -> model.ModelResult:
@@ -497,13 +602,13 @@ class VamPlant:
                 self._refresh(due, f0, args)
             assert self._stage is not None
             inv = self._stage
-            k1 = np.matmul(inv, f0[:, :, None])[:, :, 0]
-            f1 = f(X + h * k1)
-            self._check(f1, "derivative (stage 2)")
-            k2 = np.matmul(inv, (f1 - 2.0 * k1)[:, :, None])[:, :, 0]
-            X_new = X + (1.5 * h) * k1 + (0.5 * h) * k2
+            X_new, error = _ros2(f, X, f0, inv, h)
+            bad = np.flatnonzero(_rejected(X_new, error))
+            if bad.size:  # those rows again in shorter steps, each with a fresh Jacobian
+                X_new[bad] = self._substeps(bad, X[bad], _rows_args(args, bad), h, _SUBSTEP_DEPTH)
+                self.jac_age[bad] = -1
             self._check(X_new, "state")
-        X_new[:, LEVEL_STATES] = np.clip(X_new[:, LEVEL_STATES], 0.0, 1.0)
+        X_new = _physical(X_new)
         self.jac_age += 1
         self.X = X_new
         self.control = ctl.unpack(cs, X_new[:, N_MODEL:], _TABLE)
@@ -514,6 +619,40 @@ class VamPlant:
         self.aux = res.aux_next
         self.readings = _readings(res)
         self._judge(n)
+
+    def _substeps(
+        self, plants: IntArray, X: FloatArray, args: tuple[Any, ...], h: float, depth: int
+    ) -> FloatArray:
+        """Plants ``plants`` (states X, step arguments ``args`` already taken at their rows)
+        integrated over h in ``_SUBSTEPS`` steps, each with a fresh Jacobian; a sub-step
+        rejected again is split again, ``depth`` levels in all."""
+        f = _make_rhs(*args)
+        hs = h / _SUBSTEPS
+        for _ in range(_SUBSTEPS):
+            f0 = f(X)
+            self._check(f0, "derivative (sub-step)")
+            jac = ig.fd_jacobian(f, X, f0, jacobian_pattern(), scale=_SCALE, stack=True)
+            try:
+                inv = ig.stage_matrix(jac, hs, "inverse").matrix
+            except IntegrationError as err:
+                raise IntegrationError(
+                    f"{PLANT_ID} at t = {self.t:g} min, plants {plants.tolist()}: {err}"
+                ) from err
+            X_next, error = _ros2(f, X, f0, inv, hs)
+            if depth <= 1:  # the shortest sub-step: accepted if physical, whatever its error
+                lost = np.flatnonzero(_unphysical(X_next))
+                if lost.size:
+                    raise IntegrationError(
+                        f"{PLANT_ID}: the step from t = {self.t:g} min leaves the physical "
+                        f"states even in steps of {hs:g} min: plants {plants[lost].tolist()}"
+                    )
+            again = np.flatnonzero(_rejected(X_next, error)) if depth > 1 else np.array([], np.intp)
+            if again.size:
+                X_next[again] = self._substeps(
+                    plants[again], X[again], _rows_args(args, again), hs, depth - 1
+                )
+            X = _physical(X_next)
+        return X
 
     def advance(self, minutes: float) -> None:
         """Run ``minutes`` of simulation time (a whole number of steps ``dt``; 0 does nothing)."""
