@@ -51,6 +51,28 @@ def first_time(since: FloatArray) -> FloatArray:
     return out
 
 
+class TripRecord:
+    """The trip answers of a snapshot (or any record) that holds ``malfunctions`` (one tuple
+    per row) and ``trip_since`` (n, number of trips)."""
+
+    malfunctions: tuple[tuple[Any, ...], ...]
+    trip_since: FloatArray
+
+    @property
+    def n(self) -> int:
+        return len(self.malfunctions)
+
+    @property
+    def tripped(self) -> BoolArray:
+        """Whether each plant has tripped, shape (n,)."""
+        return any_time(self.trip_since)
+
+    @property
+    def trip_time(self) -> FloatArray:
+        """When each plant first tripped (minutes, NaN if never), shape (n,)."""
+        return first_time(self.trip_since)
+
+
 class Limit(NamedTuple):
     """One column of a ``since`` array: the tag, which limit ("trip_hi", "alarm_lo", ...),
     its value (display unit) and what the plant does when it is crossed (trips only)."""

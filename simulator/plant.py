@@ -23,7 +23,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from opsynth.simulator import batch
-from opsynth.simulator.batch import Limit, any_time, first_time, limit_events, row_index
+from opsynth.simulator.batch import (
+    Limit,
+    TripRecord,
+    any_time,
+    first_time,
+    limit_events,
+    row_index,
+)
 from opsynth.simulator.errors import InputError, SetpointError
 from opsynth.simulator.feed_section import FeedSectionModel, Inputs, S
 from opsynth.simulator.malfunctions import DisturbanceSet, Malfunction
@@ -61,7 +68,7 @@ class Mode(StrEnum):
 
 
 @dataclass(frozen=True)
-class PlantSnapshot:
+class PlantSnapshot(TripRecord):
     """A batch of ``n`` plants at one instant, held as read-only copies.
 
     ``t`` is the plant's simulation time (minutes); ``x`` the state (n, N_STATES), which holds
@@ -77,20 +84,6 @@ class PlantSnapshot:
     malfunctions: tuple[tuple[Malfunction, ...], ...]
     trip_since: FloatArray
     alarm_since: FloatArray
-
-    @property
-    def n(self) -> int:
-        return len(self.malfunctions)
-
-    @property
-    def tripped(self) -> BoolArray:
-        """Whether each plant has tripped, shape (n,)."""
-        return any_time(self.trip_since)
-
-    @property
-    def trip_time(self) -> FloatArray:
-        """When each plant first tripped (minutes, NaN if never), shape (n,)."""
-        return first_time(self.trip_since)
 
     def take(self, rows: Rows) -> PlantSnapshot:
         """The snapshot of ``rows`` (repeats allowed), at the same time ``t``."""

@@ -56,7 +56,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from opsynth.simulator import batch
-from opsynth.simulator.batch import Limit, any_time, first_time, limit_events, row_index
+from opsynth.simulator.batch import (
+    Limit,
+    TripRecord,
+    any_time,
+    first_time,
+    limit_events,
+    row_index,
+)
 from opsynth.simulator.errors import InputError, IntegrationError, SetpointError
 from opsynth.simulator.plants import LimitEvent
 from opsynth.simulator.signals import Origin, Signal, SignalKind
@@ -152,7 +159,7 @@ def _dist_tile(d: model.Disturbances, r: int) -> model.Disturbances:
 
 
 @dataclass(frozen=True)
-class VamSnapshot:
+class VamSnapshot(TripRecord):
     """A batch of ``n`` whole plants at one instant, read-only.
 
     ``X`` (n, 298) the integrated states, ``control`` the controllers' discrete parts, ``aux``
@@ -175,18 +182,6 @@ class VamSnapshot:
     malfunctions: tuple[tuple[VamMalfunction, ...], ...]
     trip_since: FloatArray
     alarm_since: FloatArray
-
-    @property
-    def n(self) -> int:
-        return len(self.malfunctions)
-
-    @property
-    def tripped(self) -> BoolArray:
-        return any_time(self.trip_since)
-
-    @property
-    def trip_time(self) -> FloatArray:
-        return first_time(self.trip_since)
 
     def take(self, rows: Rows) -> VamSnapshot:
         """The snapshot of ``rows`` (repeats allowed), at the same time ``t``."""
