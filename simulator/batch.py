@@ -38,6 +38,17 @@ def row_index(rows: ArrayLike, n: int) -> NDArray[np.int64]:
     return idx
 
 
+def restore_index(rows: ArrayLike, count: int, n: int) -> NDArray[np.int64]:
+    """The rows a snapshot of ``count`` plants is restored into: one distinct row of 0..n-1
+    per snapshot row (ValueError for a count mismatch, IndexError for a bad row)."""
+    idx = np.asarray(rows, dtype=np.int64).reshape(-1)
+    if len(idx) != count:
+        raise ValueError(f"{len(idx)} rows but a snapshot of {count} plants")
+    if len(idx) and (idx.min() < 0 or idx.max() >= n or len(set(idx.tolist())) != len(idx)):
+        raise IndexError(f"rows {idx.tolist()} must be distinct rows of 0..{n - 1}")
+    return idx
+
+
 def any_time(since: FloatArray) -> BoolArray:
     """Per row: whether any limit has a time (a trip has fired), shape (n,)."""
     out: BoolArray = np.any(~np.isnan(since), axis=1)

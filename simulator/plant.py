@@ -272,13 +272,9 @@ class Plant:
             self.alarm_since = np.array(snapshot.alarm_since, copy=True)
             self._set_malfunctions(snapshot.malfunctions)
             return
-        idx = np.asarray(rows, dtype=np.int64).reshape(-1)
-        if len(idx) != snapshot.n:
-            raise ValueError(f"{len(idx)} rows but a snapshot of {snapshot.n} plants")
+        idx = batch.restore_index(rows, snapshot.n, self.n)
         if len(idx) == 0:
             return
-        if idx.min() < 0 or idx.max() >= self.n or len(set(idx.tolist())) != len(idx):
-            raise IndexError(f"rows {idx.tolist()} must be distinct rows of 0..{self.n - 1}")
         shift = self.t - snapshot.t
         self.x[idx] = snapshot.x
         for f in fields(self.inputs):

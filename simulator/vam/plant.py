@@ -741,13 +741,9 @@ class VamPlant:
             self.alarm_since = np.array(s.alarm_since, copy=True)
             self._set_malfunctions(s.malfunctions)
             return
-        idx = np.asarray(rows, dtype=np.int64).reshape(-1)
-        if len(idx) != s.n:
-            raise ValueError(f"{len(idx)} rows but a snapshot of {s.n} plants")
+        idx = batch.restore_index(rows, s.n, self.n)
         if len(idx) == 0:
             return
-        if idx.min() < 0 or idx.max() >= self.n or len(set(idx.tolist())) != len(idx):
-            raise IndexError(f"rows {idx.tolist()} must be distinct rows of 0..{self.n - 1}")
         shift = self.t - s.t
         self.X[idx] = s.X
         clocks = {"next_tx", "last_tx", "next_scan", "last_scan"}
