@@ -16,6 +16,11 @@ groups are handed out first (LONGEST_FIRST), so that none is left to run alone a
 
 Nothing here makes tests depend on each other: every test still runs alone (`pytest path::name`)
 and in any order; the groups only decide where shared fixtures are built.
+
+Threads: one BLAS and OpenMP thread per process (set before numpy or torch is imported, and
+inherited by the servers and workers the tests start). Two xdist workers already fill the two
+cores; OpenBLAS's extra threads would only spin against each other (the whole-plant property
+tests took 47 s of CPU with the default threads and 19 s with one, on a loaded machine).
 """
 
 import os
@@ -23,6 +28,9 @@ from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
+
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 
 settings.register_profile(
     "opsynth",
