@@ -27,8 +27,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
+from opsynth.service import logs
 from opsynth.service.errors import PipelineError
+from opsynth.service.logs import configure_logging
 from opsynth.service.serialization import dump
+from opsynth.service.settings import Settings
 from opsynth.service.storage import AlreadyFinishedError, Status, Store
 
 logger = logging.getLogger(__name__)
@@ -122,7 +125,16 @@ def resolve_pipeline(path: str) -> Pipeline:
 
 
 def execute(spec: JobSpec) -> None:
-    """Run one job to its end; every outcome is recorded in the store, none is raised."""
+    """Run one job to its end; every outcome is recorded in the store, none is raised. Its
+    procedure id is a field of every record logged meanwhile."""
+    token = logs.procedure_id.set(spec.procedure_id)
+    try:
+        _execute(spec)
+    finally:
+        logs.procedure_id.reset(token)
+
+
+def _execute(spec: JobSpec) -> None:
     store = Store(spec.database_url)
     pid = spec.procedure_id
     workdir = Path(spec.artifacts_dir) / pid
@@ -182,8 +194,17 @@ def _exit_with_parent(server: int, interval_s: float = 0.5) -> None:
     threading.Thread(target=watch, name="opsynth-parent-watch", daemon=True).start()
 
 
+def _configure_worker_logging() -> None:
+    """The server's log format and level (from the same OPSYNTH_ settings) in a worker."""
+    try:
+        settings = Settings()
+    except ValueError:  # the server refused to start with bad settings; keep the defaults
+        settings = Settings.model_construct()
+    configure_logging(settings.log_level, settings.log_format)
+
+
 def _process_entry(spec: dict[str, Any], parent: int) -> None:
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    _configure_worker_logging()
     _exit_with_parent(parent)
     execute(JobSpec(**spec))
 
@@ -373,6 +394,11 @@ class Dispatcher:
         self.store.requeue_unfinished()
         self._thread = threading.Thread(target=self._run, name="opsynth-dispatcher", daemon=True)
         self._thread.start()
+
+    @property
+    def running(self) -> bool:
+        """Whether the dispatcher's thread runs (started and not stopped or crashed)."""
+        return self._thread is not None and self._thread.is_alive() and not self._stop.is_set()
 
     def wake(self) -> None:
         """Look at the queue now (after a submission) instead of at the next tick."""

@@ -289,10 +289,19 @@ class ProcedureSummary(BaseModel):
 
 
 class Health(BaseModel):
-    status: str
-    database: str
-    workers: int
+    """The service's state (GET /health, /health/ready)."""
+
+    status: str = Field(description="ok, or not ready (with the problems)")
+    database: str = Field(description="the database's dialect (sqlite, postgresql)")
+    workers: int = Field(description="jobs run at once")
     active_jobs: int
+    problems: list[str] = Field(default_factory=list, description="why it is not ready")
+
+
+class Liveness(BaseModel):
+    """GET /health/live: the server process serves requests."""
+
+    status: str
 
 
 class ScenarioParamPublic(BaseModel):

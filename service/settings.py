@@ -35,6 +35,17 @@ class Settings(BaseSettings):
         ),
     )
 
+    log_format: Literal["json", "text"] = Field(
+        "json",
+        description=(
+            "the server's and the workers' log records: one JSON object per line (default), "
+            "or one readable line each"
+        ),
+    )
+    log_level: Literal["debug", "info", "warning", "error"] = Field(
+        "info", description="the lowest level logged (opsynth serve --log-level overrides it)"
+    )
+
     @field_validator("api_token")
     @classmethod
     def _empty_token_is_none(cls, v: str | None) -> str | None:

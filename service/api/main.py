@@ -10,7 +10,16 @@ from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
 from opsynth.service.api.errors import register_error_handlers
-from opsynth.service.api.routes import docs, health, knowledge_bases, procedures, scenarios, web
+from opsynth.service.api.middleware import RequestContextMiddleware
+from opsynth.service.api.routes import (
+    docs,
+    health,
+    knowledge_bases,
+    metrics,
+    procedures,
+    scenarios,
+    web,
+)
 from opsynth.service.jobs import Dispatcher, make_backend
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
 from opsynth.service.settings import Settings, get_settings
@@ -69,8 +78,9 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
         redoc_url=None,
         generate_unique_id_function=operation_id,
     )
-    for module in (procedures, scenarios, knowledge_bases, health, web, docs):
+    for module in (procedures, scenarios, knowledge_bases, health, metrics, web, docs):
         app.include_router(module.router)
+    app.add_middleware(RequestContextMiddleware)
 
     register_error_handlers(app)
     return app

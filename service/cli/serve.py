@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import logging
+import os
 
 from opsynth.service.cli.common import CliError
 
@@ -12,7 +12,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("serve", help="run the REST service")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
-    p.add_argument("--log-level", default="info", choices=["debug", "info", "warning", "error"])
+    p.add_argument(
+        "--log-level",
+        default=None,
+        choices=["debug", "info", "warning", "error"],
+        help="lowest level logged (default: OPSYNTH_LOG_LEVEL, else info)",
+    )
     p.set_defaults(handler=run)
 
 
@@ -20,16 +25,27 @@ def run(args: argparse.Namespace) -> int:
     import uvicorn
 
     from opsynth.service.api.main import create_app
+    from opsynth.service.logs import configure_logging
     from opsynth.service.settings import get_settings
 
     if not 0 < args.port < 65536:
         raise CliError(f"--port {args.port}: must be between 1 and 65535")
-    logging.basicConfig(
-        level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s"
-    )
     try:
         settings = get_settings()
     except ValueError as exc:  # pydantic's ValidationError names the OPSYNTH_ variable
         raise CliError(f"bad settings: {exc}") from exc
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level=args.log_level)
+    level = args.log_level or settings.log_level
+    if args.log_level:  # the workers read the level from the settings
+        os.environ["OPSYNTH_LOG_LEVEL"] = level
+    # one format for everything: uvicorn's own handlers and its access log are off (the
+    # request middleware writes the access records, with the request id)
+    configure_logging(level, settings.log_format)
+    uvicorn.run(
+        create_app(settings),
+        host=args.host,
+        port=args.port,
+        log_level=level,
+        log_config=None,
+        access_log=False,
+    )
     return 0
