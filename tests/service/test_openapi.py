@@ -21,6 +21,9 @@ OPERATIONS = {
     ("get", "/knowledge-bases/{kb_id}"): "get_knowledge_base",
     ("get", "/knowledge-bases/{kb_id}/documents/{doc_id}"): "document_page",
     ("get", "/health"): "health",
+    ("get", "/health/ready"): "readiness",
+    ("get", "/health/live"): "liveness",
+    ("get", "/metrics"): "metrics",
     ("get", "/signals"): "signals",
     ("get", "/plants"): "list_plants",
 }
@@ -39,7 +42,10 @@ ERRORS = {
     "upload_knowledge_base": {401, 409, 413, 422},
     "get_knowledge_base": {404, 422},
     "document_page": {404, 422},
-    "health": set(),
+    "health": {503},
+    "readiness": {503},
+    "liveness": set(),
+    "metrics": set(),
     "signals": {422},
     "list_plants": set(),
 }
@@ -84,7 +90,8 @@ def test_error_responses_are_documented_with_the_error_model(spec) -> None:
         assert codes == ERRORS[op["operationId"]], op["operationId"]
         for code in codes:
             schema = op["responses"][str(code)]["content"]["application/json"]["schema"]
-            model = "ValidationErrorBody" if code == 422 else "ErrorBody"
+            # a 503 of the health checks is the health body with its problems
+            model = {422: "ValidationErrorBody", 503: "Health"}.get(code, "ErrorBody")
             assert schema == {"$ref": f"#/components/schemas/{model}"}, (op["operationId"], code)
     schemas = spec["components"]["schemas"]
     assert "HTTPValidationError" not in schemas  # FastAPI's own 422 model is replaced

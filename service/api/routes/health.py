@@ -65,7 +65,7 @@ def health(
 
 
 @router.get("/health/ready", response_model=Health, responses=NOT_READY)
-def ready(
+def readiness(
     store: StoreDep, dispatcher: DispatcherDep, settings: SettingsDep
 ) -> JSONResponse | Health:
     """Readiness: 200 when the database answers and the dispatcher runs, else 503."""
@@ -73,6 +73,6 @@ def ready(
 
 
 @router.get("/health/live", response_model=Liveness)
-def live() -> Liveness:
+def liveness() -> Liveness:
     """Liveness: 200 while the server process serves requests (checks nothing else)."""
     return Liveness(status="live")
