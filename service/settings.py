@@ -6,8 +6,11 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+# the names a browser on this machine uses for a service bound to loopback
+LOOPBACK_HOSTS = ("localhost", "127.0.0.1", "::1")
 
 
 class Settings(BaseSettings):
@@ -26,7 +29,22 @@ class Settings(BaseSettings):
     ray_address: str | None = Field(
         None, description="Ray cluster address for backend=ray; unset starts a local instance"
     )
-    api_token: str | None = Field(None, description="when set, POST and DELETE need it")
+    api_token: SecretStr | None = Field(None, description="when set, POST and DELETE need it")
+    api_tokens: dict[str, SecretStr] = Field(
+        default_factory=dict,
+        description=(
+            'several tokens by name, as JSON (`{"ops": "...", "ci": "..."}`): any one '
+            "is accepted, and the audit records its name (OPSYNTH_API_TOKEN is named default)"
+        ),
+    )
+    allowed_hosts: list[str] = Field(
+        default_factory=lambda: list(LOOPBACK_HOSTS),
+        description=(
+            "Host header values the service answers (as JSON: names, *.domain, or * for "
+            "any); others get a 400. Default: the loopback names. `opsynth serve --host` "
+            "adds the address it binds"
+        ),
+    )
     start_method: Literal["forkserver", "spawn"] = Field(
         "forkserver",
         description=(
@@ -48,8 +66,16 @@ class Settings(BaseSettings):
 
     @field_validator("api_token")
     @classmethod
-    def _empty_token_is_none(cls, v: str | None) -> str | None:
-        return v or None
+    def _empty_token_is_none(cls, v: SecretStr | None) -> SecretStr | None:
+        return v if v is not None and v.get_secret_value() else None
+
+    @property
+    def tokens(self) -> dict[str, str]:
+        """Every accepted token by its name (empty: writes need none)."""
+        out = {name: t.get_secret_value() for name, t in self.api_tokens.items()}
+        if self.api_token is not None:
+            out["default"] = self.api_token.get_secret_value()
+        return out
 
     @property
     def artifacts_dir(self) -> Path:

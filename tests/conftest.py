@@ -17,7 +17,8 @@ groups are handed out first (LONGEST_FIRST), so that none is left to run alone a
 Nothing here makes tests depend on each other: every test still runs alone (`pytest path::name`)
 and in any order; the groups only decide where shared fixtures are built.
 
-Threads: one BLAS and OpenMP thread per process (set before numpy or torch is imported, and
+Environment: the service's allowed hosts include TestClient's `testserver`. Threads: one BLAS
+and OpenMP thread per process (set before numpy or torch is imported, and
 inherited by the servers and workers the tests start). Two xdist workers already fill the two
 cores; OpenBLAS's extra threads would only spin against each other (the whole-plant property
 tests took 47 s of CPU with the default threads and 19 s with one, on a loaded machine).
@@ -31,6 +32,9 @@ from hypothesis import HealthCheck, settings
 
 for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_variable, "1")
+# FastAPI's TestClient sends `Host: testserver`; the service answers loopback names only
+# unless told otherwise (tests/service/test_exposure.py checks the defaults themselves)
+os.environ.setdefault("OPSYNTH_ALLOWED_HOSTS", '["localhost", "127.0.0.1", "::1", "testserver"]')
 
 settings.register_profile(
     "opsynth",

@@ -56,18 +56,28 @@ api_token_header = APIKeyHeader(
 
 
 def require_token(
+    request: Request,
     settings: SettingsDep,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)],
     x_api_token: Annotated[str | None, Depends(api_token_header)],
 ) -> None:
-    """When OPSYNTH_API_TOKEN is set, writes need it (``Authorization: Bearer`` or X-API-Token);
-    raises :class:`UnauthorizedError` (401) otherwise."""
-    expected = settings.api_token
-    if expected is None:
+    """When OPSYNTH_API_TOKEN or OPSYNTH_API_TOKENS is set, writes need one of the tokens
+    (``Authorization: Bearer`` or X-API-Token); raises :class:`UnauthorizedError` (401)
+    otherwise. The matching token's name is kept as ``request.state.token_name``."""
+    tokens = settings.tokens
+    request.state.token_name = None
+    if not tokens:
         return
     given = credentials.credentials if credentials is not None else x_api_token
-    if not given or not secrets.compare_digest(given.encode(), expected.encode()):
+    # every token is compared (in constant time each), so the time does not tell which matched
+    matched = [
+        name
+        for name, token in sorted(tokens.items())
+        if given and secrets.compare_digest(given.encode(), token.encode())
+    ]
+    if not matched:
         raise UnauthorizedError("this request needs the API token")
+    request.state.token_name = matched[0]
 
 
 TokenDep = Depends(require_token)

@@ -10,7 +10,7 @@ from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
 from opsynth.service.api.errors import register_error_handlers
-from opsynth.service.api.middleware import RequestContextMiddleware
+from opsynth.service.api.middleware import RequestContextMiddleware, TrustedHostMiddleware
 from opsynth.service.api.routes import (
     docs,
     health,
@@ -80,6 +80,8 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
     )
     for module in (procedures, scenarios, knowledge_bases, health, metrics, web, docs):
         app.include_router(module.router)
+    # the last added runs first: every request gets its id, then the host check
+    app.add_middleware(TrustedHostMiddleware, allowed_hosts=settings.allowed_hosts)
     app.add_middleware(RequestContextMiddleware)
 
     register_error_handlers(app)

@@ -1,17 +1,23 @@
-"""The request context: a request id on every request, its log records and its response, and
-one access-log record per request (method, path, status, duration) in the service's log format.
+"""The service's ASGI middleware.
 
-A pure ASGI middleware (not Starlette's ``BaseHTTPMiddleware``), so that streamed responses
-(the server-sent events) pass through untouched; the access record of a stream is written
-when the stream ends.
+The trusted-host check (:class:`TrustedHostMiddleware`), and the request context
+(:class:`RequestContextMiddleware`): a request id on every request, its log records and its
+response, and one access-log record per request (method, path, status, duration) in the
+service's log format.
+
+Both are pure ASGI middleware (not Starlette's ``BaseHTTPMiddleware``), so that streamed
+responses (the server-sent events) pass through untouched; the access record of a stream is
+written when the stream ends.
 """
 
 from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from typing import Any
 
+from starlette.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from opsynth.service import logs
@@ -65,3 +71,57 @@ class RequestContextMiddleware:
                 },
             )
             logs.request_id.reset(token)
+
+
+def host_of(header: str) -> str | None:
+    """The host name of a Host header, lower case, without its port (``[::1]:8000`` ->
+    ``::1``); None when it is empty or malformed."""
+    header = header.strip().lower()
+    if header.startswith("["):  # an IPv6 address
+        end = header.find("]")
+        rest = header[end + 1 :]
+        if end < 2 or (rest and not (rest.startswith(":") and rest[1:].isdigit())):
+            return None
+        return header[1:end]
+    name, colon, port = header.partition(":")
+    if not name or (colon and not port.isdigit()):
+        return None
+    return name
+
+
+def host_allowed(host: str, allowed: Sequence[str]) -> bool:
+    """Whether ``host`` is one of ``allowed``: exact names, ``*.example.com`` for a domain's
+    subdomains, or ``*`` for any."""
+    for pattern in allowed:
+        pattern = pattern.lower().strip("[]")
+        if pattern == "*" or host == pattern:
+            return True
+        if pattern.startswith("*.") and host.endswith(pattern[1:]):
+            return True
+    return False
+
+
+class TrustedHostMiddleware:
+    """Refuses a request whose Host header is not an allowed host (``OPSYNTH_ALLOWED_HOSTS``,
+    loopback names by default) with a 400 naming the host and the setting: a web page on
+    another site cannot reach the API through a DNS name rebound to this machine."""
+
+    def __init__(self, app: ASGIApp, allowed_hosts: Sequence[str]) -> None:
+        self.app = app
+        self.allowed_hosts = list(allowed_hosts)
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] not in ("http", "websocket") or "*" in self.allowed_hosts:
+            await self.app(scope, receive, send)
+            return
+        header = dict(scope.get("headers") or []).get(b"host", b"").decode("latin-1")
+        host = host_of(header)
+        if host is not None and host_allowed(host, self.allowed_hosts):
+            await self.app(scope, receive, send)
+            return
+        shown = header[:100] or "(none)"
+        detail = (
+            f"Host header {shown!r} is not an allowed host of this service; allowed: "
+            f"{', '.join(self.allowed_hosts)} (set OPSYNTH_ALLOWED_HOSTS)"
+        )
+        await JSONResponse({"detail": detail}, status_code=400)(scope, receive, send)

@@ -34,6 +34,10 @@ def run(args: argparse.Namespace) -> int:
         settings = get_settings()
     except ValueError as exc:  # pydantic's ValidationError names the OPSYNTH_ variable
         raise CliError(f"bad settings: {exc}") from exc
+    host = args.host.strip("[]").lower()
+    if host not in ("0.0.0.0", "::", "") and host not in settings.allowed_hosts:
+        # the address the service binds is one its clients may name
+        settings = settings.model_copy(update={"allowed_hosts": [*settings.allowed_hosts, host]})
     level = args.log_level or settings.log_level
     if args.log_level:  # the workers read the level from the settings
         os.environ["OPSYNTH_LOG_LEVEL"] = level
