@@ -46,5 +46,5 @@ USER opsynth
 WORKDIR /home/opsynth
 EXPOSE 8000
 VOLUME ["/var/lib/opsynth"]
-HEALTHCHECK --interval=30s --timeout=5s CMD python -c "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/health', timeout=4)"
+HEALTHCHECK --interval=30s --timeout=5s CMD python -c "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/health/ready', timeout=4)"
 CMD ["opsynth", "serve", "--host", "0.0.0.0", "--port", "8000"]

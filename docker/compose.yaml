@@ -22,6 +22,8 @@ services:
     environment:
       OPSYNTH_DATABASE_URL: postgresql+psycopg://opsynth:opsynth@db:5432/opsynth
       OPSYNTH_WORKERS: "2"
+      # the Host names clients use (a name other than these gets a 400); add the plant LAN's
+      OPSYNTH_ALLOWED_HOSTS: '["localhost", "127.0.0.1", "::1"]'
     ports:
       - "127.0.0.1:8000:8000"
     volumes:
