@@ -53,6 +53,15 @@ class Settings(BaseSettings):
         ),
     )
 
+    shutdown_timeout_s: float = Field(
+        5.0,
+        ge=0.0,
+        le=300.0,
+        description=(
+            "on SIGTERM, how long open connections (a browser following a run's event stream) "
+            "may take to close before they are cut and the server stops"
+        ),
+    )
     log_format: Literal["json", "text"] = Field(
         "json",
         description=(

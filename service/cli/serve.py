@@ -4,8 +4,15 @@ from __future__ import annotations
 
 import argparse
 import os
+from typing import TYPE_CHECKING
 
 from opsynth.service.cli.common import CliError
+
+if TYPE_CHECKING:
+    import uvicorn
+    from fastapi import FastAPI
+
+    from opsynth.service.settings import Settings
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -44,12 +51,25 @@ def run(args: argparse.Namespace) -> int:
     # one format for everything: uvicorn's own handlers and its access log are off (the
     # request middleware writes the access records, with the request id)
     configure_logging(level, settings.log_format)
-    uvicorn.run(
-        create_app(settings),
-        host=args.host,
-        port=args.port,
+    uvicorn.Server(server_config(create_app(settings), settings, args.host, args.port, level)).run()
+    return 0
+
+
+def server_config(
+    app: FastAPI, settings: Settings, host: str, port: int, level: str
+) -> uvicorn.Config:
+    """uvicorn's configuration of the service: no log configuration or access log of its own
+    (the request middleware writes the access records, in the one log format), and on SIGTERM
+    at most ``OPSYNTH_SHUTDOWN_TIMEOUT_S`` for open connections (an event stream followed by a
+    browser) before they are cut."""
+    import uvicorn
+
+    return uvicorn.Config(
+        app,
+        host=host,
+        port=port,
         log_level=level,
         log_config=None,
         access_log=False,
+        timeout_graceful_shutdown=settings.shutdown_timeout_s,
     )
-    return 0
