@@ -53,10 +53,10 @@ class Settings(BaseSettings):
         ),
     )
 
-    shutdown_timeout_s: float = Field(
-        5.0,
-        ge=0.0,
-        le=300.0,
+    shutdown_timeout_s: int = Field(
+        5,
+        ge=0,
+        le=300,
         description=(
             "on SIGTERM, how long open connections (a browser following a run's event stream) "
             "may take to close before they are cut and the server stops"

@@ -29,7 +29,7 @@ def _free_port() -> int:
 def test_a_stop_with_an_event_stream_open_ends_within_the_shutdown_timeout(tmp_path):
     import uvicorn
 
-    settings = Settings(data_dir=tmp_path, start_method="spawn", shutdown_timeout_s=1.0)
+    settings = Settings(data_dir=tmp_path, start_method="spawn", shutdown_timeout_s=1)
     app = create_app(settings, pipeline=f"{HERE}:endless")
     port = _free_port()
     server = uvicorn.Server(server_config(app, settings, "127.0.0.1", port, "warning"))
