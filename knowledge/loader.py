@@ -9,6 +9,7 @@ this package never imports the simulator.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -53,6 +54,16 @@ logger = logging.getLogger(__name__)
 
 BASE_FILE = "base.yaml"
 MAX_DOCUMENT_BYTES = 2_000_000  # a reference document is text, not a data dump
+
+# The bounds of a base file, checked before anything is built from it (docs/service.md,
+# "Limits"). YAML anchors and aliases are refused outright: with them a few hundred bytes
+# expand to gigabytes; without them a document's size bounds its node count.
+MAX_YAML_BYTES = 4_000_000  # bytes of base.yaml
+MAX_YAML_NODES = 500_000  # scalars, sequences and mappings in base.yaml
+MAX_YAML_DEPTH = 24  # nesting of sequences and mappings (a base needs about 6)
+MAX_INTEGER = 2**31 - 1  # the planner's numbers are clingo's 32-bit integers
+MAX_PLANNER_TIMEOUT_S = 300.0  # planner.timeout_s lies in (0, 300] s
+MAX_COST = 1_000_000  # a manipulable's cost and a malfunction's prior lie in [0, 10^6]
 Path_ = tuple[str | int, ...]
 
 _Loader: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -126,13 +137,66 @@ def _walk(node: yaml.Node, path: Path_, lines: LineMap, issues: list[LintIssue],
             _walk(item, (*path, index), lines, issues, file)
 
 
+def _bound_issues(text: str, file: str) -> list[LintIssue]:
+    """The stream's events checked against the bounds above, before any node is built:
+    no anchor or alias, at most MAX_YAML_NODES nodes, nesting at most MAX_YAML_DEPTH.
+    Stops at the first problem. YAML syntax errors propagate (``yaml.YAMLError``)."""
+    if len(text) > MAX_YAML_BYTES or len(text.encode("utf-8", "surrogatepass")) > MAX_YAML_BYTES:
+        return [
+            LintIssue("yaml-too-large", f"the file is larger than {MAX_YAML_BYTES} bytes", file)
+        ]
+    depth = nodes = 0
+    for event in yaml.parse(text, Loader=_Loader):
+        line = event.start_mark.line + 1 if event.start_mark is not None else None
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+            return [
+                LintIssue(
+                    "yaml-alias",
+                    "YAML anchors and aliases (&name, *name, <<) are not allowed in a "
+                    "knowledge base: write each value out",
+                    file,
+                    line,
+                )
+            ]
+        if isinstance(event, yaml.NodeEvent):
+            nodes += 1
+            if nodes > MAX_YAML_NODES:
+                return [
+                    LintIssue(
+                        "yaml-too-large", f"more than {MAX_YAML_NODES} YAML nodes", file, line
+                    )
+                ]
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                return [
+                    LintIssue(
+                        "yaml-too-deep",
+                        f"sequences and mappings nested deeper than {MAX_YAML_DEPTH} levels",
+                        file,
+                        line,
+                    )
+                ]
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+    return []
+
+
 def parse_yaml(text: str, file: str) -> tuple[Any, LineMap, list[LintIssue]]:
-    """Parse YAML text into plain data plus a line map; syntax errors become issues."""
+    """Parse YAML text into plain data plus a line map; syntax errors and documents past the
+    bounds (anchors or aliases, too many nodes, too deep; see MAX_YAML_*) become issues."""
     lines = LineMap()
     issues: list[LintIssue] = []
     try:
-        node = yaml.compose(text, Loader=_Loader)
-        data = yaml.load(text, Loader=_Loader)
+        bounds = _bound_issues(text, file)
+        if bounds:
+            return None, lines, bounds
+        loader = _Loader(text)
+        try:
+            node = loader.get_single_node()
+            data = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
@@ -145,6 +209,69 @@ def parse_yaml(text: str, file: str) -> tuple[Any, LineMap, list[LintIssue]]:
         lines.lines[()] = node.start_mark.line + 1
         _walk(node, (), lines, issues, file)
     return data, lines, issues
+
+
+def _number_issues(data: Any, lines: LineMap, file: str) -> list[LintIssue]:
+    """Every number of the parsed file finite, every integer within +-MAX_INTEGER (walked
+    without recursion; the nesting is bounded by the parser's MAX_YAML_DEPTH)."""
+    issues: list[LintIssue] = []
+    stack: list[tuple[Path_, Any]] = [((), data)]
+    while stack:
+        path, value = stack.pop()
+        if isinstance(value, Mapping):
+            stack.extend(((*path, str(k)), v) for k, v in value.items())
+        elif isinstance(value, list):
+            stack.extend(((*path, i), v) for i, v in enumerate(value))
+        elif isinstance(value, bool):
+            continue
+        elif isinstance(value, float) and not math.isfinite(value):
+            where = ".".join(str(p) for p in path) or "(top level)"
+            issues.append(
+                LintIssue(
+                    "not-finite", f"{where}: {value} is not a finite number", file, lines.line(path)
+                )
+            )
+        elif isinstance(value, int) and abs(value) > MAX_INTEGER:
+            where = ".".join(str(p) for p in path) or "(top level)"
+            issues.append(
+                LintIssue(
+                    "out-of-range",
+                    f"{where}: integers lie within +-{MAX_INTEGER} (the planner's range)",
+                    file,
+                    lines.line(path),
+                )
+            )
+    return sorted(issues, key=lambda i: (i.line or 0, i.message))
+
+
+def _range_issues(model: KnowledgeBaseFile, lines: LineMap, file: str) -> list[LintIssue]:
+    """The documented ranges the schema does not state (docs/service.md, "Limits")."""
+    issues: list[LintIssue] = []
+
+    def refuse(path: Path_, message: str) -> None:
+        issues.append(LintIssue("out-of-range", message, file, lines.line(path)))
+
+    if model.planner.timeout_s > MAX_PLANNER_TIMEOUT_S:
+        refuse(
+            ("planner", "timeout_s"),
+            f"planner.timeout_s {model.planner.timeout_s:g} s: at most {MAX_PLANNER_TIMEOUT_S:g} s",
+        )
+    for i, m in enumerate(model.manipulables):
+        if m.cost > MAX_COST:
+            refuse(("manipulables", i, "cost"), f"manipulable {m.id}: cost at most {MAX_COST}")
+    for i, f in enumerate(model.malfunctions):
+        if f.prior > MAX_COST:
+            refuse(("malfunctions", i, "prior"), f"malfunction {f.id}: prior at most {MAX_COST}")
+    for i, t in enumerate(model.tags):
+        lo, hi = t.span
+        if not lo < hi:
+            refuse(("tags", i, "span"), f"tag {t.tag}: span {list(t.span)} must be low < high")
+        elif not lo <= t.normal <= hi:
+            refuse(
+                ("tags", i, "normal"),
+                f"tag {t.tag}: normal {t.normal:g} lies outside its span {lo:g}..{hi:g}",
+            )
+    return issues
 
 
 def _schema_issues(exc: ValidationError, lines: LineMap, file: str) -> list[LintIssue]:
@@ -382,10 +509,16 @@ def _analyse(
 ) -> tuple[list[LintIssue], KnowledgeBase | None]:
     if not isinstance(data, Mapping):
         return [LintIssue("schema", "the file must be a YAML mapping", file, lines.line(()))], None
+    numbers = _number_issues(data, lines, file)
+    if numbers:
+        return numbers, None
     try:
         model = KnowledgeBaseFile.model_validate(data)
     except ValidationError as exc:
         return _schema_issues(exc, lines, file), None
+    ranges = _range_issues(model, lines, file)
+    if ranges:
+        return ranges, None
     docs, issues = _read_documents(model, lines, file, base_dir, documents)
     issues.extend(lint_model(model, lines.line, file, docs, known_tags))
     if issues:
@@ -396,6 +529,8 @@ def _analyse(
 def _read(source: str | Path) -> tuple[Path, str]:
     path = resolve_base(source)
     try:
+        if path.stat().st_size > MAX_YAML_BYTES:
+            raise OSError(f"{path}: larger than {MAX_YAML_BYTES} bytes")
         return path, path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise KnowledgeError([LintIssue("unreadable", str(exc), str(path))]) from None
@@ -405,9 +540,11 @@ def paired_simulator(source: str | Path) -> str | None:
     """The ``paired_simulator`` a base declares, read without checking the rest (None if the
     file cannot be read or does not say)."""
     try:
-        _path, text = _read(source)
-        data = yaml.load(text, Loader=_Loader)
-    except (KnowledgeError, yaml.YAMLError):
+        path, text = _read(source)
+    except KnowledgeError:
+        return None
+    data, _lines, issues = parse_yaml(text, str(path))  # bounded like every other read
+    if issues:
         return None
     value = data.get("paired_simulator") if isinstance(data, Mapping) else None
     return value if isinstance(value, str) else None

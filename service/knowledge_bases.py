@@ -16,6 +16,7 @@ import re
 import shutil
 import tempfile
 import threading
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
@@ -43,9 +44,28 @@ from opsynth.simulator.plants import PlantError, available_plants, get_plant
 logger = logging.getLogger(__name__)
 
 BASE_FILE = "base.yaml"
-ID_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]{0,62}")  # used with fullmatch
-MAX_FILES = 64  # files per upload
-MAX_FILE_CHARS = 2_000_000  # characters per uploaded file
+ID_PATTERN = re.compile(r"[a-z0-9][a-z0-9_-]{0,62}")  # used with fullmatch: at most 63 bytes
+STAGING_PREFIX = "."  # staging and deletion folders: never an id (ids start [a-z0-9])
+STALE_STAGING_S = 600.0  # a staging folder untouched this long was left by a crash
+EXCERPT_CHARS = 200  # what an error message quotes of the input at most
+
+
+@dataclass(frozen=True)
+class UploadLimits:
+    """The bounds of uploaded knowledge bases; the service sets them from its settings
+    (``OPSYNTH_MAX_UPLOAD_*``, ``OPSYNTH_MAX_UPLOADED_BASES``; docs/service.md, "Limits")."""
+
+    files: int = 64  # files per uploaded base
+    file_bytes: int = 2_000_000  # UTF-8 bytes per file
+    base_bytes: int = 8_000_000  # UTF-8 bytes of all of a base's files
+    bases: int = 100  # uploaded bases stored at once
+
+
+def quoted(text: str, limit: int = EXCERPT_CHARS) -> str:
+    """``repr(text)`` cut to about ``limit`` characters, lone surrogates escaped: what an
+    error message may quote of the input."""
+    safe = text.encode("utf-8", "backslashreplace").decode("utf-8")
+    return repr(safe) if len(safe) <= limit else repr(safe[:limit]) + "..."
 
 
 def simulator_tags(simulator: str) -> frozenset[str]:
@@ -142,13 +162,17 @@ def lint_source(source: str | Path) -> tuple[LintIssue, ...]:
 class KnowledgeBaseRepository:
     """Bundled bases plus the uploaded ones in ``knowledge_dir`` (None: bundled only).
 
-    Loaded bases are cached per repository, keyed by the modification times of the base's
-    files, so listing and reading a base that has not changed does not reload it.
+    Loaded bases are cached per repository, keyed by the modification times and sizes of
+    the base's files, so listing and reading a base that has not changed does not reload it
+    (nor re-check one that does not load). Uploads are bounded by ``limits``.
     """
 
-    def __init__(self, knowledge_dir: Path | None = None) -> None:
+    def __init__(
+        self, knowledge_dir: Path | None = None, limits: UploadLimits | None = None
+    ) -> None:
         self.knowledge_dir = knowledge_dir
-        self._cache: dict[Path, tuple[tuple[int, ...], KnowledgeBase]] = {}
+        self.limits = limits or UploadLimits()
+        self._cache: dict[Path, tuple[tuple[int, ...], KnowledgeBase | KnowledgeError]] = {}
         self._lock = threading.Lock()
 
     # -- finding ---------------------------------------------------------------------------
@@ -184,7 +208,7 @@ class KnowledgeBaseRepository:
                 if path.is_file():
                     return path
         known = ", ".join(self.names())
-        raise UnknownKnowledgeBaseError(f"unknown knowledge base {name!r}; known: {known}")
+        raise UnknownKnowledgeBaseError(f"unknown knowledge base {quoted(name)}; known: {known}")
 
     def source(self, name_or_path: str) -> str | Path:
         """For the CLI: the ``base.yaml`` of a base this repository serves by that id, else
@@ -203,15 +227,19 @@ class KnowledgeBaseRepository:
         stamp = _stamp(path.parent)
         with self._lock:
             hit = self._cache.get(path)
-        if hit is not None and hit[0] == stamp:
-            return hit[1]
-        try:
-            kb = load_source(path)
-        except KnowledgeError as exc:
-            raise BrokenKnowledgeBaseError(f"knowledge base {name!r}: {exc}", exc.issues) from exc
-        with self._lock:
-            self._cache[path] = (stamp, kb)
-        return kb
+        if hit is None or hit[0] != stamp:
+            loaded: KnowledgeBase | KnowledgeError
+            try:
+                loaded = load_source(path)
+            except KnowledgeError as exc:  # kept too: a broken base is not re-checked
+                loaded = exc
+            hit = (stamp, loaded)
+            with self._lock:
+                self._cache[path] = hit
+        found = hit[1]
+        if isinstance(found, KnowledgeError):
+            raise BrokenKnowledgeBaseError(f"knowledge base {name!r}: {found}", found.issues)
+        return found
 
     def list(self) -> list[KnowledgeBaseInfo]:
         """Every base that loads, bundled first; one that does not is left out (and logged)."""
@@ -234,7 +262,7 @@ class KnowledgeBaseRepository:
                 return kb, doc
         known = ", ".join(d.id for d in kb.documents)
         raise UnknownDocumentError(
-            f"knowledge base {name!r} has no document {doc_id!r}; known: {known}"
+            f"knowledge base {name!r} has no document {quoted(doc_id)}; known: {known}"
         )
 
     def _info(self, name: str, kb: KnowledgeBase) -> KnowledgeBaseInfo:
@@ -254,16 +282,19 @@ class KnowledgeBaseRepository:
         """Store a new base from its files (relative path -> text) once it passes lint.
 
         The base must be paired with a simulator of this installation (the service runs
-        it), its files are relative ``.yaml``/``.md`` paths, at most MAX_FILES of
-        MAX_FILE_CHARS characters. Raises :class:`InvalidUploadError` (422, naming the id or
-        file), :class:`TooLargeError`, :class:`KnowledgeBaseExistsError` or
+        it), its files are relative ``.yaml``/``.md`` paths within :attr:`limits` (files per
+        base, UTF-8 bytes per file and per base), and at most ``limits.bases`` uploaded bases
+        are stored at once. Raises :class:`InvalidUploadError` (422, naming the id or file),
+        :class:`TooLargeError` (413, naming the limit), :class:`KnowledgeBaseExistsError` or
         :class:`LintFailedError` (every problem, files relative to the base).
         """
         if self.knowledge_dir is None:
             raise ConflictError("this repository has no folder for uploaded knowledge bases")
         if not ID_PATTERN.fullmatch(base_id):
             raise InvalidUploadError(
-                ("body", "id"), "id must be lower-case letters, digits, - and _"
+                ("body", "id"),
+                "id must be 1 to 63 lower-case letters, digits, - and _, starting with a "
+                "letter or digit",
             )
         if base_id in self.names():
             raise KnowledgeBaseExistsError(
@@ -272,9 +303,12 @@ class KnowledgeBaseRepository:
             )
         if BASE_FILE not in files:
             raise InvalidUploadError(("body", "files"), "files must contain base.yaml")
-        rels = _check_files(files)
+        rels = _check_files(files, self.limits)
+        self._check_room()
         self.knowledge_dir.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{base_id}-", dir=self.knowledge_dir))
+        staging = Path(
+            tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{base_id}-", dir=self.knowledge_dir)
+        )
         try:
             for name, text in files.items():
                 target = staging / rels[name]
@@ -290,17 +324,76 @@ class KnowledgeBaseRepository:
                 root = str(staging) + "/"
                 raise LintFailedError([replace(i, file=i.file.replace(root, "")) for i in issues])
             final = self.knowledge_dir / base_id
-            try:
-                staging.rename(final)
-            except OSError:  # another upload of the same id won the race
-                raise KnowledgeBaseExistsError(
-                    f"knowledge base {base_id!r} exists already; choose a new id"
-                ) from None
+            with self._lock:  # the count again, and the rename, one upload at a time
+                self._check_room()
+                try:
+                    staging.rename(final)
+                except OSError:  # another upload of the same id won the race
+                    raise KnowledgeBaseExistsError(
+                        f"knowledge base {base_id!r} exists already; choose a new id"
+                    ) from None
         finally:
             if staging.exists():
                 shutil.rmtree(staging, ignore_errors=True)
         logger.info("knowledge base %s uploaded (%d files)", base_id, len(files))
         return self._info(base_id, self.load(base_id))
+
+    def _check_room(self) -> None:
+        stored = len(self.uploaded())
+        if stored >= self.limits.bases:
+            raise TooLargeError(
+                f"{stored} uploaded knowledge bases are stored, the most there may be "
+                f"(OPSYNTH_MAX_UPLOADED_BASES={self.limits.bases}); delete one first"
+            )
+
+    def delete(self, base_id: str) -> None:
+        """Remove uploaded base ``base_id`` (its folder goes at once, by one rename).
+
+        Raises :class:`UnknownKnowledgeBaseError` (404) for an id that is not stored and
+        :class:`ConflictError` (409) for a bundled base, which ships with the package.
+        Procedures that used the base keep their results; a queued one fails when it runs.
+        """
+        if base_id in bundled_bases():
+            raise ConflictError(
+                f"knowledge base {base_id!r} is bundled with opsynth; only uploaded bases "
+                "can be deleted"
+            )
+        path = self.resolve(base_id)  # <knowledge_dir>/<id>/base.yaml
+        root = path.parent.parent
+        trash = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}deleted-{base_id}-", dir=root))
+        try:
+            path.parent.rename(trash / base_id)
+        except OSError:  # removed meanwhile by another request
+            raise UnknownKnowledgeBaseError(f"unknown knowledge base {base_id!r}") from None
+        finally:
+            shutil.rmtree(trash, ignore_errors=True)
+            with self._lock:
+                self._cache.pop(path, None)
+        logger.info("knowledge base %s deleted", base_id)
+
+    def remove_stale_staging(self, older_than_s: float = STALE_STAGING_S) -> list[str]:
+        """Remove the staging (and deletion) folders that a crashed upload or delete left in
+        :attr:`knowledge_dir`, those untouched for ``older_than_s`` seconds (a running upload
+        of another process sharing the folder is younger); returns their names. The server
+        calls it at start-up."""
+        root = self.knowledge_dir
+        if root is None or not root.is_dir():
+            return []
+        now = time.time()
+        removed = []
+        for p in sorted(root.iterdir()):
+            if not p.name.startswith(STAGING_PREFIX) or not p.is_dir() or p.is_symlink():
+                continue
+            try:
+                if now - p.stat().st_mtime < older_than_s:
+                    continue
+            except OSError:
+                continue
+            shutil.rmtree(p, ignore_errors=True)
+            removed.append(p.name)
+        if removed:
+            logger.info("removed %d stale staging folder(s) in %s", len(removed), root)
+        return removed
 
 
 def _upload_issues(staging: Path) -> tuple[LintIssue, ...]:
@@ -333,26 +426,43 @@ def _stamp(folder: Path) -> tuple[int, ...]:
     return tuple(out)
 
 
-def _check_files(files: Mapping[str, str]) -> dict[str, PurePosixPath]:
-    """Relative .yaml/.md paths, sane names, no file standing where a folder must be."""
-    if len(files) > MAX_FILES:
-        raise TooLargeError(f"files: at most {MAX_FILES} files per knowledge base")
+def _check_files(files: Mapping[str, str], limits: UploadLimits) -> dict[str, PurePosixPath]:
+    """Relative .yaml/.md paths, sane names, no file standing where a folder must be, and
+    the sizes within ``limits`` (files, UTF-8 bytes per file and per base)."""
+    if len(files) > limits.files:
+        raise TooLargeError(
+            f"files: at most {limits.files} files per knowledge base "
+            f"(OPSYNTH_MAX_UPLOAD_FILES); {len(files)} given"
+        )
     rels = {name: _safe_relative(name) for name in files}
     folders = {str(parent) for r in rels.values() for parent in r.parents if str(parent) != "."}
+    total = 0
     for name, rel in rels.items():
         if str(rel) in folders:
             raise InvalidUploadError(
                 ("body", "files", name), "this path is both a file and a folder of another file"
             )
         text = files[name]
-        if len(text) > MAX_FILE_CHARS:
-            raise TooLargeError(f"files[{name!r}]: at most {MAX_FILE_CHARS} characters per file")
-        try:
-            text.encode("utf-8")
-        except UnicodeEncodeError:
-            raise InvalidUploadError(
-                ("body", "files", name), "the text is not valid Unicode (lone surrogate)"
-            ) from None
+        if len(text) > limits.file_bytes:  # a UTF-8 byte per character at least
+            size = len(text)
+        else:
+            try:
+                size = len(text.encode("utf-8"))
+            except UnicodeEncodeError:
+                raise InvalidUploadError(
+                    ("body", "files", name), "the text is not valid Unicode (lone surrogate)"
+                ) from None
+        if size > limits.file_bytes:
+            raise TooLargeError(
+                f"files[{quoted(name)}]: at most {limits.file_bytes} bytes per file "
+                f"(OPSYNTH_MAX_UPLOAD_FILE_BYTES)"
+            )
+        total += size
+        if total > limits.base_bytes:
+            raise TooLargeError(
+                f"files: at most {limits.base_bytes} bytes per knowledge base "
+                f"(OPSYNTH_MAX_UPLOAD_BASE_BYTES)"
+            )
     return rels
 
 

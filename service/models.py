@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping
 from datetime import datetime
-from typing import Any
+from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -51,6 +51,9 @@ from opsynth.simulator.plants import PlantDefinition
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
 
 logger = logging.getLogger(__name__)
+
+MAX_NAME_CHARS = 100  # a tag, element or parameter name in a request
+MAX_ITEMS = 200  # entries of a request's lists and mappings (observations, equipment, ranges)
 
 
 class ScenarioRequest(BaseModel):
@@ -114,16 +117,31 @@ class TrainingRequest(BaseModel):
     reuse: bool = Field(True, description="answer from a stored policy when one covers this")
     ranges: dict[str, tuple[float, float]] | None = Field(
         None,
+        max_length=MAX_ITEMS,
         description="train for this family of scenarios (parameters drawn per episode from "
         "these ranges) and store the policy, so later requests inside the ranges reuse it",
         examples=[{"magnitude": [0.9, 1.2], "ramp_min": [0, 30], "start_min": [0, 60]}],
     )
 
+    @field_validator("ranges")
+    @classmethod
+    def _low_before_high(
+        cls, v: dict[str, tuple[float, float]] | None
+    ) -> dict[str, tuple[float, float]] | None:
+        for name, (lo, hi) in (v or {}).items():
+            if lo > hi:
+                raise ValueError(f"training.ranges: {name} {lo:g}..{hi:g} must be [low, high]")
+        return v
+
 
 class ObservationRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    tag: str = Field(description="an observable tag of the knowledge base", examples=["FI101.PV"])
+    tag: str = Field(
+        max_length=MAX_NAME_CHARS,
+        description="an observable tag of the knowledge base",
+        examples=["FI101.PV"],
+    )
     reading: Reading = Field(description="up, down, normal, at-high-limit or at-low-limit")
 
 
@@ -142,21 +160,26 @@ class SynthesizeCreate(BaseModel):
     )
 
     scenario: ScenarioRequest
-    knowledge_base: str = Field("vam-feed", description="knowledge base id")
+    knowledge_base: str = Field("vam-feed", max_length=63, description="knowledge base id")
     objective: ObjectiveRequest | None = None
     training: TrainingRequest = Field(default_factory=TrainingRequest)
     force_element: str | None = Field(
-        None, description="plan with this element forced in (what why-not with train asks)"
+        None,
+        max_length=MAX_NAME_CHARS,
+        description="plan with this element forced in (what why-not with train asks); a "
+        "manipulable element of the knowledge base",
     )
     observations: list[ObservationRequest] = Field(
         default_factory=list,
+        max_length=MAX_ITEMS,
         description="the operator's own observations (field checks, a valve seen at its "
         "limit), over the simulator's qualified readings; a tag given twice with different "
         "readings is a 422 naming it",
         examples=[[{"tag": "PCV101.POS", "reading": "at-high-limit"}]],
     )
-    equipment: dict[str, EquipmentState] = Field(
+    equipment: dict[Annotated[str, Field(max_length=MAX_NAME_CHARS)], EquipmentState] = Field(
         default_factory=dict,
+        max_length=MAX_ITEMS,
         description="equipment states now, over the knowledge base's (element -> in-service, "
         "out-of-service or locked)",
         examples=[{"PCV101": "out-of-service"}],
@@ -389,7 +412,9 @@ class WhyNotCreate(BaseModel):
         },
     )
 
-    element: str = Field(description="a manipulable element the plan did not choose")
+    element: str = Field(
+        max_length=MAX_NAME_CHARS, description="a manipulable element the plan did not choose"
+    )
     train: bool = Field(False, description="also train and simulate the plan forced to use it")
 
 
@@ -437,7 +462,7 @@ class KnowledgeBaseCreate(BaseModel):
         },
     )
 
-    id: str = Field(description="lower-case id: letters, digits, - and _")
+    id: str = Field(max_length=63, description="lower-case id: 1 to 63 letters, digits, - and _")
     files: dict[str, str] = Field(
         description="the base's files by relative path: base.yaml and its Markdown documents"
     )

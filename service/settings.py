@@ -35,6 +35,31 @@ class Settings(BaseSettings):
         ),
     )
 
+    # -- limits (issue #13): every input bounded; docs/service.md "Limits" lists them all ----
+    max_body_bytes: int = Field(
+        1_000_000, ge=1_000, le=1_000_000_000, description="bytes of a request body (413 above)"
+    )
+    max_upload_body_bytes: int = Field(
+        12_000_000,
+        ge=1_000,
+        le=1_000_000_000,
+        description="bytes of the body of POST /knowledge-bases (413 above)",
+    )
+    max_json_depth: int = Field(
+        32, ge=4, le=200, description="nesting depth of a JSON body (422 deeper)"
+    )
+    max_upload_files: int = Field(64, ge=1, le=10_000, description="files per uploaded base")
+    max_upload_file_bytes: int = Field(
+        2_000_000, ge=1_000, le=1_000_000_000, description="UTF-8 bytes per uploaded file"
+    )
+    max_upload_base_bytes: int = Field(
+        8_000_000, ge=1_000, le=10_000_000_000, description="UTF-8 bytes of an uploaded base"
+    )
+    max_uploaded_bases: int = Field(
+        100, ge=0, le=100_000, description="uploaded knowledge bases stored at once"
+    )
+    # -- end of limits ------------------------------------------------------------------------
+
     @field_validator("api_token")
     @classmethod
     def _empty_token_is_none(cls, v: str | None) -> str | None:

@@ -12,11 +12,17 @@
 Every 422 problem has ``loc``, ``msg`` and ``type`` (FastAPI's shape); a knowledge-base lint
 problem adds ``file``, ``line``, ``code`` and ``message``. Routes raise the domain errors and
 declare the statuses they can return with :func:`error_responses`.
+
+Error bodies are bounded whatever the input: a message is cut at MAX_MESSAGE_CHARS, what a
+problem echoes of the input (``input``, ``ctx``, the parts of ``loc``) at EXCERPT_CHARS, lone
+surrogates are escaped, and a 422 lists at most MAX_PROBLEMS problems (then one saying how many
+more there were).
 """
 
 from __future__ import annotations
 
 import math
+import reprlib
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -35,6 +41,10 @@ from opsynth.service.errors import (
     UnauthorizedError,
 )
 from opsynth.service.storage import ProcedureNotFoundError, StorageError
+
+MAX_MESSAGE_CHARS = 500  # characters of a message (it may quote a little of the input)
+EXCERPT_CHARS = 200  # characters a problem echoes of the input
+MAX_PROBLEMS = 50  # problems listed in one 422
 
 
 class ErrorBody(BaseModel):
@@ -92,29 +102,84 @@ def error_responses(*codes: int, non_json_route: bool = False) -> dict[int | str
     return out
 
 
-def json_safe(obj: Any) -> Any:
-    """JSON-safe copy: non-finite floats and unknown objects as strings."""
+_REPR = reprlib.Repr()  # Python 3.11's Repr takes no arguments
+_REPR.maxlevel, _REPR.maxdict, _REPR.maxlist, _REPR.maxtuple = 3, 8, 8, 8
+_REPR.maxstring = _REPR.maxother = 80
+
+
+def clip(text: str, limit: int = MAX_MESSAGE_CHARS) -> str:
+    """``text`` with lone surrogates escaped (they cannot be encoded as UTF-8) and cut to
+    ``limit`` characters (then ``...``)."""
+    safe = text.encode("utf-8", "backslashreplace").decode("utf-8")
+    return safe if len(safe) <= limit else safe[:limit] + "..."
+
+
+def excerpt(obj: Any) -> Any:
+    """What an error may echo of an input value: small JSON scalars as they are, a string
+    clipped to EXCERPT_CHARS, anything else (containers, non-finite floats) as a short
+    ``repr`` excerpt, never walked deeper than three levels."""
+    if obj is None or isinstance(obj, bool):
+        return obj
+    if isinstance(obj, int):
+        return obj if abs(obj) < 2**53 else clip(str(obj), EXCERPT_CHARS)
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else str(obj)
-    if isinstance(obj, dict):
-        return {str(k): json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [json_safe(v) for v in obj]
-    if obj is None or isinstance(obj, str | int | bool):
-        return obj
-    return str(obj)
+    if isinstance(obj, str):
+        return clip(obj, EXCERPT_CHARS)
+    return clip(_REPR.repr(obj), EXCERPT_CHARS)
+
+
+def _loc(parts: Any) -> list[str | int]:
+    items = list(parts)[:32] if isinstance(parts, list | tuple) else [parts]
+    return [
+        p if isinstance(p, int) and not isinstance(p, bool) else clip(str(p), EXCERPT_CHARS)
+        for p in items
+    ]
+
+
+def validation_problems(errors: Any) -> list[dict[str, Any]]:
+    """FastAPI's request-validation errors, bounded (see the module docstring): each keeps
+    ``type``, ``loc``, ``msg`` and, as excerpts, ``input`` and ``ctx``."""
+    errors = list(errors)
+    out: list[dict[str, Any]] = []
+    for error in errors[:MAX_PROBLEMS]:
+        problem: dict[str, Any] = {
+            "type": clip(str(error.get("type", "value_error")), EXCERPT_CHARS),
+            "loc": _loc(error.get("loc", ())),
+            "msg": clip(str(error.get("msg", ""))),
+        }
+        if "input" in error:
+            problem["input"] = excerpt(error["input"])
+        ctx = error.get("ctx")
+        if isinstance(ctx, dict):
+            problem["ctx"] = {clip(str(k), 40): excerpt(v) for k, v in list(ctx.items())[:8]}
+        out.append(problem)
+    return out + _more(len(errors))
+
+
+def _more(count: int) -> list[dict[str, Any]]:
+    if count <= MAX_PROBLEMS:
+        return []
+    return [
+        {
+            "type": "too_many_errors",
+            "loc": ["body"],
+            "msg": f"{count - MAX_PROBLEMS} more problems not listed (first {MAX_PROBLEMS} shown)",
+        }
+    ]
 
 
 def lint_problem(issue: LintIssue) -> FieldProblem:
     """A lint issue as a 422 problem: ``loc`` is the file within the uploaded ``files``."""
+    file, message = clip(issue.file, EXCERPT_CHARS), clip(issue.message)
     return FieldProblem(
-        loc=["body", "files", issue.file],
-        msg=issue.message,
+        loc=["body", "files", file],
+        msg=message,
         type="knowledge_base_lint",
-        file=issue.file,
+        file=file,
         line=issue.line,
         code=issue.code,
-        message=issue.message,
+        message=message,
     )
 
 
@@ -138,12 +203,14 @@ def error_response(exc: Exception) -> JSONResponse:
     body: BaseModel
     if isinstance(exc, InvalidInputError):
         body = ValidationErrorBody(
-            detail=[FieldProblem(loc=list(exc.loc), msg=exc.message, type="value_error")]
+            detail=[FieldProblem(loc=_loc(exc.loc), msg=clip(exc.message), type="value_error")]
         )
     elif isinstance(exc, LintFailedError):
-        body = ValidationErrorBody(detail=[lint_problem(i) for i in exc.issues])
+        problems = [lint_problem(i) for i in exc.issues[:MAX_PROBLEMS]]
+        problems += [FieldProblem.model_validate(p) for p in _more(len(exc.issues))]
+        body = ValidationErrorBody(detail=problems)
     else:
-        body = ErrorBody(detail=str(exc))
+        body = ErrorBody(detail=clip(str(exc)))
     headers = {"WWW-Authenticate": "Bearer"} if code == 401 else None
     return JSONResponse(
         status_code=code, content=body.model_dump(mode="json", exclude_none=True), headers=headers
@@ -155,8 +222,8 @@ def register_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
-        # the errors echo the input, which may hold NaN or infinity: make them JSON-safe
-        return JSONResponse(status_code=422, content={"detail": json_safe(exc.errors())})
+        # the errors echo the input (any size, NaN, lone surrogates): bounded excerpts only
+        return JSONResponse(status_code=422, content={"detail": validation_problems(exc.errors())})
 
     @app.exception_handler(ServiceError)
     async def _domain(_request: Request, exc: ServiceError) -> JSONResponse:

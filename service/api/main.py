@@ -10,9 +10,10 @@ from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
 from opsynth.service.api.errors import register_error_handlers
+from opsynth.service.api.limits import BodyLimitMiddleware, BodyLimits
 from opsynth.service.api.routes import docs, health, knowledge_bases, procedures, scenarios, web
 from opsynth.service.jobs import Dispatcher, make_backend
-from opsynth.service.knowledge_bases import KnowledgeBaseRepository
+from opsynth.service.knowledge_bases import KnowledgeBaseRepository, UploadLimits
 from opsynth.service.settings import Settings, get_settings
 from opsynth.service.storage import Store
 
@@ -49,7 +50,8 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
         )
         app.state.settings = settings
         app.state.store = store
-        app.state.knowledge_bases = KnowledgeBaseRepository(settings.knowledge_dir)
+        app.state.knowledge_bases = knowledge_repository(settings)
+        app.state.knowledge_bases.remove_stale_staging()
         app.state.dispatcher = dispatcher
         dispatcher.start()
         logger.info("opsynth service up: database %s", store.engine.url.render_as_string())
@@ -73,4 +75,23 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
         app.include_router(module.router)
 
     register_error_handlers(app)
+    app.add_middleware(
+        BodyLimitMiddleware,
+        limits=BodyLimits(
+            body_bytes=settings.max_body_bytes,
+            upload_bytes=settings.max_upload_body_bytes,
+            json_depth=settings.max_json_depth,
+        ),
+    )
     return app
+
+
+def knowledge_repository(settings: Settings) -> KnowledgeBaseRepository:
+    """The app's knowledge-base repository: the uploaded bases' folder and upload limits."""
+    limits = UploadLimits(
+        files=settings.max_upload_files,
+        file_bytes=settings.max_upload_file_bytes,
+        base_bytes=settings.max_upload_base_bytes,
+        bases=settings.max_uploaded_bases,
+    )
+    return KnowledgeBaseRepository(settings.knowledge_dir, limits)

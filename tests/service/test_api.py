@@ -323,7 +323,10 @@ def test_size_limits_of_uploads_are_413(tmp_path):
         many = {"base.yaml": "x", **{f"d{i}.md": "y" for i in range(64)}}
         r = client.post("/knowledge-bases", json={"id": "many", "files": many})
         assert r.status_code == 413
-        assert r.json() == {"detail": "files: at most 64 files per knowledge base"}
+        assert r.json() == {
+            "detail": "files: at most 64 files per knowledge base (OPSYNTH_MAX_UPLOAD_FILES); "
+            "65 given"
+        }
         big = {"base.yaml": "x", "big.md": "y" * 2_000_001}
         r = client.post("/knowledge-bases", json={"id": "big", "files": big})
         assert r.status_code == 413 and r.json()["detail"].startswith("files['big.md']")

@@ -13,13 +13,13 @@ from opsynth.knowledge import KnowledgeError
 from opsynth.service.cli import main as cli
 from opsynth.service.errors import InvalidInputError, LintFailedError, PipelineError, TooLargeError
 from opsynth.service.knowledge_bases import (
-    MAX_FILES,
     BrokenKnowledgeBaseError,
     KnowledgeBaseExistsError,
     KnowledgeBaseRepository,
     UnknownDocumentError,
     UnknownKnowledgeBaseError,
     UnknownSimulatorError,
+    UploadLimits,
     known_tags_for,
     lint_source,
     load_source,
@@ -121,6 +121,7 @@ def test_bad_uploads_name_the_field(
 
 
 def test_size_limits_are_too_large(repo: KnowledgeBaseRepository) -> None:
+    MAX_FILES = UploadLimits().files  # noqa: N806
     many = {"base.yaml": "x", **{f"d{i}.md": "y" for i in range(MAX_FILES)}}
     with pytest.raises(TooLargeError, match=f"at most {MAX_FILES} files"):
         repo.upload("many", many)

@@ -48,3 +48,16 @@ def upload_knowledge_base(
     info = knowledge_bases.upload(body.id, body.files)
     response.headers["Location"] = f"/knowledge-bases/{info.id}"
     return _summary(info)
+
+
+@router.delete(
+    "/knowledge-bases/{kb_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    dependencies=[TokenDep],
+    summary="Delete an uploaded knowledge base (bundled ones cannot be deleted)",
+    responses=error_responses(401, 404, 409, 422),
+    response_class=Response,
+)
+def delete_knowledge_base(kb_id: str, knowledge_bases: KnowledgeBasesDep) -> Response:
+    knowledge_bases.delete(kb_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)

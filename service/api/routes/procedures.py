@@ -8,10 +8,11 @@ import re
 from collections.abc import AsyncIterator
 from typing import Annotated
 
-from fastapi import APIRouter, Header, Query, Response, status
+from fastapi import APIRouter, Header, Path, Query, Response, status
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
+from opsynth.knowledge import KnowledgeBase, ManipulableKind
 from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
 from opsynth.service.api.deps import DispatcherDep, KnowledgeBasesDep, StoreDep, TokenDep
 from opsynth.service.api.errors import error_responses
@@ -21,6 +22,7 @@ from opsynth.service.errors import (
     NotFoundError,
     NotReadyError,
 )
+from opsynth.service.knowledge_bases import quoted
 from opsynth.service.models import (
     Accepted,
     ExplanationPublic,
@@ -36,6 +38,8 @@ from opsynth.service.results import Partial, SynthesisResult
 from opsynth.service.storage import EventRecord, Status
 
 router = APIRouter(tags=["procedures"])
+
+ProcedureId = Annotated[str, Path(max_length=64, description="the id POST /synthesize gave")]
 
 
 @router.post(
@@ -54,20 +58,54 @@ def synthesize(
     response: Response,
 ) -> Accepted:
     try:
-        knowledge_bases.resolve(body.knowledge_base)
-    except NotFoundError as exc:
+        kb = knowledge_bases.load(body.knowledge_base)
+    except NotFoundError as exc:  # unknown, or a stored base that no longer loads
         raise InvalidInputError(("body", "knowledge_base"), str(exc)) from exc
+    check_against_base(body, kb)
     row = store.create(body.model_dump(mode="json"))
     dispatcher.wake()
     response.headers["Location"] = f"/procedures/{row.id}"
     return Accepted(id=row.id, status=row.status)
 
 
+def check_against_base(body: SynthesizeCreate, kb: KnowledgeBase) -> None:
+    """What a request names in its knowledge base, checked at submission (a 422 naming the
+    field, not a job that fails later): the operator's observations (tags the base can
+    observe), the equipment (its elements) and ``force_element`` (a manipulable element)."""
+    observed = [(o.tag, o.reading) for o in body.observations]
+    try:
+        make_request(kb, observed, [], equipment=body.equipment, auto_goals=False)
+    except InvalidRequestError as exc:
+        raise InvalidInputError(_loc_of(body, exc), str(exc)) from exc
+    if body.force_element is not None:
+        manipulable = sorted(m.id for m in kb.manipulables if m.kind is not ManipulableKind.MODE)
+        if body.force_element not in manipulable:
+            raise InvalidInputError(
+                ("body", "force_element"),
+                f"{quoted(body.force_element)} is not a manipulable element of knowledge base "
+                f"{kb.name!r} (known: {', '.join(manipulable)})",
+            )
+
+
+def _loc_of(body: SynthesizeCreate, exc: InvalidRequestError) -> tuple[str | int, ...]:
+    """The request field an :class:`InvalidRequestError` of the planner names."""
+    if exc.field == "equipment":
+        return ("body", "equipment", exc.item)
+    if exc.field == "observations":
+        tag = exc.item.partition("=")[0]
+        index = next((i for i, o in enumerate(body.observations) if o.tag == tag), None)
+        return ("body", "observations") if index is None else ("body", "observations", index)
+    return ("body", exc.field)
+
+
+MAX_OFFSET = 2**31 - 1  # an OFFSET every SQL database takes
+
+
 @router.get("/procedures", response_model=list[ProcedureSummary], responses=error_responses(422))
 def list_procedures(
     store: StoreDep,
     limit: int = Query(50, ge=1, le=500),
-    offset: int = Query(0, ge=0),
+    offset: int = Query(0, ge=0, le=MAX_OFFSET),
 ) -> list[ProcedureSummary]:
     return [
         ProcedureSummary(
@@ -87,7 +125,7 @@ def list_procedures(
     response_model=ProcedurePublic,
     responses=error_responses(404, 422),
 )
-def get_procedure(procedure_id: str, store: StoreDep) -> ProcedurePublic:
+def get_procedure(procedure_id: ProcedureId, store: StoreDep) -> ProcedurePublic:
     return ProcedurePublic.from_row(store.get(procedure_id))
 
 
@@ -99,7 +137,7 @@ def get_procedure(procedure_id: str, store: StoreDep) -> ProcedurePublic:
     responses=error_responses(401, 404, 422),
 )
 def cancel_procedure(
-    procedure_id: str, store: StoreDep, dispatcher: DispatcherDep
+    procedure_id: ProcedureId, store: StoreDep, dispatcher: DispatcherDep
 ) -> ProcedurePublic:
     store.get(procedure_id)  # 404 for an unknown id
     dispatcher.cancel(procedure_id)
@@ -156,7 +194,7 @@ SSE_EXAMPLE = (
     },
 )
 async def procedure_events(
-    procedure_id: str,
+    procedure_id: ProcedureId,
     store: StoreDep,
     poll_s: float = Query(0.5, ge=0.05, le=10.0),
     last_event_id: Annotated[str | None, Header()] = None,
@@ -188,7 +226,7 @@ async def procedure_events(
     "and the simulated evidence per step",
     responses=error_responses(404, 409, 422),
 )
-def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
+def get_explanation(procedure_id: ProcedureId, store: StoreDep) -> ExplanationPublic:
     row = store.get(procedure_id)
     result = stored_result(row)
     st = row.status
@@ -216,7 +254,7 @@ def get_explanation(procedure_id: str, store: StoreDep) -> ExplanationPublic:
     responses=error_responses(401, 404, 409, 422),
 )
 def why_not_element(
-    procedure_id: str,
+    procedure_id: ProcedureId,
     body: WhyNotCreate,
     store: StoreDep,
     dispatcher: DispatcherDep,
