@@ -49,7 +49,10 @@ class Outcome:
 
 
 def _clingo_logger(code: clingo.MessageCode, message: str) -> None:
-    logger.debug("clingo %s: %s", code, message.strip())
+    # AtomUndefined is expected (the facts come through the backend, after the encodings are
+    # read); every other message (operation undefined, unbounded variable, ...) is a warning
+    level = logging.DEBUG if code == clingo.MessageCode.AtomUndefined else logging.WARNING
+    logger.log(level, "clingo %s: %s", code.name, " ".join(message.split()))
 
 
 def value(symbol: Symbol) -> str | int:
@@ -81,7 +84,7 @@ class GroundProgram:
         start = time.perf_counter()
         self.stage = stage
         self.levels = tuple(levels)
-        self.control = clingo.Control(list(options), logger=_clingo_logger, message_limit=0)
+        self.control = clingo.Control(list(options), logger=_clingo_logger, message_limit=200)
         for name in encodings:
             resource = resources.files("opsynth.planner") / "encodings" / name
             with resources.as_file(resource) as path:

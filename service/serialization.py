@@ -7,11 +7,19 @@ hand.
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Any, TypeVar
 
-from opsynth.agent.config import adapter
+from pydantic import TypeAdapter
 
 T = TypeVar("T")
+
+
+@cache
+def adapter(tp: Any) -> TypeAdapter[Any]:
+    """The (cached) TypeAdapter of ``tp``; the service's own, so that serialising a plan does
+    not import the agent package (gymnasium) as ``opsynth.agent.config.adapter`` would."""
+    return TypeAdapter(tp)
 
 
 def dump(obj: object, exclude: set[str] | None = None) -> Any:

@@ -6,9 +6,14 @@ import argparse
 import json
 import sys
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from opsynth.simulator.plants import DEFAULT_PLANT, PlantDefinition, PlantError, get_plant
+if TYPE_CHECKING:  # the simulator is imported where a command needs a plant, not at start
+    from opsynth.simulator.plants import PlantDefinition
+
+DEFAULT_PLANT = "vam-feed-section"
+"""``opsynth.simulator.plants.DEFAULT_PLANT``, spelled out so that building the parser does not
+import the simulator (a test checks they agree)."""
 
 
 class CliError(Exception):
@@ -70,6 +75,8 @@ def add_plant_option(p: argparse.ArgumentParser) -> None:
 
 def plant_from(args: argparse.Namespace) -> PlantDefinition:
     """The plant ``--plant`` names; a CliError naming the option and the known ids if none."""
+    from opsynth.simulator.plants import PlantError, get_plant
+
     try:
         return get_plant(args.plant)
     except PlantError as exc:

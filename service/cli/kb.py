@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
-from opsynth.knowledge.files import json_schema
 from opsynth.service.cli.common import CliError, format_table, print_json
-from opsynth.service.knowledge_bases import KnowledgeBaseRepository, lint_source
-from opsynth.service.settings import get_settings
+
+if TYPE_CHECKING:
+    from opsynth.service.knowledge_bases import KnowledgeBaseRepository
 
 
 def repository() -> KnowledgeBaseRepository:
     """The bundled bases and those uploaded to the service's data dir (OPSYNTH_DATA_DIR)."""
+    from opsynth.service.knowledge_bases import KnowledgeBaseRepository
+    from opsynth.service.settings import get_settings
+
     try:
         settings = get_settings()
     except ValueError as exc:  # pydantic's ValidationError names the OPSYNTH_ variable
@@ -35,6 +39,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_lint(args: argparse.Namespace) -> int:
+    from opsynth.service.knowledge_bases import lint_source
+
     issues = lint_source(repository().source(args.path))
     if issues and issues[0].code == "not-found":
         raise CliError(f"{args.path!r}: {issues[0].message}")
@@ -93,5 +99,7 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_schema(args: argparse.Namespace) -> int:
+    from opsynth.knowledge.files import json_schema
+
     print_json(json_schema())
     return 0

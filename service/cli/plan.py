@@ -5,23 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from opsynth.knowledge import KnowledgeBase, KnowledgeError
-from opsynth.planner import (
-    InvalidRequestError,
-    Plan,
-    PlanningError,
-    RuleStep,
-    Unsatisfiable,
-    make_request,
-    plan,
-    qualify_observations,
-    why_not,
-)
 from opsynth.service.cli.common import CliError, parse_key_values, print_json
 from opsynth.service.cli.kb import repository
-from opsynth.service.knowledge_bases import load_source
-from opsynth.service.serialization import dump
+
+if TYPE_CHECKING:  # the knowledge package and the planner (clingo) load when the command runs
+    from opsynth.knowledge import KnowledgeBase
+    from opsynth.planner import InvalidRequestError, Plan, RuleStep, Unsatisfiable
 
 OPTION_OF_FIELD = {
     "observations": "--observe",
@@ -105,6 +96,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def load_base(name_or_path: str) -> KnowledgeBase:
     """A base by id (bundled, or uploaded to the service's data dir) or by path, with the
     repository's tag-check rule (against the paired simulator's signal table)."""
+    from opsynth.knowledge import KnowledgeError
+    from opsynth.service.knowledge_bases import load_source
+
     try:
         return load_source(repository().source(name_or_path))
     except KnowledgeError as exc:
@@ -140,6 +134,17 @@ def _invalid(exc: InvalidRequestError) -> CliError:
 
 
 def run(args: argparse.Namespace) -> int:
+    from opsynth.planner import (
+        InvalidRequestError,
+        PlanningError,
+        Unsatisfiable,
+        make_request,
+        plan,
+        qualify_observations,
+        why_not,
+    )
+    from opsynth.service.serialization import dump
+
     kb = load_base(args.kb)
     observations: dict[str, str] = {}
     try:
@@ -197,6 +202,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _report_unsatisfiable(args: argparse.Namespace, exc: Unsatisfiable) -> int:
+    from opsynth.service.serialization import dump
+
     if args.json:
         print_json(
             {

@@ -4,8 +4,12 @@ ranges."""
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING, Any
 
 from opsynth.service.cli.common import add_plant_option, format_table, plant_from, print_json
+
+if TYPE_CHECKING:
+    from opsynth.simulator.scenarios import Scenario
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -15,12 +19,31 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(handler=run)
 
 
+def as_json(scenario: Scenario) -> dict[str, Any]:
+    """A scenario as ``GET /scenarios`` gives it (``ScenarioPublic``; a test checks the two
+    agree), built here so that listing scenarios does not import the service's models."""
+    return {
+        "name": scenario.name,
+        "title": scenario.title,
+        "description": scenario.description,
+        "params": [
+            {
+                "name": p.name,
+                "min": p.lo,
+                "max": p.hi,
+                "default": p.default,
+                "unit": p.unit,
+                "description": p.description,
+            }
+            for p in scenario.params
+        ],
+    }
+
+
 def run(args: argparse.Namespace) -> int:
     scenarios = plant_from(args).scenarios
     if args.json:
-        from opsynth.service.models import ScenarioPublic
-
-        print_json([ScenarioPublic.model_validate(s).model_dump() for s in scenarios.values()])
+        print_json([as_json(s) for s in scenarios.values()])
         return 0
     for s in scenarios.values():
         print(f"{s.name}: {s.title}")

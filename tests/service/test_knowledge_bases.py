@@ -121,7 +121,7 @@ def test_bad_uploads_name_the_field(
 
 
 def test_size_limits_are_too_large(repo: KnowledgeBaseRepository) -> None:
-    MAX_FILES = UploadLimits().files  # noqa: N806
+    MAX_FILES = UploadLimits().files
     many = {"base.yaml": "x", **{f"d{i}.md": "y" for i in range(MAX_FILES)}}
     with pytest.raises(TooLargeError, match=f"at most {MAX_FILES} files"):
         repo.upload("many", many)
