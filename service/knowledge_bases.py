@@ -371,16 +371,16 @@ class KnowledgeBaseRepository:
                 self._cache.pop(path, None)
         logger.info("knowledge base %s deleted", base_id)
 
-    def remove_stale_staging(self, older_than_s: float = STALE_STAGING_S) -> list[str]:
+    def remove_stale_staging(self, older_than_s: float = STALE_STAGING_S) -> tuple[str, ...]:
         """Remove the staging (and deletion) folders that a crashed upload or delete left in
         :attr:`knowledge_dir`, those untouched for ``older_than_s`` seconds (a running upload
         of another process sharing the folder is younger); returns their names. The server
         calls it at start-up."""
         root = self.knowledge_dir
         if root is None or not root.is_dir():
-            return []
+            return ()
         now = time.time()
-        removed = []
+        removed: tuple[str, ...] = ()
         for p in sorted(root.iterdir()):
             if not p.name.startswith(STAGING_PREFIX) or not p.is_dir() or p.is_symlink():
                 continue
@@ -390,7 +390,7 @@ class KnowledgeBaseRepository:
             except OSError:
                 continue
             shutil.rmtree(p, ignore_errors=True)
-            removed.append(p.name)
+            removed += (p.name,)
         if removed:
             logger.info("removed %d stale staging folder(s) in %s", len(removed), root)
         return removed

@@ -7,7 +7,6 @@ hand.
 
 from __future__ import annotations
 
-from functools import cache
 from typing import Any, TypeVar
 
 from pydantic import TypeAdapter
@@ -15,11 +14,15 @@ from pydantic import TypeAdapter
 T = TypeVar("T")
 
 
-@cache
+_ADAPTERS: dict[Any, TypeAdapter[Any]] = {}
+
+
 def adapter(tp: Any) -> TypeAdapter[Any]:
     """The (cached) TypeAdapter of ``tp``; the service's own, so that serialising a plan does
     not import the agent package (gymnasium) as ``opsynth.agent.config.adapter`` would."""
-    return TypeAdapter(tp)
+    if tp not in _ADAPTERS:
+        _ADAPTERS[tp] = TypeAdapter(tp)
+    return _ADAPTERS[tp]
 
 
 def dump(obj: object, exclude: set[str] | None = None) -> Any:

@@ -75,7 +75,7 @@ _DESCRIPTIONS = {
     401: "the API token is missing or wrong (OPSYNTH_API_TOKEN is set)",
     404: "no such procedure, knowledge base or document",
     409: "the state does not allow it (exists already, not ready yet, already finished)",
-    413: "the submission exceeds a size limit",
+    413: "the submission exceeds a size limit (the message names the setting)",
     422: "the request is invalid; each problem names its field (or file and line)",
 }
 

@@ -2,9 +2,9 @@
 
 One ASGI middleware. A body is read up to its limit (``OPSYNTH_MAX_BODY_BYTES``, or
 ``OPSYNTH_MAX_UPLOAD_BODY_BYTES`` for ``POST /knowledge-bases``) and refused with 413 as soon
-as it passes it (a ``Content-Length`` over the limit is refused unread); a JSON body nested
-deeper than ``OPSYNTH_MAX_JSON_DEPTH`` is refused with 422 before pydantic sees it. The body
-is then handed on to the app unchanged.
+as it passes it (a ``Content-Length`` over the limit is refused unread); a body that parses as
+JSON (whatever its content type) and nests deeper than ``OPSYNTH_MAX_JSON_DEPTH`` is refused
+with 422 before pydantic sees it. The body is then handed on to the app unchanged.
 """
 
 from __future__ import annotations
@@ -100,9 +100,8 @@ class BodyLimitMiddleware:
             chunks.append(chunk)
             more = message.get("more_body", False)
         body = b"".join(chunks)
-        content_type = headers.get(b"content-type", b"").split(b";")[0].strip().lower()
-        is_json = content_type == b"application/json" or content_type.endswith(b"+json")
-        if body and is_json and too_deep(body, self.limits.json_depth):
+        # whatever the content type says: a body that parses as JSON is bounded as JSON
+        if body and too_deep(body, self.limits.json_depth):
             await _respond(
                 send,
                 422,

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 from opsynth.service.cli.common import add_plant_option, format_table, plant_from, print_json
 
 if TYPE_CHECKING:
-    from opsynth.simulator.scenarios import Scenario
+    from opsynth.simulator.plants import ScenarioLike
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -19,7 +19,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(handler=run)
 
 
-def as_json(scenario: Scenario) -> dict[str, Any]:
+def as_json(scenario: ScenarioLike) -> dict[str, Any]:
     """A scenario as ``GET /scenarios`` gives it (``ScenarioPublic``; a test checks the two
     agree), built here so that listing scenarios does not import the service's models."""
     return {

@@ -102,6 +102,12 @@ def test_a_body_over_the_limit_is_413_naming_the_setting(tmp_path):
     }
 
 
+def test_the_default_body_limit_refuses_a_large_body_unread(client):
+    r = post_raw(client, "/synthesize", b" " * 1_000_001)
+    assert_bounded(r, 413)
+    assert "1000000 bytes (OPSYNTH_MAX_BODY_BYTES)" in r.json()["detail"]
+
+
 def test_a_chunked_body_is_counted_as_it_arrives(tmp_path):
     client = bare_client(tmp_path, max_body_bytes=10_000)
 
@@ -262,7 +268,7 @@ def test_stale_staging_folders_are_removed_at_start_up(tmp_path):
     old = time.time() - 3600
     os.utime(stale, (old, old))
     repository = KnowledgeBaseRepository(root)
-    assert repository.remove_stale_staging() == [".crashed-x1"]
+    assert repository.remove_stale_staging() == (".crashed-x1",)
     assert sorted(p.name for p in root.iterdir()) == [".running-x2", "kept"]
 
 

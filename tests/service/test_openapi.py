@@ -19,6 +19,7 @@ OPERATIONS = {
     ("get", "/knowledge-bases"): "list_knowledge_bases",
     ("post", "/knowledge-bases"): "upload_knowledge_base",
     ("get", "/knowledge-bases/{kb_id}"): "get_knowledge_base",
+    ("delete", "/knowledge-bases/{kb_id}"): "delete_knowledge_base",
     ("get", "/knowledge-bases/{kb_id}/documents/{doc_id}"): "document_page",
     ("get", "/health"): "health",
     ("get", "/signals"): "signals",
@@ -27,17 +28,18 @@ OPERATIONS = {
 
 # The error statuses each operation documents (beyond its success).
 ERRORS = {
-    "synthesize": {401, 422},
+    "synthesize": {401, 413, 422},
     "list_procedures": {422},
     "get_procedure": {404, 422},
     "cancel_procedure": {401, 404, 422},
     "procedure_events": {404, 422},
     "get_explanation": {404, 409, 422},
-    "why_not_element": {401, 404, 409, 422},
+    "why_not_element": {401, 404, 409, 413, 422},
     "list_scenarios": {422},
     "list_knowledge_bases": set(),
     "upload_knowledge_base": {401, 409, 413, 422},
     "get_knowledge_base": {404, 422},
+    "delete_knowledge_base": {401, 404, 409, 422},
     "document_page": {404, 422},
     "health": set(),
     "signals": {422},

@@ -48,7 +48,7 @@ ProcedureId = Annotated[str, Path(max_length=64, description="the id POST /synth
     response_model=Accepted,
     dependencies=[TokenDep],
     summary="Ask for a procedure; the job runs in a worker process",
-    responses=error_responses(401, 422),
+    responses=error_responses(401, 413, 422),
 )
 def synthesize(
     body: SynthesizeCreate,
@@ -251,7 +251,7 @@ def get_explanation(procedure_id: ProcedureId, store: StoreDep) -> ExplanationPu
     response_model=WhyNotPublic,
     dependencies=[TokenDep],
     summary="The contrastive answer for one element: the plan re-solved with it forced",
-    responses=error_responses(401, 404, 409, 422),
+    responses=error_responses(401, 404, 409, 413, 422),
 )
 def why_not_element(
     procedure_id: ProcedureId,
