@@ -55,16 +55,23 @@ def json_depth(value: Any, limit: int) -> int:
     return deepest
 
 
-def too_deep(body: bytes, limit: int) -> bool:
-    """Whether a JSON body nests deeper than ``limit``. A body that is not JSON is left to
-    the route (its 422 says so); one too deep for the parser itself is too deep."""
+def json_problem(body: bytes, limit: int) -> tuple[str, str] | None:
+    """``(type, message)`` of a 422 for a body that parses as JSON but nests deeper than
+    ``limit`` (or too deep for the parser itself), or holds a number the parser refuses (an
+    integer of more than 4300 digits); None otherwise. A body that is not JSON is left to
+    the route, whose own 422 says so."""
     try:
         value = json.loads(body)
+        deep = json_depth(value, limit) > limit
     except RecursionError:
-        return True
-    except ValueError:  # not JSON (or not UTF-8): the route's own validation answers
-        return False
-    return json_depth(value, limit) > limit
+        deep = True
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return None
+    except ValueError as exc:  # Python's limit on integer digits; the message quotes no input
+        return "json_invalid", f"the body is not usable JSON: {exc}"
+    if deep:
+        return "json_too_deep", f"JSON nested deeper than {limit} levels (OPSYNTH_MAX_JSON_DEPTH)"
+    return None
 
 
 class BodyLimitMiddleware:
@@ -101,21 +108,10 @@ class BodyLimitMiddleware:
             more = message.get("more_body", False)
         body = b"".join(chunks)
         # whatever the content type says: a body that parses as JSON is bounded as JSON
-        if body and too_deep(body, self.limits.json_depth):
-            await _respond(
-                send,
-                422,
-                {
-                    "detail": [
-                        {
-                            "loc": ["body"],
-                            "msg": f"JSON nested deeper than {self.limits.json_depth} levels "
-                            "(OPSYNTH_MAX_JSON_DEPTH)",
-                            "type": "json_too_deep",
-                        }
-                    ]
-                },
-            )
+        problem = json_problem(body, self.limits.json_depth) if body else None
+        if problem is not None:
+            kind, message = problem
+            await _respond(send, 422, {"detail": [{"loc": ["body"], "msg": message, "type": kind}]})
             return
         await self.app(scope, _replay([{"type": "http.request", "body": body}], receive), send)
 

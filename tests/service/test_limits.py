@@ -147,6 +147,16 @@ def test_deep_json_is_422_before_validation(client):
     )
 
 
+def test_json_the_parser_refuses_is_a_422_and_null_is_just_invalid(client):
+    digits = '{"scenario": {"name": "mal03"}, "training": {"seed": ' + "1" * 5000 + "}}"
+    r = post_raw(client, "/synthesize", digits)
+    assert_bounded(r, 422)
+    assert r.json()["detail"][0]["type"] == "json_invalid"
+    r = post_raw(client, "/synthesize", "null")
+    assert_bounded(r, 422)
+    assert r.json()["detail"][0]["type"] != "json_too_deep"
+
+
 def test_a_lone_surrogate_is_escaped_in_the_422(client):
     r = post_raw(client, "/synthesize", '{"scenario": {"name": "\\ud800"}, "x": "\\udfff"}')
     assert_bounded(r, 422)
