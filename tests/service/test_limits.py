@@ -181,6 +181,15 @@ def test_many_problems_are_listed_up_to_the_limit(client):
     assert len(detail) == MAX_PROBLEMS + 1 and detail[-1]["type"] == "too_many_errors"
 
 
+def test_an_upload_with_many_lint_problems_lists_the_first_ones(client):
+    many = "".join(f"k: {i}\n" for i in range(120))  # 119 duplicate keys
+    r = client.post("/knowledge-bases", json={"id": "dups", "files": {"base.yaml": many}})
+    assert_bounded(r, 422, problems=MAX_PROBLEMS + 1)
+    detail = r.json()["detail"]
+    assert len(detail) == MAX_PROBLEMS + 1 and detail[0]["code"] == "duplicate-key"
+    assert detail[-1]["type"] == "too_many_errors" and "more problems" in detail[-1]["msg"]
+
+
 # -- request fields, checked at submission -------------------------------------------------
 
 
