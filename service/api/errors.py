@@ -116,8 +116,8 @@ def clip(text: str, limit: int = MAX_MESSAGE_CHARS) -> str:
 
 def excerpt(obj: Any) -> Any:
     """What an error may echo of an input value: small JSON scalars as they are, a string
-    clipped to EXCERPT_CHARS, anything else (containers, non-finite floats) as a short
-    ``repr`` excerpt, never walked deeper than three levels."""
+    clipped to EXCERPT_CHARS, a container as a short ``repr`` excerpt (never walked deeper
+    than three levels), anything else (a non-finite float, an exception) as its text."""
     if obj is None or isinstance(obj, bool):
         return obj
     if isinstance(obj, int):
@@ -126,7 +126,9 @@ def excerpt(obj: Any) -> Any:
         return obj if math.isfinite(obj) else str(obj)
     if isinstance(obj, str):
         return clip(obj, EXCERPT_CHARS)
-    return clip(_REPR.repr(obj), EXCERPT_CHARS)
+    if isinstance(obj, dict | list | tuple | set | frozenset | bytes):
+        return clip(_REPR.repr(obj), EXCERPT_CHARS)
+    return clip(str(obj), EXCERPT_CHARS)  # e.g. the ValueError in a ctx: its message
 
 
 def _loc(parts: Any) -> list[str | int]:

@@ -110,8 +110,8 @@ class BodyLimitMiddleware:
         # whatever the content type says: a body that parses as JSON is bounded as JSON
         problem = json_problem(body, self.limits.json_depth) if body else None
         if problem is not None:
-            kind, message = problem
-            await _respond(send, 422, {"detail": [{"loc": ["body"], "msg": message, "type": kind}]})
+            kind, text = problem
+            await _respond(send, 422, {"detail": [{"loc": ["body"], "msg": text, "type": kind}]})
             return
         await self.app(scope, _replay([{"type": "http.request", "body": body}], receive), send)
 

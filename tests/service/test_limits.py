@@ -279,6 +279,19 @@ def test_uploaded_bases_are_bounded_in_number_and_can_be_deleted(tmp_path):
     assert sorted(p.name for p in (tmp_path / "knowledge-bases").iterdir()) == []
 
 
+def test_the_repository_defaults_are_the_settings_defaults():
+    limits, fields = UploadLimits(), Settings.model_fields
+    assert (limits.files, limits.file_bytes, limits.base_bytes, limits.bases) == tuple(
+        fields[name].default
+        for name in (
+            "max_upload_files",
+            "max_upload_file_bytes",
+            "max_upload_base_bytes",
+            "max_uploaded_bases",
+        )
+    )
+
+
 def test_stale_staging_folders_are_removed_at_start_up(tmp_path):
     root = tmp_path / "kbs"
     stale, fresh, base = root / ".crashed-x1", root / ".running-x2", root / "kept"

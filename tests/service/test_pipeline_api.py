@@ -174,7 +174,8 @@ ODD_UPLOADS = [
     ("nl\n", {"base.yaml": "x"}, "id", "lower-case"),
     ("a", {"base.yaml": "x", "a\x00.md": "y"}, "a\x00.md", "relative"),
     ("a", {"base.yaml": "x", "d.md": "y", "d.md/e.md": "z"}, "d.md", "file and a folder"),
-    ("a", {"base.yaml": "x", "n" * 300 + ".md": "y"}, "n" * 300 + ".md", "relative"),
+    # an error echoes at most 200 characters of the input, a file name in loc too
+    ("a", {"base.yaml": "x", "n" * 300 + ".md": "y"}, "n" * 200 + "...", "relative"),
     ("a", {"base.yaml": "\ud800"}, "base.yaml", "not valid Unicode"),
 ]
 
