@@ -9,9 +9,20 @@ from __future__ import annotations
 
 from typing import Any, TypeVar
 
-from opsynth.agent.config import adapter
+from pydantic import TypeAdapter
 
 T = TypeVar("T")
+
+
+_ADAPTERS: dict[Any, TypeAdapter[Any]] = {}
+
+
+def adapter(tp: Any) -> TypeAdapter[Any]:
+    """The (cached) TypeAdapter of ``tp``; the service's own, so that serialising a plan does
+    not import the agent package (gymnasium) as ``opsynth.agent.config.adapter`` would."""
+    if tp not in _ADAPTERS:
+        _ADAPTERS[tp] = TypeAdapter(tp)
+    return _ADAPTERS[tp]
 
 
 def dump(obj: object, exclude: set[str] | None = None) -> Any:
