@@ -33,7 +33,7 @@ from scipy.optimize import least_squares, minimize
 from opsynth.agent.episodes import EpisodeBatch, StartStates
 from opsynth.agent.rollout import BatchRollout, run_pid, run_values
 from opsynth.agent.spec import EnvSpec
-from opsynth.simulator import FeedSectionModel
+from opsynth.simulator.plants import PlantDefinition
 
 logger = logging.getLogger(__name__)
 
@@ -41,10 +41,10 @@ FloatArray = NDArray[np.float64]
 
 
 def pid_baseline(
-    spec: EnvSpec, starts: StartStates, model: FeedSectionModel | None = None
+    spec: EnvSpec, starts: StartStates, plant: PlantDefinition | None = None
 ) -> BatchRollout:
     """PID alone with set points held at normal, on every start state."""
-    return run_pid(spec, starts, model)
+    return run_pid(spec, starts, plant)
 
 
 @dataclass(frozen=True)
@@ -130,17 +130,17 @@ class _Problems:
         self,
         spec: EnvSpec,
         starts: StartStates,
-        model: FeedSectionModel | None,
+        plant: PlantDefinition | None,
         fd_step: float,
     ) -> None:
-        self.spec, self.starts, self.model = spec, starts, model
+        self.spec, self.starts, self.plant = spec, starts, plant
         self.m, self.T, self.k = starts.m, spec.episode_minutes, len(spec.elements)
         self.dim = self.T * self.k
         self.h = fd_step
         self.lo = np.array([e.lo for e in spec.elements])
         self.hi = np.array([e.hi for e in spec.elements])
         self.step = np.array([e.max_step for e in spec.elements])
-        self.pid = run_pid(spec, starts, model)
+        self.pid = run_pid(spec, starts, plant)
         self.v0 = np.stack([self.pid.signals[e.tag][:, 0] for e in spec.elements], axis=1)
         self.eps = 1e-4  # |e| softening, target unit
         self.width: list[float | None] = []  # per problem: softplus width, None = no max(0, ·)
@@ -198,7 +198,7 @@ class _Problems:
         pert[:, 1 + eye, eye] += self.h * sign
         scen = np.repeat(np.array([self.scenario[i] for i in ids]), n1)
         rows = pert.reshape(len(ids) * n1, self.dim)
-        rollout = run_values(self.spec, self.starts.take(scen), self.values(rows, scen), self.model)
+        rollout = run_values(self.spec, self.starts.take(scen), self.values(rows, scen), self.plant)
         width = np.repeat([np.nan if self.width[i] is None else self.width[i] for i in ids], n1)
         f = self.surrogate(rollout, width).reshape(len(ids), n1)
         obj = self.spec.objective
@@ -229,7 +229,7 @@ class _Problems:
         u = np.zeros((self.m, self.dim))
         if self.spec.elements[0].tag != f"{obj.target.split('.')[0]}.SV":
             return u
-        batch = EpisodeBatch(self.spec, self.model)
+        batch = EpisodeBatch(self.spec, self.plant)
         batch.begin(self.starts)
         values = np.empty((self.m, self.T, self.k))
         for t in range(self.T):
@@ -244,12 +244,12 @@ class _Problems:
 def oracle(
     spec: EnvSpec,
     starts: StartStates,
-    model: FeedSectionModel | None = None,
+    plant: PlantDefinition | None = None,
     max_iter: int = 60,
     fd_step: float = 1e-6,
 ) -> OracleResult:
     """Optimise each start state's open-loop values (deterministic; see module docstring)."""
-    probs = _Problems(spec, starts, model, fd_step)
+    probs = _Problems(spec, starts, plant, fd_step)
     rule = probs.rule_start()
     for s in range(starts.m):
         probs.add(s, rule[s])
@@ -312,7 +312,7 @@ def oracle(
         if probs.best_true[p] > best_true[s]:
             best_true[s], best[s] = probs.best_true[p], probs.best_u[p]
     values = probs.values(best, np.arange(starts.m))
-    rollout = run_values(spec, starts, values, model)
+    rollout = run_values(spec, starts, values, plant)
     logger.info(
         "oracle over %d scenarios: mean reward %.3f after %d batched simulations",
         starts.m,

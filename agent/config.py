@@ -8,13 +8,24 @@ functions; no agent signature takes or returns a pydantic type.
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
-from pydantic import TypeAdapter, ValidationError
+from pydantic import Field, TypeAdapter, ValidationError
 
 from opsynth.agent.errors import SpecError
+from opsynth.simulator.plants import DEFAULT_PLANT
 
 T = TypeVar("T")
+
+
+def _is_default_plant(plant: object) -> bool:
+    return plant == DEFAULT_PLANT
+
+
+# The id of the plant a spec is for (``opsynth.simulator.plants``). Left out of the JSON form
+# when it is the default plant, so a feed-section spec reads (and keys stored policies) as it
+# did before plants had ids; loading fills the default back in.
+PlantId = Annotated[str, Field(exclude_if=_is_default_plant)]
 
 _ADAPTERS: dict[Any, TypeAdapter[Any]] = {}
 

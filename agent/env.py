@@ -20,10 +20,10 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from opsynth.agent.config import load
-from opsynth.agent.episodes import EpisodeBatch, StartStates, warm_up
+from opsynth.agent.episodes import EpisodeBatch, StartStates, resolve_definition, warm_up
 from opsynth.agent.errors import SpecError
 from opsynth.agent.spec import EnvSpec
-from opsynth.simulator import FeedSectionModel, get_scenario
+from opsynth.simulator.plants import PlantDefinition
 
 BoolArray = NDArray[np.bool_]
 
@@ -42,11 +42,11 @@ def resolve_spec(spec: EnvSpec | Mapping[str, Any] | str | None) -> EnvSpec:
 
 
 def spaces_for(
-    spec: EnvSpec, model: FeedSectionModel | None = None
+    spec: EnvSpec, plant: PlantDefinition | str | None = None
 ) -> tuple[spaces.Box, spaces.Box]:
     """(observation space, action space) of ``spec``, shared by the env and the vector env
-    (``model``: the plant model to probe with; building one takes a noticeable time)."""
-    probe = EpisodeBatch(spec, model)
+    (``plant``: the plant to run, default the spec's from the registry)."""
+    probe = EpisodeBatch(spec, plant)
     obs = spaces.Box(
         probe.obs_low.astype(np.float32), probe.obs_high.astype(np.float32), dtype=np.float32
     )
@@ -55,16 +55,17 @@ def spaces_for(
 
 
 class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
-    """Recover the VAM feed section from a malfunction by manipulating chosen elements.
+    """Recover a plant from a malfunction by manipulating chosen elements.
 
     ## Description
 
-    A malfunction of the feed section (by default MAL03, the fresh ethylene supply pressure
-    change of the seed paper) begins; the plant's PID runs alone for ``start_min`` minutes,
-    then the procedure starts. Each step is one simulated minute: the agent sets the values
-    of the manipulated elements (the planner's choice, e.g. PC130.SV), the plant (with its
-    PID loops) runs for a minute, and the reward says how close the target sensor stayed to
-    its normal value.
+    A malfunction of the spec's plant (by default the VAM feed section and MAL03, the fresh
+    ethylene supply pressure change of the seed paper; any registered plant, e.g. the whole
+    VAM plant ``vam-plant``, through ``spec.scenario.plant``) begins; the plant's PID runs
+    alone for ``start_min`` minutes, then the procedure starts. Each step is one simulated
+    minute: the agent sets the values of the manipulated elements (the planner's choice,
+    e.g. PC130.SV), the plant (with its PID loops) runs for a minute, and the reward says how
+    close the target sensor stayed to its normal value.
 
     ## Action Space
 
@@ -77,7 +78,8 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Observation Space
 
     ``Box(float32)`` of the sensor tags ``spec.observations``, each as (value − normal) /
-    (half the instrument span), bounded to the span. Default (the seed's seven):
+    (half the instrument span, from the plant's signal table), bounded to the span. Default
+    on the feed section (the seed's seven):
 
     | Num | Observation | Unit   | Min    | Max   |
     |-----|-------------|--------|--------|-------|
@@ -107,10 +109,11 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     ## Episode End
 
-    Terminated when the plant trips (loop pressure above 0.864 MPaG, or V130 level outside
-    10-90 %). Truncated after ``spec.episode_minutes`` (30) steps by the env itself; the
-    registration's ``max_episode_steps`` (the ``TimeLimit`` of ``gym.make``) is the same number,
-    read from the same spec.
+    Terminated when the plant trips (on the feed section: loop pressure above 0.864 MPaG, or
+    V130 level outside 10-90 %; on another plant its own trips). Truncated after
+    ``spec.episode_minutes`` (30) steps by the env itself; the registration's
+    ``max_episode_steps`` (the ``TimeLimit`` of ``gym.make``) is the same number, read from
+    the same spec.
 
     ## Arguments
 
@@ -118,12 +121,14 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     MAL03, step to 1.2, procedure at onset; ``"opsynth:opsynth/Mal03Ramp-v0"``: magnitude
     0.9-1.2, ramp 0-30 min, start 0-60 min, sampled per episode. ``ProcedureEnv(spec)`` takes
     any :class:`agent.spec.EnvSpec`, its JSON form (:func:`opsynth.agent.config.dump`) or a
-    registered id.
+    registered id, and ``plant`` (a definition to run instead of the registry's for the
+    spec's plant id, e.g. the feed section on a model of its own).
 
     ## Version History
 
     * v0: initial version (seed paper's experiments, seven observations, one-minute steps);
-      the env truncates at ``episode_minutes`` itself (before, only the ``TimeLimit`` did).
+      the env truncates at ``episode_minutes`` itself (before, only the ``TimeLimit`` did);
+      any plant of the registry (the feed section's behaviour unchanged).
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - gymnasium's convention
@@ -132,15 +137,15 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self,
         spec: EnvSpec | Mapping[str, Any] | str | None = None,
         render_mode: str | None = None,
-        model: FeedSectionModel | None = None,
+        plant: PlantDefinition | None = None,
     ) -> None:
         self.task = resolve_spec(spec)
         self.render_mode = render_mode
-        self.model = model or FeedSectionModel()
-        obs_space, act_space = spaces_for(self.task, self.model)
+        self.definition = resolve_definition(plant, self.task.plant)
+        obs_space, act_space = spaces_for(self.task, self.definition)
         self.observation_space = obs_space  # type: ignore[assignment]
         self.action_space = act_space  # type: ignore[assignment]
-        self._batch = EpisodeBatch(self.task, self.model)
+        self._batch = EpisodeBatch(self.task, self.definition)
         self._params: dict[str, float] = {}
         self._total = 0.0
 
@@ -149,10 +154,10 @@ class ProcedureEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         super().reset(seed=seed)
         if options and "params" in options:
-            self._params = get_scenario(self.task.scenario.name).resolve(options["params"])
+            self._params = self.task.scenario.definition().resolve(options["params"])
         else:
             self._params = self.task.scenario.sample(self.np_random, 1)[0]
-        self._batch.begin(warm_up(self.task.scenario.name, [self._params], self.model))
+        self._batch.begin(warm_up(self.task.scenario.name, [self._params], self.definition))
         self._total = 0.0
         return self._get_obs(), self._get_info()
 
@@ -229,7 +234,8 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
 
     Arguments: ``num_envs`` (>= 1), ``spec`` (an :class:`EnvSpec`, its JSON form or a
     registered id), ``max_episode_steps`` (passed by ``make_vec`` from the registration; must
-    equal ``spec.episode_minutes``), ``autoreset_mode``, ``render_mode`` (None only), ``model``.
+    equal ``spec.episode_minutes``), ``autoreset_mode``, ``render_mode`` (None only), ``plant``
+    (as for :class:`ProcedureEnv`).
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 - gymnasium's convention
@@ -244,7 +250,7 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
-        model: FeedSectionModel | None = None,
+        plant: PlantDefinition | None = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise SpecError(f"vector env: num_envs must be an integer >= 1, got {num_envs!r}")
@@ -270,13 +276,13 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         self.autoreset_mode = mode
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.render_mode = None
-        self.model = model or FeedSectionModel()
-        obs_space, act_space = spaces_for(self.task, self.model)
+        self.definition = resolve_definition(plant, self.task.plant)
+        obs_space, act_space = spaces_for(self.task, self.definition)
         self.single_observation_space = obs_space
         self.single_action_space = act_space
         self.observation_space = batch_space(obs_space, num_envs)
         self.action_space = batch_space(act_space, num_envs)
-        self._batch = EpisodeBatch(self.task, self.model)
+        self._batch = EpisodeBatch(self.task, self.definition)
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._fixed: StartStates | None = None
         self._params_option: dict[str, float] | None = None
@@ -301,13 +307,15 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
         if self._params_option is not None:
             params = [dict(self._params_option) for _ in range(count)]
             self._params_option = None
-            return warm_up(scenario.name, params, self.model)
+            return warm_up(scenario.name, params, self.definition)
         if not scenario.randomized:
             if self._fixed is None:
-                self._fixed = warm_up(scenario.name, scenario.sample(self._rng(0), 1), self.model)
+                self._fixed = warm_up(
+                    scenario.name, scenario.sample(self._rng(0), 1), self.definition
+                )
             return self._fixed.take(np.zeros(count, dtype=np.int64))
         params = [scenario.sample(self._rng(int(i)), 1)[0] for i in slots]
-        return warm_up(scenario.name, params, self.model)
+        return warm_up(scenario.name, params, self.definition)
 
     def _begin(self, batch: EpisodeBatch, starts: StartStates) -> None:
         batch.begin(starts)
@@ -358,7 +366,7 @@ class ProcedureVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.fl
             if s is not None:
                 self._rngs[i] = seeding.np_random(s)[0]
         if options and "params" in options:
-            self._params_option = get_scenario(self.task.scenario.name).resolve(options["params"])
+            self._params_option = self.task.scenario.definition().resolve(options["params"])
         self._begin(self._batch, self._starts(np.arange(self.num_envs)))
         self._returns[:] = 0.0
         self._autoreset[:] = False

@@ -1,13 +1,17 @@
-"""Many episodes over one batched :class:`simulator.Plant`: start states, actions, one step.
+"""Many episodes over one batched running plant: start states, actions, one step.
 
-The simulator steps ``n`` independent plants on one clock. An episode begins at its
-procedure start, ``start_min`` after the malfunction's onset, and the plant's PID runs alone
-until then. :func:`warm_up` brings a batch of plants to their procedure starts at once by
-shifting each plant's onset (onset = T − start_min, so every plant starts at the same batch
-time T) and captures them with :meth:`Plant.snapshot` as :class:`StartStates`. The model is
-time-invariant apart from the malfunctions, so :meth:`Plant.restore` can place a start state
-into any row of a running plant (shifting its onsets to the plant's time);
-:class:`EpisodeBatch` uses that to restart single slots (after a trip) while the others run on.
+The plant is any :class:`~opsynth.simulator.plants.PlantDefinition` (the spec's ``plant``,
+found by id; or a definition given, e.g. the feed section on a model of its own); everything
+here goes through the plant interface (``plant(n)``, ``advance``, ``read``, ``set``,
+``set_mode``, ``snapshot``/``restore``, ``set_malfunctions``, the trip record). The simulator
+steps ``n`` independent plants on one clock. An episode begins at its procedure start,
+``start_min`` after the malfunction's onset, and the plant's PID runs alone until then.
+:func:`warm_up` brings a batch of plants to their procedure starts at once by shifting each
+plant's onset (onset = T − start_min, so every plant starts at the same batch time T) and
+captures them with ``snapshot`` as :class:`StartStates`. The model is time-invariant apart
+from the malfunctions, so ``restore`` can place a start state into any row of a running plant
+(shifting its onsets to the plant's time); :class:`EpisodeBatch` uses that to restart single
+slots (after a trip) while the others run on.
 """
 
 from __future__ import annotations
@@ -15,28 +19,40 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from opsynth.agent.spec import EnvSpec
-from opsynth.simulator import (
-    FeedSectionModel,
-    Malfunction,
-    Mode,
-    Plant,
-    PlantSnapshot,
-    get_scenario,
-)
-from opsynth.simulator.signals import SIGNALS_BY_TAG
+from opsynth.agent.errors import SpecError
+from opsynth.agent.spec import EnvSpec, plant_definition
+from opsynth.simulator.plants import DEFAULT_PLANT, PlantDefinition, RunningPlant, SnapshotLike
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 
 
-def _shift(malfunctions: Sequence[Malfunction], by: float) -> tuple[Malfunction, ...]:
+MANUAL = "MAN"  # the mode an element's controller is put in (every plant's modes have it)
+
+
+def _shift(malfunctions: Sequence[Any], by: float) -> tuple[Any, ...]:
+    """The malfunctions (dataclasses with ``onset_min``) with their onsets ``by`` minutes
+    later."""
     return tuple(replace(m, onset_min=m.onset_min + by) for m in malfunctions)
+
+
+def resolve_definition(
+    plant: PlantDefinition | str | None, expected: str | None = None
+) -> PlantDefinition:
+    """The plant to run: a definition as given, an id from the registry, or None for
+    ``expected`` (default the feed section); a definition with another id than ``expected``
+    is refused."""
+    if plant is None or isinstance(plant, str):
+        return plant_definition(plant or expected or DEFAULT_PLANT)
+    if expected is not None and plant.id != expected:
+        raise SpecError(f"the spec is for plant {expected}, the plant given is {plant.id}")
+    return plant
 
 
 @dataclass(frozen=True)
@@ -44,12 +60,14 @@ class StartStates:
     """``m`` plants at their procedure start.
 
     ``snapshot`` holds the plants (states, inputs, malfunctions with onsets in the snapshot's
-    time); ``params[i]`` are plant i's resolved scenario parameters.
+    time); ``params[i]`` are plant i's resolved scenario parameters; ``plant`` is the id of
+    the plant they are of.
     """
 
     scenario: str
     params: tuple[Mapping[str, float], ...]
-    snapshot: PlantSnapshot
+    snapshot: SnapshotLike
+    plant: str = DEFAULT_PLANT
 
     @property
     def m(self) -> int:
@@ -59,34 +77,37 @@ class StartStates:
         """The start states ``rows`` (repeats allowed), e.g. one scenario replicated."""
         idx = np.asarray(rows, dtype=np.int64)
         return StartStates(
-            self.scenario, tuple(self.params[i] for i in idx), self.snapshot.take(idx)
+            self.scenario, tuple(self.params[i] for i in idx), self.snapshot.take(idx), self.plant
         )
 
 
 def warm_up(
-    scenario: str, params: Sequence[Mapping[str, float]], model: FeedSectionModel | None = None
+    scenario: str,
+    params: Sequence[Mapping[str, float]],
+    plant: PlantDefinition | str | None = None,
 ) -> StartStates:
     """Run each plant from its malfunction's onset to its procedure start under PID alone.
 
-    ``params`` are resolved scenario parameters, one mapping per plant (``start_min`` in
-    minutes, 0 if the scenario has none). All plants are integrated in one batch.
+    ``scenario`` is a scenario of ``plant`` (an id or a definition; default the feed
+    section); ``params`` are resolved scenario parameters, one mapping per plant
+    (``start_min`` in minutes, 0 if the scenario has none). All plants are integrated in one
+    batch; the horizon is rounded up to the plant's scan.
     """
-    model = model or FeedSectionModel()
-    sc = get_scenario(scenario)
+    definition = resolve_definition(plant)
+    sc = definition.scenario(scenario)
     if not params:
         raise ValueError("warm_up needs at least one parameter set")
     starts = [float(p.get("start_min", 0.0)) for p in params]
-    dt = model.params.dt
+    running = definition.plant(len(params))
+    dt = running.dt
     horizon = math.ceil(max(starts) / dt - 1e-9) * dt
-    built = [sc.build(p) for p in params]
-    plant = Plant(
-        len(params),
-        [list(_shift(b, horizon - s)) for b, s in zip(built, starts, strict=True)],
-        model=model,
+    built = [sc.malfunctions(p) for p in params]
+    running.set_malfunctions(
+        [list(_shift(b, horizon - s)) for b, s in zip(built, starts, strict=True)]
     )
     if horizon > 0:
-        plant.advance(horizon)
-    return StartStates(scenario, tuple(dict(p) for p in params), plant.snapshot())
+        running.advance(horizon)
+    return StartStates(scenario, tuple(dict(p) for p in params), running.snapshot(), definition.id)
 
 
 @dataclass(frozen=True)
@@ -108,14 +129,14 @@ class EpisodeBatch:
     :meth:`advance` runs one simulated minute and scores it with the objective.
     """
 
-    def __init__(self, spec: EnvSpec, model: FeedSectionModel | None = None) -> None:
+    def __init__(self, spec: EnvSpec, plant: PlantDefinition | str | None = None) -> None:
         self.spec = spec
-        self.model = model or FeedSectionModel()
+        self.definition = resolve_definition(plant, spec.plant)
         el = spec.elements
         self.lo = np.array([e.lo for e in el])
         self.hi = np.array([e.hi for e in el])
         self.max_step = np.array([e.max_step for e in el])
-        obs_sigs = [SIGNALS_BY_TAG[t] for t in spec.observations]
+        obs_sigs = [self.definition.signal(t) for t in spec.observations]
         self.obs_center = np.array([s.normal for s in obs_sigs])
         self.obs_half_span = np.array([0.5 * (s.hi - s.lo) for s in obs_sigs])
         self.obs_low = (np.array([s.lo for s in obs_sigs]) - self.obs_center) / self.obs_half_span
@@ -123,7 +144,7 @@ class EpisodeBatch:
         if spec.time_feature:
             self.obs_low = np.append(self.obs_low, 0.0)
             self.obs_high = np.append(self.obs_high, 1.0)
-        self.plant: Plant | None = None
+        self.plant: RunningPlant[Any] | None = None
         self.manipulate = True
         self.values = np.zeros((0, len(el)))
         self.steps = np.zeros(0, dtype=np.int64)
@@ -134,7 +155,7 @@ class EpisodeBatch:
     def n(self) -> int:
         return len(self.params)
 
-    def _plant(self) -> Plant:
+    def _plant(self) -> RunningPlant[Any]:
         if self.plant is None:
             raise RuntimeError("EpisodeBatch: call begin() before stepping")
         return self.plant
@@ -146,10 +167,15 @@ class EpisodeBatch:
         ``manipulate=False`` leaves the plant to its PID (no mode switch; :meth:`apply` is
         then not to be called): the PID-alone baseline.
         """
+        if starts.plant != self.definition.id:
+            raise SpecError(
+                f"start states of plant {starts.plant} for an episode batch of plant "
+                f"{self.definition.id}"
+            )
         self.manipulate = manipulate
         self.params = list(starts.params)
         self.steps = np.zeros(starts.m, dtype=np.int64)
-        plant = Plant(starts.m, model=self.model)
+        plant = self.definition.plant(starts.m)
         plant.restore(starts.snapshot)
         plant.clear_trips()  # a trip during the warm-up is not this episode's
         self.plant = plant
@@ -176,7 +202,7 @@ class EpisodeBatch:
             for e in self.spec.elements:
                 ctrl = e.manual_controller
                 if ctrl is not None:
-                    plant.set_mode(ctrl, Mode.MAN, plants=idx)
+                    plant.set_mode(ctrl, MANUAL, plants=idx)
         self._readings = plant.read()
         current = np.stack([self._readings[e.tag] for e in self.spec.elements], axis=1)
         if self.values.shape != current.shape:

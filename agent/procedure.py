@@ -26,10 +26,10 @@ from numpy.typing import NDArray
 from opsynth.agent.baselines import OracleResult, oracle
 from opsynth.agent.episodes import StartStates, warm_up
 from opsynth.agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy, run_values
-from opsynth.agent.spec import Element, EnvSpec, Objective
-from opsynth.simulator import get_scenario
+from opsynth.agent.spec import Element, EnvSpec, Objective, plant_definition
+from opsynth.simulator.plants import DEFAULT_PLANT
 from opsynth.simulator.run import RewardSeries, ScenarioValues
-from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG
+from opsynth.simulator.signals import Signal
 
 logger = logging.getLogger(__name__)
 
@@ -145,8 +145,7 @@ class LimitCheck:
     violations: tuple[LimitViolation, ...]
 
 
-def _limits(tag: str) -> list[tuple[str, float]]:
-    sig = SIGNALS_BY_TAG[tag]
+def _limits(sig: Signal) -> list[tuple[str, float]]:
     out = []
     for kind in ("alarm_lo", "alarm_hi", "trip_lo", "trip_hi"):
         limit = getattr(sig, kind)
@@ -155,11 +154,14 @@ def _limits(tag: str) -> list[tuple[str, float]]:
     return out
 
 
-LIMITED_TAGS: tuple[str, ...] = tuple(s.tag for s in FEED_SECTION_SIGNALS if _limits(s.tag))
+def limited_signals(plant: str = DEFAULT_PLANT) -> tuple[Signal, ...]:
+    """The rows of ``plant``'s signal table with an alarm or a trip limit, in table order."""
+    return tuple(s for s in plant_definition(plant).signals if _limits(s))
 
 
 def compute_kpis(objective: Objective, traj: Trajectory) -> Kpis:
-    """The KPIs of one trajectory (see :class:`Kpis`)."""
+    """The KPIs of one trajectory (see :class:`Kpis`), against the limits of the objective's
+    plant."""
     e = np.abs(traj.series(objective.target) - objective.normal)
     outside = np.flatnonzero(e >= objective.settle_band)
     if len(outside) == 0:
@@ -169,12 +171,13 @@ def compute_kpis(objective: Objective, traj: Trajectory) -> Kpis:
     else:
         settle = int(traj.t_min[outside[-1] + 1])
     margin, where, which = np.inf, "", ""
-    for tag in LIMITED_TAGS:
+    for sig in limited_signals(objective.plant):
+        tag = sig.tag
         if tag not in traj.signals:
             continue
         v = traj.series(tag)
-        normal = SIGNALS_BY_TAG[tag].normal
-        for kind, limit in _limits(tag):
+        normal = sig.normal
+        for kind, limit in _limits(sig):
             if limit == normal:
                 continue
             m = float(np.min((limit - v) / (limit - normal)))
@@ -192,15 +195,18 @@ def compute_kpis(objective: Objective, traj: Trajectory) -> Kpis:
     )
 
 
-def check_limits(trajectories: Mapping[str, Trajectory]) -> LimitCheck:
-    """Every alarm/trip limit crossed in each run (first minute and worst value)."""
+def check_limits(trajectories: Mapping[str, Trajectory], plant: str = DEFAULT_PLANT) -> LimitCheck:
+    """Every alarm/trip limit of ``plant``'s signal table crossed in each run (first minute
+    and worst value)."""
     found: list[LimitViolation] = []
+    limited = limited_signals(plant)
     for run, traj in trajectories.items():
-        for tag in LIMITED_TAGS:
+        for sig in limited:
+            tag = sig.tag
             if tag not in traj.signals:
                 continue
             v = traj.series(tag)
-            for kind, limit in _limits(tag):
+            for kind, limit in _limits(sig):
                 bad = v > limit if kind.endswith("_hi") else v < limit
                 if bad.any():
                     worst = float(v.max() if kind.endswith("_hi") else v.min())
@@ -246,7 +252,8 @@ class Procedure:
 
     ``kpis`` has the runs "proposed" (the steps replayed open loop), "pid" and "oracle";
     ``policy_reward`` is the closed-loop policy's reward before small changes were merged
-    (None for :func:`hold_procedure`); ``note`` says why there are no steps, if there are none.
+    (None for :func:`hold_procedure`); ``note`` says why there are no steps, if there are none;
+    ``plant`` is the id of the plant it is for.
     """
 
     scenario: ScenarioValues
@@ -259,6 +266,7 @@ class Procedure:
     limit_check: LimitCheck = field(default_factory=lambda: LimitCheck(True, ()))
     policy_reward: float | None = None
     note: str = ""
+    plant: str = DEFAULT_PLANT
 
 
 def default_tolerance(elements: Sequence[Element]) -> dict[str, float]:
@@ -284,9 +292,10 @@ def _procedure(
         tolerance=dict(tolerance),
         trajectories=trajectories,
         kpis=kpis,
-        limit_check=check_limits(trajectories),
+        limit_check=check_limits(trajectories, spec.plant),
         policy_reward=policy_reward,
         note=note,
+        plant=spec.plant,
     )
 
 
@@ -309,8 +318,8 @@ def synthesize_procedure(
     finest). ``tolerance`` (per tag, in the element's unit) replaces the search with one
     fixed tolerance.
     """
-    values = get_scenario(spec.scenario.name).resolve(params)
-    starts: StartStates = warm_up(spec.scenario.name, [values])
+    values = spec.scenario.definition().resolve(params)
+    starts: StartStates = warm_up(spec.scenario.name, [values], spec.plant)
     closed = run_policy(spec, starts, policy)
     assert closed.values is not None
     policy_reward = float(closed.total_reward[0])
@@ -360,8 +369,8 @@ def hold_procedure(
 ) -> Procedure:
     """The procedure "change nothing": no steps, the plant under PID alone as "proposed",
     with the oracle on ``spec``'s elements beside it (how much better any procedure could do)."""
-    values = get_scenario(spec.scenario.name).resolve(params)
-    starts = warm_up(spec.scenario.name, [values])
+    values = spec.scenario.definition().resolve(params)
+    starts = warm_up(spec.scenario.name, [values], spec.plant)
     pid = Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements)
     orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations)
     trajectories = {

@@ -3,7 +3,8 @@
 Every rollout runs ``spec.episode_minutes`` one-minute steps for all plants at once and
 records every tag, the element values and the objective's reward. After a trip the plant
 is still integrated (so trajectories keep their length) but the episode is over: later
-rewards count 0, as in the env.
+rewards count 0, as in the env. ``plant`` (a definition) replaces the registry's plant of
+the spec's id, e.g. the feed section on a model of its own.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from numpy.typing import NDArray
 
 from opsynth.agent.episodes import EpisodeBatch, StartStates
 from opsynth.agent.spec import EnvSpec
-from opsynth.simulator import FeedSectionModel
+from opsynth.simulator.plants import PlantDefinition
 
 FloatArray = NDArray[np.float64]
 
@@ -50,9 +51,9 @@ def _run(
     spec: EnvSpec,
     starts: StartStates,
     choose: Callable[[int, EpisodeBatch], FloatArray] | None,
-    model: FeedSectionModel | None,
+    plant: PlantDefinition | None,
 ) -> BatchRollout:
-    batch = EpisodeBatch(spec, model)
+    batch = EpisodeBatch(spec, plant)
     batch.begin(starts, manipulate=choose is not None)
     T, m = spec.episode_minutes, starts.m
     signals = {tag: np.empty((m, T + 1)) for tag in batch.readings}
@@ -86,17 +87,17 @@ def _run(
 
 
 def run_pid(
-    spec: EnvSpec, starts: StartStates, model: FeedSectionModel | None = None
+    spec: EnvSpec, starts: StartStates, plant: PlantDefinition | None = None
 ) -> BatchRollout:
     """The plant's PID alone, set points held at normal (no element is touched)."""
-    return _run(spec, starts, None, model)
+    return _run(spec, starts, None, plant)
 
 
 def run_values(
     spec: EnvSpec,
     starts: StartStates,
     values: FloatArray,
-    model: FeedSectionModel | None = None,
+    plant: PlantDefinition | None = None,
 ) -> BatchRollout:
     """Open loop: ``values`` (m, T, k) set at the start of each minute (rate limits and
     ranges still apply)."""
@@ -104,19 +105,19 @@ def run_values(
     expected = (starts.m, spec.episode_minutes, len(spec.elements))
     if v.shape != expected:
         raise ValueError(f"values must have shape {expected}, got {v.shape}")
-    return _run(spec, starts, lambda t, b: v[:, t], model)
+    return _run(spec, starts, lambda t, b: v[:, t], plant)
 
 
 def run_policy(
     spec: EnvSpec,
     starts: StartStates,
     policy: BatchPolicy,
-    model: FeedSectionModel | None = None,
+    plant: PlantDefinition | None = None,
 ) -> BatchRollout:
     """Closed loop: ``policy(observations)`` chooses the actions once a minute."""
     return _run(
         spec,
         starts,
         lambda t, b: b.action_values(np.asarray(policy(b.observe()), dtype=float)),
-        model,
+        plant,
     )

@@ -118,7 +118,7 @@ def eval_starts(spec: EnvSpec, episodes: int, seed: int) -> StartStates:
     """The evaluation scenarios of a spec: the fixed one, or ``episodes`` drawn with ``seed``."""
     count = episodes if spec.scenario.randomized else 1
     params = spec.scenario.sample(np.random.default_rng(seed), count)
-    return warm_up(spec.scenario.name, params)
+    return warm_up(spec.scenario.name, params, spec.plant)
 
 
 def _finite(x: float | None) -> float | None:

@@ -28,7 +28,7 @@ from opsynth.agent.env import ProcedureVectorEnv
 from opsynth.agent.episodes import EpisodeBatch
 from opsynth.agent.errors import SpecError
 from opsynth.agent.spec import EnvSpec
-from opsynth.simulator import FeedSectionModel
+from opsynth.simulator.plants import PlantDefinition
 
 logger = logging.getLogger(__name__)
 
@@ -160,12 +160,12 @@ class BatchedProcedureVecEnv(SB3VecEnv):
         spec: EnvSpec,
         n_envs: int = 64,
         seed: int | None = None,
-        model: FeedSectionModel | None = None,
+        plant: PlantDefinition | None = None,
     ) -> None:
         if n_envs < 1:
             raise ValueError(f"n_envs must be >= 1, got {n_envs}")
         super().__init__(
-            ProcedureVectorEnv(n_envs, spec, autoreset_mode=AutoresetMode.SAME_STEP, model=model)
+            ProcedureVectorEnv(n_envs, spec, autoreset_mode=AutoresetMode.SAME_STEP, plant=plant)
         )
         if seed is not None:
             self.seed(seed)

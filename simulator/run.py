@@ -13,6 +13,8 @@ from opsynth.simulator.plants import PlantDefinition, RunningPlant, resolve_plan
 
 SEED_NORMAL_MPAG = 0.784  # PC130.PV normal value (seed paper)
 SEED_SCALE = 50.0  # the seed's reward scale a, 1/MPa
+SEED_SPAN_MPA = 1.5  # span of the seed's PC130.PV (0-1.5 MPaG): a = 75 / span on it
+_PER_MPA = {"MPaG": 1.0, "MPa": 1.0, "kPaG": 1e-3, "kPa": 1e-3}  # MPa per unit
 
 # A procedure seen from the simulator: called at each minute t (0 = procedure start) with
 # the readings (display units); returns the tag values to set for the next minute.
@@ -22,6 +24,24 @@ Policy = Callable[[int, Mapping[str, float]], Mapping[str, float]]
 def seed_reward(pv_mpag: Any, normal: float = SEED_NORMAL_MPAG, scale: float = SEED_SCALE) -> Any:
     """The seed paper's per-step reward, max(0, 1 − a·|s − σ|), with s in MPaG."""
     return np.maximum(0.0, 1.0 - scale * np.abs(np.asarray(pv_mpag) - normal))
+
+
+def reward_scale(plant: PlantDefinition | str | None = None, tag: str | None = None) -> float:
+    """The seed reward's scale ``a`` (1/unit) for ``tag`` (default the plant's reward tag).
+
+    A pressure gets the seed's 50 /MPa in its own unit (so PC130.PV is judged alike on every
+    plant: the reward reaches 0 at 0.02 MPa off normal); any other tag the same fraction of its
+    instrument span as on the seed's 0-1.5 MPaG loop, ``a = 75 / span``.
+    """
+    definition = resolve_plant(plant)
+    sig = definition.signal(tag or definition.reward_tag)
+    per_mpa = _PER_MPA.get(sig.unit)
+    if per_mpa is not None:
+        return SEED_SCALE * per_mpa
+    span = sig.hi - sig.lo
+    if not span > 0:
+        raise ValueError(f"{sig.tag}: span {sig.lo:g}..{sig.hi:g} {sig.unit} is empty")
+    return SEED_SCALE * SEED_SPAN_MPA / span
 
 
 @dataclass(frozen=True)
@@ -125,13 +145,15 @@ def simulate(
 
     Without ``policy`` the plant's PID runs alone with set points held at normal. With one,
     ``policy(t, readings)`` is asked once a minute for the values to set. The reward is the
-    seed's on the plant's ``reward_tag`` around that tag's normal value.
+    seed's on the plant's ``reward_tag`` around that tag's normal value, with the scale of
+    :func:`reward_scale` (50 /MPa on a pressure).
     """
     if minutes < 1:
         raise ValueError(f"minutes must be >= 1, got {minutes}")
     definition = _definition(plant, model)
     reward_tag = definition.reward_tag
     normal = definition.signal(reward_tag).normal
+    scale = reward_scale(definition)
     running, values, history = prepare(name, params, plant=definition)
     series: dict[str, list[float]] = {}
     t_min: list[float] = []
@@ -142,7 +164,7 @@ def simulate(
         for tag, v in readings.items():
             series.setdefault(tag, []).append(v)
         if k > 0:
-            reward.append(float(seed_reward(readings[reward_tag], normal)))
+            reward.append(float(seed_reward(readings[reward_tag], normal, scale)))
         if k == minutes:
             break
         if policy is not None:
