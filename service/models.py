@@ -10,11 +10,22 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping
 from datetime import datetime
+from functools import lru_cache
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from opsynth.agent.procedure import Kpis, Procedure
+from opsynth.knowledge import bundled_bases, paired_simulator, resolve_base
 from opsynth.knowledge.model import (
     Controller,
     EquipmentState,
@@ -46,14 +57,22 @@ from opsynth.service.results import (
 )
 from opsynth.service.serialization import load
 from opsynth.service.storage import ProcedureRecord, Status, UnreadableResultError
-from opsynth.simulator import ScenarioError, get_scenario
-from opsynth.simulator.plants import PlantDefinition
-from opsynth.simulator.signals import FEED_SECTION_SIGNALS, SIGNALS_BY_TAG, SignalKind
+from opsynth.simulator import ScenarioError
+from opsynth.simulator.plants import (
+    DEFAULT_PLANT,
+    PlantDefinition,
+    PlantError,
+    available_plants,
+    get_plant,
+)
+from opsynth.simulator.signals import SignalKind
 
 logger = logging.getLogger(__name__)
 
 
 class ScenarioRequest(BaseModel):
+    """A scenario of the request's plant (checked against it by :class:`SynthesizeCreate`)."""
+
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     name: str = Field(description="scenario name, see GET /scenarios", examples=["mal03"])
@@ -63,40 +82,132 @@ class ScenarioRequest(BaseModel):
         examples=[{"magnitude": 1.2, "ramp_min": 0, "start_min": 0}],
     )
 
-    @model_validator(mode="after")
-    def _known_scenario_in_range(self) -> ScenarioRequest:
-        try:
-            get_scenario(self.name).resolve(self.params)
-        except ScenarioError as exc:
-            raise ValueError(str(exc)) from None
-        return self
-
 
 class ObjectiveRequest(BaseModel):
+    """What to hold; the tag is one of the request's plant (checked by
+    :class:`SynthesizeCreate`)."""
+
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    target: str = Field("PC130.PV", description="tag to hold at its normal value")
+    target: str | None = Field(
+        None,
+        description="measured tag to hold at its normal value; default the plant's reward tag "
+        "(PC130.PV on both VAM plants)",
+        examples=["PC130.PV"],
+    )
     normal: float | None = Field(None, description="target value; default the tag's normal")
-    scale: float = Field(50.0, gt=0, le=1e6, description="a in max(0, 1 - a·|s - σ|), 1/unit")
+    scale: float | None = Field(
+        None,
+        gt=0,
+        le=1e6,
+        description="a in max(0, 1 - a·|s - σ|), 1/unit; default the seed's 50 on the feed "
+        "section, on another plant 50 /MPa for a pressure and 75/span otherwise",
+    )
 
-    @field_validator("target")
-    @classmethod
-    def _known_measured_tag(cls, v: str) -> str:
-        sig = SIGNALS_BY_TAG.get(v)
-        if sig is None or sig.kind is not SignalKind.MEASUREMENT:
-            measured = [s.tag for s in FEED_SECTION_SIGNALS if s.kind is SignalKind.MEASUREMENT]
-            raise ValueError(f"unknown measured tag {v!r}; valid: {', '.join(measured)}")
-        return v
 
-    @model_validator(mode="after")
-    def _normal_inside_the_span(self) -> ObjectiveRequest:
-        sig = SIGNALS_BY_TAG[self.target]
-        if self.normal is not None and not sig.lo <= self.normal <= sig.hi:
-            raise ValueError(
-                f"objective.normal {self.normal:g} is outside {self.target}'s span "
-                f"{sig.lo:g}..{sig.hi:g} {sig.unit}"
+class RequestPlantError(ValueError):
+    """A request does not fit its plant: ``loc`` names the field (below ``body``), e.g.
+    ``("scenario",)`` or ``("objective", "target")``."""
+
+    def __init__(self, loc: tuple[str, ...], message: str) -> None:
+        super().__init__(message)
+        self.loc = loc
+        self.message = message
+
+
+@lru_cache(maxsize=64)
+def _bundled_pairing(knowledge_base: str) -> str | None:
+    """The ``paired_simulator`` of the bundled base ``knowledge_base`` (None if none is
+    bundled under that name or it names none)."""
+    if knowledge_base not in bundled_bases():
+        return None
+    return paired_simulator(resolve_base(knowledge_base))
+
+
+def request_plant(plant: str | None, paired: str | None) -> str:
+    """The plant a request runs on: its own ``plant``, else its knowledge base's
+    ``paired_simulator``, else the feed section (``vam-feed-section``)."""
+    return plant or paired or DEFAULT_PLANT
+
+
+def _plant_as_known(info: ValidationInfo) -> PlantDefinition | None:
+    """The plant of the request being validated, where the request alone says it: its
+    ``plant``, or the pairing of a bundled knowledge base (an uploaded base's pairing is known
+    to the repository only: the route and the pipeline check those requests)."""
+    plant = info.data.get("plant")
+    kb = info.data.get("knowledge_base")
+    if plant is None and "knowledge_base" not in info.data:
+        return None  # the base itself failed its check
+    if plant is None and kb is not None and kb not in bundled_bases():
+        return None
+    try:
+        return get_plant(request_plant(plant, _bundled_pairing(kb) if kb else None))
+    except PlantError:
+        return None  # a bad plant field is its own error
+
+
+def check_scenario(scenario: ScenarioRequest, plant: PlantDefinition) -> dict[str, float]:
+    """The scenario's resolved parameters on ``plant``; RequestPlantError at ``scenario``."""
+    try:
+        return plant.scenario(scenario.name).resolve(scenario.params)
+    except ScenarioError as exc:
+        where = "" if plant.id == DEFAULT_PLANT else f" (plant {plant.id})"
+        raise RequestPlantError(("scenario",), f"{exc}{where}") from None
+
+
+def check_objective(objective: ObjectiveRequest, plant: PlantDefinition) -> None:
+    """The objective's target is a measured tag of ``plant`` and its normal inside the span;
+    RequestPlantError at ``objective.target`` or ``objective``."""
+    target = objective.target or plant.reward_tag
+    measured = [s.tag for s in plant.signals if s.kind is SignalKind.MEASUREMENT]
+    try:
+        sig = plant.signal(target)
+    except KeyError:
+        sig = None
+    if sig is None or sig.kind is not SignalKind.MEASUREMENT:
+        where = "" if plant.id == DEFAULT_PLANT else f" of plant {plant.id}"
+        raise RequestPlantError(
+            ("objective", "target"),
+            f"unknown measured tag {target!r}{where}; valid: {', '.join(measured)}",
+        )
+    if objective.normal is not None and not sig.lo <= objective.normal <= sig.hi:
+        raise RequestPlantError(
+            ("objective",),
+            f"objective.normal {objective.normal:g} is outside {target}'s span "
+            f"{sig.lo:g}..{sig.hi:g} {sig.unit}",
+        )
+
+
+def check_ranges(req: SynthesizeCreate, plant: PlantDefinition) -> None:
+    """``training.ranges`` are parameters of the scenario on ``plant`` and cover the
+    request's own values; RequestPlantError at the request (a check across fields)."""
+    ranges = req.training.ranges
+    if not ranges:
+        return
+    values = check_scenario(req.scenario, plant)
+    scenario = plant.scenario(req.scenario.name)
+    for name, (lo, hi) in ranges.items():
+        try:
+            scenario.resolve({name: lo})
+            scenario.resolve({name: hi})
+        except ScenarioError as exc:
+            raise RequestPlantError((), f"training.ranges: {exc}") from None
+        if not lo <= values[name] <= hi:
+            raise RequestPlantError(
+                (),
+                f"training.ranges: {name} = {values[name]:g} of the request lies outside "
+                f"the range {lo:g}..{hi:g} the policy is to be trained for",
             )
-        return self
+
+
+def check_request(req: SynthesizeCreate, plant: PlantDefinition) -> None:
+    """Every check of ``req`` against its plant (the scenario and its parameters, the
+    objective's tag and normal, the training ranges): the route and the pipeline call it once
+    the plant is known; RequestPlantError names the first field that does not fit."""
+    check_scenario(req.scenario, plant)
+    if req.objective is not None:
+        check_objective(req.objective, plant)
+    check_ranges(req, plant)
 
 
 class TrainingRequest(BaseModel):
@@ -141,8 +252,14 @@ class SynthesizeCreate(BaseModel):
         },
     )
 
-    scenario: ScenarioRequest
+    plant: str | None = Field(
+        None,
+        description="plant id (GET /plants); default the knowledge base's paired simulator, "
+        "else vam-feed-section",
+        examples=["vam-feed-section"],
+    )
     knowledge_base: str = Field("vam-feed", description="knowledge base id")
+    scenario: ScenarioRequest
     objective: ObjectiveRequest | None = None
     training: TrainingRequest = Field(default_factory=TrainingRequest)
     force_element: str | None = Field(
@@ -175,24 +292,57 @@ class SynthesizeCreate(BaseModel):
             seen[o.tag] = o.reading
         return v
 
+    @field_validator("plant")
+    @classmethod
+    def _known_plant(cls, v: str | None) -> str | None:
+        if v is not None and v not in available_plants():
+            raise ValueError(f"unknown plant {v!r}; known plants: {', '.join(available_plants())}")
+        return v
+
+    @field_validator("scenario")
+    @classmethod
+    def _known_scenario_in_range(cls, v: ScenarioRequest, info: ValidationInfo) -> ScenarioRequest:
+        plant = _plant_as_known(info)
+        if plant is not None:
+            check_scenario(v, plant)  # a RequestPlantError is a ValueError: 422 at scenario
+        return v
+
+    @field_validator("objective")
+    @classmethod
+    def _measured_tag_of_the_plant(
+        cls, v: ObjectiveRequest | None, info: ValidationInfo
+    ) -> ObjectiveRequest | None:
+        plant = _plant_as_known(info)
+        if v is None or plant is None:
+            return v
+        try:
+            check_objective(v, plant)
+        except RequestPlantError as exc:
+            if exc.loc == ("objective",):
+                raise ValueError(exc.message) from None
+            # the problem is the target field itself: 422 at objective.target
+            error = PydanticCustomError("value_error", "{message}", {"message": exc.message})
+            raise ValidationError.from_exception_data(
+                "ObjectiveRequest",
+                [InitErrorDetails(type=error, loc=exc.loc[1:], input=v.target)],
+            ) from None
+        return v
+
     @model_validator(mode="after")
     def _ranges_cover_the_request(self) -> SynthesizeCreate:
-        ranges = self.training.ranges
-        if not ranges:
+        if not self.training.ranges:
             return self
-        scenario = get_scenario(self.scenario.name)
-        values = scenario.resolve(self.scenario.params)
-        for name, (lo, hi) in ranges.items():
-            try:
-                scenario.resolve({name: lo})
-                scenario.resolve({name: hi})
-            except ScenarioError as exc:
-                raise ValueError(f"training.ranges: {exc}") from None
-            if not lo <= values[name] <= hi:
-                raise ValueError(
-                    f"training.ranges: {name} = {values[name]:g} of the request lies outside "
-                    f"the range {lo:g}..{hi:g} the policy is to be trained for"
-                )
+        pairing = _bundled_pairing(self.knowledge_base)
+        if self.plant is None and self.knowledge_base not in bundled_bases():
+            return self  # an uploaded base: the route and the pipeline check it
+        try:
+            check_ranges(self, get_plant(request_plant(self.plant, pairing)))
+        except (ScenarioError, PlantError):
+            return self  # the scenario's or the base's own check says why
+        except RequestPlantError as exc:
+            if exc.loc == ("scenario",):
+                return self
+            raise ValueError(exc.message) from None
         return self
 
     @field_validator("knowledge_base")

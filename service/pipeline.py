@@ -1,8 +1,10 @@
 """The pipeline that joins the packages, run by the API's workers and by ``opsynth synthesize``.
 
-simulate the scenario up to the procedure start → qualify the readings → plan (diagnosis,
-selection, ordering, with the planner's own explanation) → build the env from the plan →
-train PPO → extract the procedure (with PID alone and the oracle beside it) → result.
+find the plant (the request's ``plant``, else the knowledge base's ``paired_simulator``, else
+the feed section) and check the request against it → simulate the scenario up to the
+procedure start → qualify the readings → plan (diagnosis, selection, ordering, with the
+planner's own explanation) → build the env from the plan → train PPO → extract the
+procedure (with PID alone and the oracle beside it) → result.
 
 The result is a typed :class:`~opsynth.service.results.SynthesisResult` (plan, procedure with
 its KPIs, explanation, training, observations); the worker and the CLI serialise it. A
@@ -40,7 +42,7 @@ from opsynth.planner.explanation import Manipulation
 from opsynth.planner.request import PlanRequest
 from opsynth.service.errors import NotFoundError, PipelineError
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
-from opsynth.service.models import SynthesizeCreate
+from opsynth.service.models import RequestPlantError, SynthesizeCreate, check_request, request_plant
 from opsynth.service.results import (
     Candidate,
     Evidence,
@@ -56,9 +58,8 @@ from opsynth.service.results import (
     SynthesisResult,
 )
 from opsynth.service.storage import Status
-from opsynth.simulator import get_scenario
-from opsynth.simulator.run import prepare
-from opsynth.simulator.signals import SIGNALS_BY_TAG
+from opsynth.simulator.plants import DEFAULT_PLANT, PlantDefinition, PlantError, get_plant
+from opsynth.simulator.run import SEED_SCALE, prepare
 
 if TYPE_CHECKING:  # the jobs module runs this pipeline: imported for the annotation only
     from opsynth.service.jobs import JobContext
@@ -91,28 +92,64 @@ def load_base(name: str, knowledge_dir: Path | None = None) -> KnowledgeBase:
         raise PipelineError(str(exc)) from exc
 
 
-def observe(scenario: str, values: dict[str, float], kb: KnowledgeBase, target: str) -> Observed:
-    """When the planner reads the plant (minutes after onset), the readings of the tags
-    ``kb`` qualifies and their qualification (see OBSERVE_AFTER_MIN)."""
+def plant_for(req: SynthesizeCreate, kb: KnowledgeBase) -> PlantDefinition:
+    """The plant the request runs on (its ``plant``, else ``kb``'s ``paired_simulator``, else
+    the feed section), with the request checked against it: a PipelineError names the field
+    that does not fit (an unknown scenario or tag, a parameter out of range)."""
+    plant_id = request_plant(req.plant, kb.paired_simulator)
+    try:
+        plant = get_plant(plant_id)
+    except PlantError as exc:
+        raise PipelineError(f"plant: {exc}") from exc
+    try:
+        check_request(req, plant)
+    except RequestPlantError as exc:
+        field = ".".join(exc.loc)
+        raise PipelineError(f"{field}: {exc.message}" if field else exc.message) from exc
+    return plant
+
+
+def observe(
+    scenario: str,
+    values: dict[str, float],
+    kb: KnowledgeBase,
+    target: str,
+    plant: PlantDefinition | str | None = None,
+) -> Observed:
+    """When the planner reads ``plant`` (minutes after onset; default the feed section), the
+    readings of the tags ``kb`` qualifies and their qualification (see OBSERVE_AFTER_MIN)."""
     at = max(values.get("start_min", 0.0), OBSERVE_AFTER_MIN)
-    plant, _, _ = prepare(scenario, {**values, "start_min": at})
+    running, _, _ = prepare(scenario, {**values, "start_min": at}, plant=plant)
     for k in range(WATCH_MIN + 1):
-        readings = {tag: float(v[0]) for tag, v in plant.read().items()}
+        readings = {tag: float(v[0]) for tag, v in running.read().items()}
         qualified = qualify_readings(readings, kb)
         if k == WATCH_MIN or qualified.get(target, Direction.NORMAL) is not Direction.NORMAL:
             return Observed(at + k, {t: readings[t] for t in qualified}, dict(qualified))
-        plant.advance(1.0)
+        running.advance(1.0)
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def objective_for(req: SynthesizeCreate) -> Objective:
-    """The agent's objective from the (already validated) request."""
-    if req.objective is None:
-        return Objective()
+def objective_for(req: SynthesizeCreate, plant: PlantDefinition | None = None) -> Objective:
+    """The agent's objective on ``plant`` (default the feed section) from the (already
+    validated) request: the plant's seed-style objective (:meth:`Objective.for_plant`) with
+    the request's target, normal and scale where it gives them (on the feed section the scale
+    defaults to the seed's 50, whatever the target)."""
+    plant_id = plant.id if plant is not None else DEFAULT_PLANT
+    fields: dict[str, Any] = {}
     o = req.objective
-    normal = o.normal if o.normal is not None else SIGNALS_BY_TAG[o.target].normal
+    if o is not None:
+        target = o.target or (plant.reward_tag if plant is not None else "PC130.PV")
+        try:
+            normal = get_plant(plant_id).signal(target).normal if o.normal is None else o.normal
+        except KeyError as exc:
+            raise PipelineError(f"objective.target: {exc.args[0]}") from exc
+        fields = {"target": target, "normal": normal}
+        if o.scale is not None:
+            fields["scale"] = o.scale
+        elif plant_id == DEFAULT_PLANT:
+            fields["scale"] = SEED_SCALE
     try:
-        return Objective(target=o.target, normal=normal, scale=o.scale)
+        return Objective.for_plant(plant_id, **fields)
     except AgentError as exc:
         raise PipelineError(str(exc)) from exc
 
@@ -127,12 +164,13 @@ def run_pipeline(
         else SynthesizeCreate.model_validate(request)
     )
     name = req.scenario.name
-    values = get_scenario(name).resolve(req.scenario.params)
-    objective = objective_for(req)
+    kb = load_base(req.knowledge_base, ctx.knowledge_dir)
+    plant = plant_for(req, kb)
+    values = plant.scenario(name).resolve(req.scenario.params)
+    objective = objective_for(req, plant)
 
     # 1-2. the plant as the planner sees it, qualified against the knowledge base
-    kb = load_base(req.knowledge_base, ctx.knowledge_dir)
-    seen = observe(name, values, kb, objective.target)
+    seen = observe(name, values, kb, objective.target, plant)
 
     # 3. plan (or, for a why-not training, the plan re-solved with the element forced)
     try:
@@ -162,12 +200,14 @@ def run_pipeline(
         raise PipelineError(f"no plan: {exc.reason}", Partial(seen, failure)) from exc
     except PlanningError as exc:
         raise PipelineError(f"planning failed: {exc}", Partial(seen)) from exc
-    logger.info("plan for %s %s: %s (%s)", name, values, the_plan.elements, the_plan.status)
+    logger.info(
+        "plan for %s %s on %s: %s (%s)", name, values, plant.id, the_plan.elements, the_plan.status
+    )
 
     if not the_plan.elements:
         # the goal already holds: the procedure is to change nothing; the oracle (on the
         # base's default element) says how much better any procedure could do
-        env = EnvSpec(scenario=ScenarioSpace(name, params=values), objective=objective)
+        env = EnvSpec.for_plant(plant.id, name, values, objective=objective)
         held = hold_procedure(env, values)
         return SynthesisResult(
             the_plan, held, explanation(the_plan, held, seen), seen, training=None, reused=None
@@ -181,7 +221,9 @@ def run_pipeline(
     runs = []
     for rank, candidate in enumerate(plans, start=1):
         sub = ctx.workdir if len(plans) == 1 else ctx.workdir / f"candidate-{rank}"
-        runs.append(_procedure_for(candidate, req, name, values, objective, kb, ctx, sub, report))
+        runs.append(
+            _procedure_for(candidate, req, plant, name, values, objective, kb, ctx, sub, report)
+        )
     best = max(range(len(runs)), key=lambda i: runs[i][0].kpis["proposed"].reward)
     chosen_plan, (procedure, training, reused) = plans[best], runs[best]
     candidates = None
@@ -220,23 +262,29 @@ def _runner_up_plans(plan_request: PlanRequest, best: Plan, k: int) -> list[Plan
 
 
 def family_key(
-    kb: KnowledgeBase, scenario: str, elements: tuple[Element, ...], objective: Objective
+    kb: KnowledgeBase,
+    scenario: str,
+    elements: tuple[Element, ...],
+    objective: Objective,
+    plant: str = DEFAULT_PLANT,
 ) -> str:
-    """What a stored policy is for, as a JSON key (knowledge, scenario, elements, objective)."""
-    return json.dumps(
-        {
-            "knowledge_base": [kb.name, kb.version],
-            "scenario": scenario,
-            "elements": [dump(e) for e in elements],
-            "objective": dump(objective),
-        },
-        sort_keys=True,
-    )
+    """What a stored policy is for, as a JSON key (knowledge, scenario, elements, objective,
+    and the plant unless it is the feed section, whose keys stay as they were)."""
+    key: dict[str, Any] = {
+        "knowledge_base": [kb.name, kb.version],
+        "scenario": scenario,
+        "elements": [dump(e) for e in elements],
+        "objective": dump(objective),
+    }
+    if plant != DEFAULT_PLANT:
+        key["plant"] = plant
+    return json.dumps(key, sort_keys=True)
 
 
 def _procedure_for(
     the_plan: Plan,
     req: SynthesizeCreate,
+    plant: PlantDefinition,
     name: str,
     values: dict[str, float],
     objective: Objective,
@@ -245,9 +293,9 @@ def _procedure_for(
     workdir: Path,
     report: Report,
 ) -> tuple[Procedure, TrainingResult | None, Reused | None]:
-    elements = tuple(element_for(m) for m in the_plan.manipulations if m.action == "move")
+    elements = tuple(element_for(m, plant.id) for m in the_plan.manipulations if m.action == "move")
     t = req.training
-    family = family_key(kb, name, elements, objective)
+    family = family_key(kb, name, elements, objective, plant.id)
     stored = ctx.store.find_policy(family, values) if (ctx.store and t.reuse) else None
     if stored is not None:
         report.progress(StageProgress("extracting", reused=stored.id), force=True)
@@ -259,13 +307,20 @@ def _procedure_for(
 
     ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in (t.ranges or {}).items()}
     fixed = {k: v for k, v in values.items() if k not in ranges}
-    space = ScenarioSpace(name, params=fixed, ranges=ranges)
-    env = EnvSpec(
-        scenario=space, elements=elements, objective=objective, time_feature=space.randomized
+    env = EnvSpec.for_plant(
+        plant.id,
+        name,
+        params=fixed,
+        ranges=ranges,
+        elements=elements,
+        objective=objective,
+        time_feature=any(hi > lo for lo, hi in ranges.values()),
     )
+    space = env.scenario
     # the oracle first: the ceiling the training curve is drawn against and stops near
     ceiling: OracleResult = oracle(
-        replace(env, scenario=ScenarioSpace(name, params=values)), warm_up(name, [values])
+        replace(env, scenario=ScenarioSpace(name, params=values, plant=plant.id)),
+        warm_up(name, [values], plant.id),
     )
     best = float(ceiling.total_reward[0])
     report.progress(OracleProgress(best, tuple(e.tag for e in elements)), force=True)
@@ -303,13 +358,14 @@ def _procedure_for(
     return procedure, trained, None
 
 
-def element_for(m: Manipulation) -> Element:
-    """The agent's element for a planned move: the range and rate limit the knowledge base
-    gives, else the simulator's signal table (settable range, rate limit per minute)."""
+def element_for(m: Manipulation, plant: str = DEFAULT_PLANT) -> Element:
+    """The agent's element on ``plant`` for a planned move: the range and rate limit the
+    knowledge base gives, else the plant's signal table (settable range, rate limit per
+    minute)."""
     lo, hi = (None, None) if m.range is None else (float(m.range[0]), float(m.range[1]))
     step = None if m.max_step is None else float(m.max_step)
     try:
-        return Element.for_tag(m.element, lo, hi, step)
+        return Element.for_tag(m.element, lo, hi, step, plant)
     except AgentError as exc:
         raise PipelineError(
             f"the plan moves {m.element}, which the simulator cannot: {exc}"

@@ -12,6 +12,7 @@ from fastapi import APIRouter, Header, Query, Response, status
 from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
+from opsynth.knowledge import paired_simulator
 from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
 from opsynth.service.api.deps import DispatcherDep, KnowledgeBasesDep, StoreDep, TokenDep
 from opsynth.service.api.errors import error_responses
@@ -26,14 +27,18 @@ from opsynth.service.models import (
     ExplanationPublic,
     ProcedurePublic,
     ProcedureSummary,
+    RequestPlantError,
     SynthesizeCreate,
     WhyNotCreate,
     WhyNotPublic,
     WhyNotTraining,
+    check_request,
+    request_plant,
     stored_result,
 )
 from opsynth.service.results import Partial, SynthesisResult
 from opsynth.service.storage import EventRecord, Status
+from opsynth.simulator.plants import PlantError, get_plant
 
 router = APIRouter(tags=["procedures"])
 
@@ -54,9 +59,20 @@ def synthesize(
     response: Response,
 ) -> Accepted:
     try:
-        knowledge_bases.resolve(body.knowledge_base)
+        base = knowledge_bases.resolve(body.knowledge_base)
     except NotFoundError as exc:
         raise InvalidInputError(("body", "knowledge_base"), str(exc)) from exc
+    # the plant: the body's, else the base's paired simulator, else the feed section; the
+    # body is checked against it (the model alone cannot know an uploaded base's pairing)
+    try:
+        plant = get_plant(request_plant(body.plant, paired_simulator(base)))
+    except PlantError as exc:
+        field = "plant" if body.plant else "knowledge_base"
+        raise InvalidInputError(("body", field), str(exc)) from exc
+    try:
+        check_request(body, plant)
+    except RequestPlantError as exc:
+        raise InvalidInputError(("body", *exc.loc), exc.message) from exc
     row = store.create(body.model_dump(mode="json"))
     dispatcher.wake()
     response.headers["Location"] = f"/procedures/{row.id}"
@@ -232,12 +248,20 @@ def why_not_element(
         )
     request = row.request
     kb_id = request.get("knowledge_base", "vam-feed")
-    goals = [g.tag for g in result.plan.goals] if isinstance(result, SynthesisResult) else []
-    goals = goals or [(request.get("objective") or {}).get("target", "PC130.PV")]
     try:
         kb = knowledge_bases.load(kb_id)
     except NotFoundError as exc:  # the procedure's base was removed or no longer loads
         raise ConflictError(str(exc)) from exc
+    goals = [g.tag for g in result.plan.goals] if isinstance(result, SynthesisResult) else []
+    if not goals:  # the request's target, else the reward tag of the procedure's plant
+        target = (request.get("objective") or {}).get("target")
+        if not target:
+            try:
+                plant = get_plant(request_plant(request.get("plant"), kb.paired_simulator))
+            except PlantError as exc:
+                raise ConflictError(str(exc)) from exc
+            target = plant.reward_tag
+        goals = [target]
     try:
         answer = why_not(make_request(kb, seen.qualified, goals), body.element)
     except InvalidRequestError as exc:
