@@ -98,14 +98,14 @@ def warm_up(
     if not params:
         raise ValueError("warm_up needs at least one parameter set")
     starts = [float(p.get("start_min", 0.0)) for p in params]
-    running = definition.plant(len(params))
-    dt = running.dt
-    horizon = math.ceil(max(starts) / dt - 1e-9) * dt
     built = [sc.malfunctions(p) for p in params]
-    running.set_malfunctions(
-        [list(_shift(b, horizon - s)) for b, s in zip(built, starts, strict=True)]
-    )
-    if horizon > 0:
+    running = definition.plant(len(params), built)
+    dt = running.dt  # the plant's scan: known once it runs
+    horizon = math.ceil(max(starts) / dt - 1e-9) * dt
+    if horizon > 0:  # onsets at horizon - start_min, so every plant starts at the horizon
+        running.set_malfunctions(
+            [list(_shift(b, horizon - s)) for b, s in zip(built, starts, strict=True)]
+        )
         running.advance(horizon)
     return StartStates(scenario, tuple(dict(p) for p in params), running.snapshot(), definition.id)
 
