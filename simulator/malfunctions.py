@@ -1,7 +1,11 @@
-"""Malfunctions as data: what fails, where, when, how much and how fast.
+"""Malfunctions of the feed section as data: what fails, where, when, how much and how fast.
 
-A :class:`Malfunction` is applied through the hooks of the feed-section model (supply
-pressures, steam, recycle gas, reactor uptake, valve positioners, transmitters). For a batch of
+A :class:`Malfunction` is applied through the hooks of the feed-section model
+(``vam-feed-section``: supply pressures, steam, recycle gas, reactor uptake, valve
+positioners, transmitters); its valves and transmitters are the feed section's. Every plant has
+its own malfunction type behind its scenarios (the whole plant's is
+``opsynth.simulator.vam.scenarios.VamMalfunction``); the agent and the service only shift their
+``onset_min`` and hand them to the plant that made them. For a batch of
 plants, :class:`DisturbanceSet` holds each active channel's parameters as arrays of shape (n,),
 so every plant of a batch may run its own scenario.
 """
@@ -21,6 +25,8 @@ from opsynth.simulator.errors import ScenarioError
 from opsynth.simulator.signals import FEED_SECTION_SIGNALS, Origin
 
 FloatArray = NDArray[np.float64]
+
+PLANT_ID = "vam-feed-section"  # the plant whose hooks these malfunctions act through
 
 
 class MalfunctionKind(StrEnum):
@@ -102,14 +108,14 @@ class Malfunction:
             )
         if self.kind is MalfunctionKind.VALVE_STUCK and self.element not in VALVES:
             raise ScenarioError(
-                f"Malfunction.element: valve_stuck needs one of {', '.join(VALVES)}, "
-                f"got {self.element!r}"
+                f"Malfunction.element: valve_stuck needs one of {', '.join(VALVES)} (the valves "
+                f"of {PLANT_ID}), got {self.element!r}"
             )
         sensor_kinds = (MalfunctionKind.SENSOR_BIAS, MalfunctionKind.SENSOR_DRIFT)
         if self.kind in sensor_kinds and self.element not in SENSORS:
             raise ScenarioError(
-                f"Malfunction.element: {self.kind.value} needs one of {', '.join(SENSORS)}, "
-                f"got {self.element!r}"
+                f"Malfunction.element: {self.kind.value} needs one of {', '.join(SENSORS)} (the "
+                f"transmitters of {PLANT_ID}), got {self.element!r}"
             )
         if self.kind in FACTOR_KINDS and self.element is not None:
             raise ScenarioError(

@@ -69,14 +69,14 @@ def test_the_spec_takes_the_whole_plants_table_and_keeps_it_in_json(spec):
 
 
 def test_parts_of_another_plant_are_refused_with_the_fix():
-    with pytest.raises(SpecError, match="not a settable tag; settable: PC130.SV"):
+    with pytest.raises(SpecError, match=r"not a settable tag; settable: PC130\.SV"):
         Element.for_tag("TC140.SV")  # the feed section's table
     with pytest.raises(SpecError, match="unknown scenario 'catalyst_decay'"):
         ScenarioSpace("catalyst_decay")
     assert ScenarioSpace("catalyst_decay", plant=PLANT).plant == PLANT
     with pytest.raises(SpecError, match=r"for plant vam-feed-section .* EnvSpec.for_plant"):
         EnvSpec(ScenarioSpace("mal03", plant=PLANT))
-    with pytest.raises(SpecError, match="unknown tag 'TC999.PV' of plant vam-plant"):
+    with pytest.raises(SpecError, match=r"unknown tag 'TC999\.PV' of plant vam-plant"):
         Objective.for_plant(PLANT, target="TC999.PV")
     with pytest.raises(SpecError, match="unknown plant 'nope'"):
         Element.for_tag("PC130.SV", plant="nope")
