@@ -130,6 +130,17 @@ def request_plant(plant: str | None, paired: str | None) -> str:
     return plant or paired or DEFAULT_PLANT
 
 
+def check_pairing(plant: str | None, knowledge_base: str, paired: str | None) -> None:
+    """A request's own ``plant`` must be the one its knowledge base is paired with (a base
+    paired with none serves any plant); RequestPlantError at ``plant``."""
+    if plant is not None and paired is not None and plant != paired:
+        raise RequestPlantError(
+            ("plant",),
+            f"knowledge base {knowledge_base!r} is for plant {paired!r}, not {plant!r}; "
+            f"leave plant out or choose a base paired with {plant!r}",
+        )
+
+
 def _plant_as_known(info: ValidationInfo) -> PlantDefinition | None:
     """The plant of the request being validated, where the request alone says it: its
     ``plant``, or the pairing of a bundled knowledge base (an uploaded base's pairing is known

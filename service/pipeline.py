@@ -42,7 +42,13 @@ from opsynth.planner.explanation import Manipulation
 from opsynth.planner.request import PlanRequest
 from opsynth.service.errors import NotFoundError, PipelineError
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
-from opsynth.service.models import RequestPlantError, SynthesizeCreate, check_request, request_plant
+from opsynth.service.models import (
+    RequestPlantError,
+    SynthesizeCreate,
+    check_pairing,
+    check_request,
+    request_plant,
+)
 from opsynth.service.results import (
     Candidate,
     Evidence,
@@ -95,13 +101,15 @@ def load_base(name: str, knowledge_dir: Path | None = None) -> KnowledgeBase:
 def plant_for(req: SynthesizeCreate, kb: KnowledgeBase) -> PlantDefinition:
     """The plant the request runs on (its ``plant``, else ``kb``'s ``paired_simulator``, else
     the feed section), with the request checked against it: a PipelineError names the field
-    that does not fit (an unknown scenario or tag, a parameter out of range)."""
+    that does not fit (a plant the base is not for, an unknown scenario or tag, a parameter
+    out of range)."""
     plant_id = request_plant(req.plant, kb.paired_simulator)
     try:
         plant = get_plant(plant_id)
     except PlantError as exc:
         raise PipelineError(f"plant: {exc}") from exc
     try:
+        check_pairing(req.plant, kb.name, kb.paired_simulator)
         check_request(req, plant)
     except RequestPlantError as exc:
         field = ".".join(exc.loc)

@@ -93,9 +93,14 @@ def test_the_api_checks_a_request_against_its_bases_paired_plant(tmp_path):
             assert r.status_code == 422, r.text
             detail = r.json()["detail"]
             assert any(d["loc"] == loc and message in d["msg"] for d in detail), detail
-        # the request's plant wins over the base's pairing
+        # the request's plant is checked first; the base must be paired with it
         r = client.post("/synthesize", json={"plant": "vam-plant", "scenario": {"name": "mal99"}})
         assert r.status_code == 422 and "vam-plant" in r.json()["detail"][0]["msg"]
+        r = client.post("/synthesize", json={"plant": "vam-plant", "scenario": MAL03})
+        assert r.status_code == 422, r.text
+        [problem] = r.json()["detail"]
+        assert problem["loc"] == ["body", "plant"]
+        assert "knowledge base 'vam-feed' is for plant 'vam-feed-section'" in problem["msg"]
         assert client.get("/procedures").json() == []
 
 
@@ -103,8 +108,11 @@ def test_the_pipeline_runs_on_the_plant_its_base_is_paired_with(tiny_kb):
     req = SynthesizeCreate.model_validate({"knowledge_base": "vam-plant-tiny", "scenario": MAL03})
     plant = plant_for(req, tiny_kb)
     assert plant is get_plant("vam-plant")
+    named = SynthesizeCreate.model_validate({**req.model_dump(), "plant": "vam-plant"})
+    assert plant_for(named, tiny_kb) is plant
     feed = SynthesizeCreate.model_validate({**req.model_dump(), "plant": "vam-feed-section"})
-    assert plant_for(feed, tiny_kb).id == "vam-feed-section"  # the request's own plant wins
+    with pytest.raises(PipelineError, match="plant: knowledge base 'vam-plant-tiny' is for plant"):
+        plant_for(feed, tiny_kb)  # a base paired with one plant does not serve another
     bad = SynthesizeCreate.model_validate(
         {"knowledge_base": "vam-plant-tiny", "scenario": {"name": "mal99"}}
     )

@@ -32,6 +32,7 @@ from opsynth.service.models import (
     WhyNotCreate,
     WhyNotPublic,
     WhyNotTraining,
+    check_pairing,
     check_request,
     request_plant,
     stored_result,
@@ -64,12 +65,14 @@ def synthesize(
         raise InvalidInputError(("body", "knowledge_base"), str(exc)) from exc
     # the plant: the body's, else the base's paired simulator, else the feed section; the
     # body is checked against it (the model alone cannot know an uploaded base's pairing)
+    paired = paired_simulator(base)
     try:
-        plant = get_plant(request_plant(body.plant, paired_simulator(base)))
+        plant = get_plant(request_plant(body.plant, paired))
     except PlantError as exc:
         field = "plant" if body.plant else "knowledge_base"
         raise InvalidInputError(("body", field), str(exc)) from exc
     try:
+        check_pairing(body.plant, body.knowledge_base, paired)
         check_request(body, plant)
     except RequestPlantError as exc:
         raise InvalidInputError(("body", *exc.loc), exc.message) from exc
