@@ -28,14 +28,19 @@ from opsynth.service.models import (
     ExplanationPublic,
     ProcedurePublic,
     ProcedureSummary,
+    RequestPlantError,
     SynthesizeCreate,
     WhyNotCreate,
     WhyNotPublic,
     WhyNotTraining,
+    check_pairing,
+    check_request,
+    request_plant,
     stored_result,
 )
 from opsynth.service.results import Partial, SynthesisResult
 from opsynth.service.storage import EventRecord, Status
+from opsynth.simulator.plants import PlantError, get_plant
 
 router = APIRouter(tags=["procedures"])
 
@@ -62,6 +67,19 @@ def synthesize(
     except NotFoundError as exc:  # unknown, or a stored base that no longer loads
         raise InvalidInputError(("body", "knowledge_base"), str(exc)) from exc
     check_against_base(body, kb)
+    # the plant: the body's, else the base's paired simulator, else the feed section; the
+    # body is checked against it (the model alone cannot know an uploaded base's pairing)
+    paired = kb.paired_simulator
+    try:
+        plant = get_plant(request_plant(body.plant, paired))
+    except PlantError as exc:
+        field = "plant" if body.plant else "knowledge_base"
+        raise InvalidInputError(("body", field), str(exc)) from exc
+    try:
+        check_pairing(body.plant, body.knowledge_base, paired)
+        check_request(body, plant)
+    except RequestPlantError as exc:
+        raise InvalidInputError(("body", *exc.loc), exc.message) from exc
     row = store.create(body.model_dump(mode="json"))
     dispatcher.wake()
     response.headers["Location"] = f"/procedures/{row.id}"
@@ -270,12 +288,20 @@ def why_not_element(
         )
     request = row.request
     kb_id = request.get("knowledge_base", "vam-feed")
-    goals = [g.tag for g in result.plan.goals] if isinstance(result, SynthesisResult) else []
-    goals = goals or [(request.get("objective") or {}).get("target", "PC130.PV")]
     try:
         kb = knowledge_bases.load(kb_id)
     except NotFoundError as exc:  # the procedure's base was removed or no longer loads
         raise ConflictError(str(exc)) from exc
+    goals = [g.tag for g in result.plan.goals] if isinstance(result, SynthesisResult) else []
+    if not goals:  # the request's target, else the reward tag of the procedure's plant
+        target = (request.get("objective") or {}).get("target")
+        if not target:
+            try:
+                plant = get_plant(request_plant(request.get("plant"), kb.paired_simulator))
+            except PlantError as exc:
+                raise ConflictError(str(exc)) from exc
+            target = plant.reward_tag
+        goals = [target]
     try:
         answer = why_not(make_request(kb, seen.qualified, goals), body.element)
     except InvalidRequestError as exc:
