@@ -39,6 +39,13 @@ def test_every_scenario_has_its_parameters_bounded_by_their_ranges(page, service
             assert p["name"] in label and p["unit"] in label
     kbs = service.get("/knowledge-bases")
     expect(page.locator("#knowledge-base")).to_have_value(kbs[0]["id"])
+    # when training stops is said above the button (the fields are under "More options")
+    expect(page.locator("#budget-summary")).to_have_text(
+        "Training stops at 200,000 steps or 60 s, whichever first."
+    )
+    page.click("#more-options summary")
+    page.fill("#wall-time", "120")
+    expect(page.locator("#budget-summary")).to_contain_text("or 120 s")
     page.watch.check()
 
 
@@ -105,6 +112,27 @@ def test_a_bad_value_shows_the_servers_message_next_to_its_field(
     page.watch.check(allow_http_errors=True)
 
 
+def test_every_invalid_parameter_is_reported_at_once(page, service, open_client):
+    # the server names the first parameter out of range; the client checks the others
+    expected = server_messages(
+        service, {"scenario": {"name": "mal03", "params": {"magnitude": 2.0, "start_min": 61}}}
+    )
+    assert len(expected) == 1 and "'magnitude'" in expected[0]
+    open_client()
+    page.fill("#param-magnitude", "2.0")
+    page.fill("#param-start_min", "61")
+    page.click("#submit")
+    expect(page.locator("#error-param-magnitude")).to_have_text(expected[0])
+    expect(page.locator("#error-param-start_min")).to_have_text(
+        "parameter 'start_min' = 61 is outside its range 0..60 min"
+    )
+    for field in ("#param-magnitude", "#param-start_min"):
+        expect(page.locator(field)).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("#param-magnitude")).to_be_focused()
+    expect(page.locator("#error-param-ramp_min")).to_be_hidden()
+    page.watch.check(allow_http_errors=True)
+
+
 def test_an_unknown_knowledge_base_is_shown_next_to_its_select(page, service, open_client):
     # a knowledge base that vanished between loading the page and submitting: the page is
     # told of one more base than the service has
@@ -139,3 +167,4 @@ def test_the_family_option_asks_for_the_scenarios_whole_ranges(page, service, op
         p["name"]: [p["min"], p["max"]] for p in scenario["params"]
     }
     assert sent[0]["training"]["timesteps"] == 200000  # the default budget, early-stopped
+    assert sent[0]["training"]["wall_time_s"] == 60  # and the time limit, as the form shows it

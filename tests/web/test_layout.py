@@ -1,5 +1,7 @@
-"""Usable at 1280×800 and at a tablet's 768×1024, keyboard reachable with a visible focus, and
-readable in a control room: no small or low-contrast text, chart text as large as the page's."""
+"""Usable at 1280×800, 1024×768, a tablet's 768×1024 and a phone's 390×844 (the action card and the
+first step on the first screen of a result), keyboard reachable with a visible focus, one label per
+landmark, and readable in a control room: no small or low-contrast text, chart text as large as
+the page's."""
 
 import re
 
@@ -7,7 +9,9 @@ import pytest
 from playwright.sync_api import expect
 
 DESKTOP = {"width": 1280, "height": 800}
+SMALL_DESKTOP = {"width": 1024, "height": 768}
 TABLET = {"width": 768, "height": 1024}
+PHONE = {"width": 390, "height": 844}
 
 # Every visible element that overflows the viewport on the right (the page must not scroll
 # sideways) and every table container that would need its own scroll bar.
@@ -58,8 +62,8 @@ FOCUS = """() => {
   const e = document.activeElement;
   const s = getComputedStyle(e);
   return {
-    key: e.id || e.dataset.element || e.dataset.id
-      || (e.tagName === "SUMMARY" ? "summary" : e.tagName.toLowerCase()),
+    key: e.id || e.dataset.element || e.dataset.id || e.dataset.group || e.dataset.tag
+      || (e.tagName === "SUMMARY" ? `summary:${e.parentElement.id}` : e.tagName.toLowerCase()),
     cls: e.className, tag: e.tagName,
     outline: s.outlineStyle, width: parseFloat(s.outlineWidth),
   };
@@ -90,24 +94,30 @@ def test_everything_is_reachable_by_keyboard_with_a_visible_focus(
 
     order = [
         "scenario",
+        "summary:scenario-about",
         "param-magnitude",
         "param-ramp_min",
         "param-start_min",
         "knowledge-base",
-        "timesteps",
-        "summary",
+        "summary:more-options",
         "submit",
         done_mal03["id"],
-        "trend-tag",
+        "execute",
         "print",
         "export-csv",
         "export-json",
+        "trend-tag",
+        "proposed",  # the legend's buttons
+        "pid",
+        "alarm",
+        "summary:trend-data",
+        "PC130.SV",  # a small multiple's button
     ]
     positions = [at(k) for k in order]
     assert positions == sorted(positions), list(zip(order, positions, strict=True))
     why_not = [s["key"] for s in stops if s["cls"].startswith("secondary why-not")]
     assert why_not == ["PC130.MV", "LC130.SV", "LC130.MV", "HV130.MV"]
-    assert keys.index("export-json") < keys.index("PC130.MV")
+    assert keys.index("summary:trend-data") < keys.index("PC130.MV")
     # the first stop is the skip link, and it moves focus to the procedure
     assert stops[0]["cls"] == "skip"
     page.focus(".skip")
@@ -200,4 +210,83 @@ def test_text_is_large_and_dark_enough_for_a_control_room(
         text = page.evaluate(CHART_TEXT, chart)
         assert min(text["base"], text["tick"], *text["own"]) >= 15, text
         assert text["tickColor"] == text["color"] == "#111418", text
+    page.watch.check()
+
+
+# Every landmark of the page with its role and its label(s): one label per landmark, unique.
+LANDMARKS = """() => {
+  const roles = { HEADER: "banner", MAIN: "main", NAV: "navigation", ASIDE: "complementary",
+    FORM: "form", SECTION: "region", FOOTER: "contentinfo" };
+  const out = [];
+  const landmark = ["banner", "main", "navigation", "complementary", "form", "region",
+    "contentinfo", "search"];
+  const tags = "header, main, nav, aside, form, section, footer, [role]";
+  for (const e of document.querySelectorAll(tags)) {
+    const role = e.getAttribute("role") || roles[e.tagName];
+    const labels = ["aria-label", "aria-labelledby"].filter((a) => e.hasAttribute(a));
+    const name = e.getAttribute("aria-label")
+      || (e.getAttribute("aria-labelledby") || "").split(" ")
+        .map((id) => document.getElementById(id)?.textContent).join(" ");
+    // a section or form is a landmark only with a name
+    if ((role === "region" || role === "form") && !name) continue;
+    if (!landmark.includes(role)) continue;
+    out.push({ role, labels: labels.length, name: name.trim() });
+  }
+  return { landmarks: out, alerts: document.querySelectorAll("[role=alert]").length };
+}"""
+
+
+# The client's viewport box of an element: inside the first screen (a pixel of rounding allowed).
+def on_first_screen(page, selector, viewport):
+    box = page.locator(selector).bounding_box()
+    assert box is not None, selector
+    inside = box["y"] >= -1 and box["y"] + box["height"] <= viewport["height"] + 1
+    assert inside and box["x"] >= -1 and box["x"] + box["width"] <= viewport["width"] + 1, (
+        selector,
+        box,
+    )
+
+
+@pytest.mark.parametrize(
+    "viewport", [DESKTOP, SMALL_DESKTOP, PHONE], ids=["1280x800", "1024x768", "390x844"]
+)
+def test_the_first_screen_holds_the_button_then_the_action_and_the_first_step(
+    page, open_client, done_mal03, artifacts, viewport
+):
+    page.set_viewport_size(viewport)
+    size = f"{viewport['width']}x{viewport['height']}"
+    if viewport is not PHONE:
+        # the form fits: Synthesize is on the first screen at load
+        open_client()
+        on_first_screen(page, "#submit", viewport)
+        found = page.evaluate(LANDMARKS)
+        assert found["alerts"] == 0, found  # nothing shouts while nothing is wrong
+        names = [(m["role"], m["name"]) for m in found["landmarks"]]
+        assert all(m["labels"] <= 1 for m in found["landmarks"]), found
+        assert len(names) == len(set(names)), names
+        assert ("region", "Selected procedure") in names and ("form", "New procedure") in names
+    # a deep link to a finished result: scrolled to it once drawn, the action card and the
+    # first step (its time and value) on the first screen
+    open_client(done_mal03["id"])
+    card = page.get_by_test_id("action-card")
+    expect(card).to_contain_text("First step")
+    on_first_screen(page, "[data-testid=action-card]", viewport)
+    on_first_screen(page, "[data-testid=procedure-steps] #steps tbody tr:first-child", viewport)
+    page.screenshot(path=artifacts / f"result-{size}-first-screen.png")
+    if viewport is PHONE:
+        # nothing scrolls sideways, and the KPI table shows every column (one card per run)
+        assert page.evaluate(OVERFLOW) == []
+        cells = page.locator("#kpis tbody tr[data-run=pid] > *")
+        expect(cells).to_have_count(5)
+        for i in range(5):
+            box = cells.nth(i).bounding_box()
+            assert box and box["width"] > 0 and box["x"] + box["width"] <= viewport["width"], i
+        labels = cells.evaluate_all("cs => cs.map(c => getComputedStyle(c, '::before').content)")
+        assert labels == [
+            '"Run"',
+            '"Reward"',
+            '"Settles at"',
+            '"Peak deviation"',
+            '"Limit margin"',
+        ], labels
     page.watch.check()

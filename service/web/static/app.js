@@ -1262,8 +1262,11 @@ function renderTrendTable(datasets, t1, tag, sig) {
   };
   const unit = sig.unit ? ` [${sig.unit}]` : "";
   const table = $("#trend-table");
+  const short = { proposed: "Procedure", pid: "PID alone", oracle: "Oracle" };
+  table.querySelector("caption")?.remove();
+  table.prepend(el("caption", { text: `${tag}${unit}, minute by minute` }));
   fill(table.querySelector("thead"), el("tr", {}, el("th", { scope: "col", text: "Minute" }),
-    runs.map((d) => el("th", { scope: "col", text: `${RUN_STYLE[d.opsynthRun].label} ${tag}${unit}` }))));
+    runs.map((d) => el("th", { scope: "col", text: short[d.opsynthRun] }))));
   const minutes = Array.from({ length: Math.floor(t1) + 1 }, (_, i) => i);
   fill(table.querySelector("tbody"), ...minutes.map((t) => el("tr", {}, el("th", { scope: "row", text: `t+${t}` }),
     runs.map((d) => {
