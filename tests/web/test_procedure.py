@@ -461,6 +461,19 @@ def test_what_the_api_may_add_is_shown(page, service, open_client, done_mal03, f
             {"rank": 2, "elements": ["PC130.MV"], "kpis": {**kpis, "reward": 3.5}, "chosen": False},
         ],
     }
+    # a plan that overrides the controller: switch to MAN, move the output, hand back to AUTO
+    forced = [
+        {"t_min": 0, "action": "mode", "element": "PC130", "mode": "MAN", "value": "MAN"},
+        {
+            "t_min": 0,
+            "action": "move",
+            "element": "PC130.MV",
+            "value": 40.0,
+            "change": -10.0,
+            "unit": "%",
+        },
+        {"t_min": 12, "action": "mode", "element": "PC130", "mode": "AUTO", "value": "AUTO"},
+    ]
     variants = [
         {
             "name": "fewest",
@@ -470,6 +483,7 @@ def test_what_the_api_may_add_is_shown(page, service, open_client, done_mal03, f
             "default": True,
         },
         {"name": "full", "label": "Full", "steps": steps, "kpis": kpis},
+        {"name": "forced", "label": "PC130.MV forced", "steps": forced},
     ]
 
     def with_extra(route):
@@ -503,6 +517,7 @@ def test_what_the_api_may_add_is_shown(page, service, open_client, done_mal03, f
         [
             "Fewest actions: 2 actions, reward 17.25",
             f"Full: {len(steps)} actions, reward {kpis['reward']:.2f}",
+            "PC130.MV forced: 3 actions",
         ]
     )
     listed = page.locator("#steps tbody tr")
@@ -512,6 +527,34 @@ def test_what_the_api_may_add_is_shown(page, service, open_client, done_mal03, f
     expect(listed).to_have_count(len(steps))
     trend = page.evaluate(CHART, "#trend-chart")
     assert next(d for d in trend if d["markers"])["x"] == [s["t_min"] for s in steps]
+    # the forced plan's list starts with the switch to MAN and ends with the hand-back to AUTO,
+    # on screen, in print, in the CSV and in the JSON
+    pick.select_option("2")
+    expect(listed).to_have_count(3)
+    for row, (element, value, change) in zip(
+        (listed.first, listed.last),
+        (("PC130", "MAN", "mode switch"), ("PC130", "AUTO", "mode switch")),
+        strict=True,
+    ):
+        expect(row.locator("[data-col=element]")).to_have_text(element)
+        expect(row.locator("[data-col=value]")).to_have_text(value)
+        expect(row.locator("[data-col=change]")).to_have_text(change)
+    expect(page.locator("#action-step")).to_contain_text("switch PC130 to MAN")
+    page.emulate_media(media="print")
+    expect(page.locator("#print-header dd[data-field=variant]")).to_have_text(
+        "PC130.MV forced (3 actions)"
+    )
+    expect(listed.first).to_be_visible()
+    expect(listed.last.locator("[data-col=value]")).to_have_text("AUTO")
+    page.emulate_media(media="screen")
+    with page.expect_download() as download:
+        page.click("#export-csv")
+    rows = list(csv.DictReader(io.StringIO(Path(download.value.path()).read_text())))
+    assert [r["value"] for r in rows[::2]] == ["MAN", "AUTO"] and float(rows[1]["value"]) == 40
+    with page.expect_download() as download:
+        page.click("#export-json")
+    exported = json.loads(Path(download.value.path()).read_text())
+    assert exported["variant"] == "forced" and exported["steps"] == forced
 
     # a service restart mid-training is said so, not drawn as a second plan
     expect(page.locator("#restart-note")).to_contain_text(

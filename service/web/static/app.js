@@ -28,7 +28,8 @@ const MAX_MULTIPLES = 6;
 
 const state = {
   scenarios: [],
-  signals: {},
+  signals: {}, // tag -> signal row of the plant on screen (GET /signals)
+  signalTables: {}, // plant id ("" for the service's default) -> {tag: row}
   current: null, // id of the procedure on screen
   openSeq: 0, // guards against an older openProcedure finishing after a newer one
   source: null,
@@ -733,6 +734,8 @@ async function openProcedure(id, { replayed = false } = {}) {
   }
   show("#result", "#progress-panel");
   state.explanation = null;
+  await useSignalsOf(p);
+  if (seq !== state.openSeq) return;
   renderResult(p);
   scrollToShown();
   try {
@@ -772,6 +775,21 @@ async function renderFailure(p, seq) {
   const diag = planning.details?.diagnosis || [];
   if (diag.length) parts.push(el("h3", { text: "Diagnosis" }), diagnosisBlock(kb, diag));
   fill(box, ...parts);
+}
+
+// The signal table (units, ranges, limits) of the procedure's plant: the service's default
+// plant's is loaded at start; a procedure that names another plant has its own fetched once.
+async function useSignalsOf(p) {
+  const plant = p.request?.plant || p.procedure?.plant || "";
+  if (!state.signalTables[plant]) {
+    try {
+      const rows = await api("GET", `/signals?plant=${encodeURIComponent(plant)}`);
+      state.signalTables[plant] = Object.fromEntries(rows.map((s) => [s.tag, s]));
+    } catch {
+      state.signalTables[plant] = state.signalTables[""];
+    }
+  }
+  state.signals = state.signalTables[plant];
 }
 
 // ----- variants ---------------------------------------------------------------------------
@@ -1682,7 +1700,8 @@ async function start() {
   const [scenarios, kbs, signals] = await Promise.all([
     api("GET", "/scenarios"), api("GET", "/knowledge-bases"), api("GET", "/signals")]);
   state.scenarios = scenarios;
-  for (const s of signals) state.signals[s.tag] = s;
+  state.signalTables[""] = Object.fromEntries(signals.map((s) => [s.tag, s]));
+  state.signals = state.signalTables[""];
   fill($("#scenario"), ...scenarios.map((s) => el("option", { value: s.name, text: s.title || s.name })));
   fill($("#knowledge-base"), ...kbs.map((k) => el("option", { value: k.id, text: `${k.id} (${k.title})` })));
   renderParams();
