@@ -365,7 +365,7 @@ def test_execution_mode_the_printed_checklist_and_the_exports(page, open_client,
     expect(rows.nth(0)).to_have_attribute("aria-current", "step")
     expect(rows.nth(0).locator("[data-col=clock]")).to_have_text(re.compile(r"^\d\d:\d\d:\d\d$"))
     countdown = page.locator("#exec-countdown")
-    expect(countdown).to_contain_text(re.compile(r"^Next: step 1( at .*, in \d+:\d\d|, due since)"))
+    expect(countdown).to_contain_text(re.compile(r"^Next: step 1( at .*, in \d+:\d\d|, due )"))
     expect(countdown).to_contain_text(f"set PC130.SV to {steps[0]['value']:.3f} MPaG")
     rows.nth(0).locator("input.check-off").check()
     expect(rows.nth(1)).to_have_attribute("aria-current", "step")

@@ -999,9 +999,10 @@ function renderExecStatus(p) {
     return;
   }
   const left = dueAt(steps[i]) - Date.now();
-  countdown.textContent = left > 0
-    ? `Next: step ${i + 1} at ${clock(dueAt(steps[i]))}, in ${duration(left)}: ${stepInstruction(steps[i])}`
-    : `Next: step ${i + 1}, due since ${clock(dueAt(steps[i]))} (${duration(-left)} ago): ${stepInstruction(steps[i])}`;
+  const when = left > 0 ? ` at ${clock(dueAt(steps[i]))}, in ${duration(left)}`
+    : left > -60000 ? `, due now (${clock(dueAt(steps[i]))})`
+      : `, due since ${clock(dueAt(steps[i]))} (${duration(-left)} ago)`;
+  countdown.textContent = `Next: step ${i + 1}${when}: ${stepInstruction(steps[i])}`;
   countdown.className = left > 0 ? "countdown" : "countdown due";
 }
 
