@@ -12,9 +12,11 @@ One step of size ``dt`` (1 min by default) from time t (research note §5; contr
    and dead time), fixed loops, loop 5's set-point tracking, manual outputs;
 2. ROS2 (``integrate``'s Rosenbrock W-method, gamma = 1 + 1/sqrt 2) on
    F(X) = [model.rhs(x, continuous_mv(z)) | continuous_rhs(z, readings)], with the stage
-   matrix inverse (I - gamma h J)^-1 of a forward-difference Jacobian (coloured by a sparsity
-   pattern found once numerically) REUSED over ``jacobian_every`` steps (default 10; E measured
-   the 1-s reference followed within 2e-3 of every MV range over 60 min that way) and refreshed
+   matrix I - gamma h J of a forward-difference Jacobian (its structural non-zeros only,
+   coloured by a sparsity pattern found once numerically) factorised as a block-diagonal
+   sparse LU of the refreshed rows (``_Stages``) and REUSED over ``jacobian_every`` steps
+   (default 10; E measured the 1-s reference followed within 2e-3 of every MV range over
+   60 min that way) and refreshed
    early, per row, after a set-point, output or mode change, a malfunction onset or a restore;
 3. a row whose step is rejected (a non-finite state, a mole fraction, holdup or
    concentration more than ``_REJECT`` outside its physical range, or a local error estimate
@@ -45,6 +47,7 @@ fresh O2 until ``clear_trips``.
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from collections.abc import Callable, Iterable, Sequence
@@ -164,9 +167,10 @@ class VamSnapshot(TripRecord):
 
     ``X`` (n, 298) the integrated states, ``control`` the controllers' discrete parts, ``aux``
     the warm starts, ``age`` each row's catalyst-age offset (min; rhs's time is t + age),
-    ``readings`` what the plant showed, ``stage`` the stored stage-matrix inverses (n, 298,
-    298; shared, never written) and ``jac_age`` the steps since each row's Jacobian, so that a
-    restored plant continues bit for bit as the original.
+    ``readings`` what the plant showed, ``jacobian`` each row's stored Jacobian at its
+    structural non-zeros (n, nnz of ``jacobian_pattern()``; None before the first step) and
+    ``jac_age`` the steps since each row's Jacobian, so that a restored plant continues bit for
+    bit as the original (its stage matrices are factorised again from these values).
     """
 
     t: float
@@ -175,7 +179,7 @@ class VamSnapshot(TripRecord):
     aux: model.Aux
     age: FloatArray
     readings: Readings
-    stage: FloatArray | None
+    jacobian: FloatArray | None
     jac_age: IntArray
     o2_cut: BoolArray
     memory: FaultMemory
@@ -193,7 +197,7 @@ class VamSnapshot(TripRecord):
             _tuple_rows(self.aux, idx, frozen=True),
             batch.frozen(self.age[idx]),
             _tuple_rows(self.readings, idx, frozen=True),
-            None if self.stage is None else batch.frozen(self.stage[idx]),
+            None if self.jacobian is None else batch.frozen(self.jacobian[idx]),
             batch.frozen(self.jac_age[idx]),
             batch.frozen(self.o2_cut[idx]),
             _tuple_rows(self.memory, idx, frozen=True),
@@ -295,19 +299,94 @@ def _ros2(
     f: Callable[[FloatArray], FloatArray],
     X: FloatArray,
     f0: FloatArray,
-    inv: FloatArray,
+    solve: Callable[[FloatArray], FloatArray],
     h: float,
 ) -> tuple[FloatArray, FloatArray]:
-    """One ROS2 step from X (f0 = f(X), inv = (I - gamma h J)^-1), non-finite where the second
-    stage is, and each row's local error estimate: the largest |X_new - X_ROS1| = h |k1 + k2| / 2
-    (the embedded first-order solution X + h k1) in units of the states' magnitudes."""
-    k1 = np.matmul(inv, f0[:, :, None])[:, :, 0]
+    """One ROS2 step from X (f0 = f(X), ``solve(b)`` = (I - gamma h J)^-1 b), non-finite where
+    the second stage is, and each row's local error estimate: the largest |X_new - X_ROS1| =
+    h |k1 + k2| / 2 (the embedded first-order solution X + h k1) in units of the states'
+    magnitudes."""
+    k1 = solve(f0)
     f1 = f(X + h * k1)
-    k2 = np.matmul(inv, (f1 - 2.0 * k1)[:, :, None])[:, :, 0]
+    with np.errstate(invalid="ignore"):
+        k2 = solve(f1 - 2.0 * k1)
     out: FloatArray = X + (1.5 * h) * k1 + (0.5 * h) * k2
     with np.errstate(invalid="ignore"):
         err = np.max(np.abs((0.5 * h) * (k1 + k2)) / _SCALE, axis=1)
     return out, np.where(np.isfinite(err), err, np.inf)
+
+
+def _factorise(values: FloatArray, h: float, what: str) -> ig.StageMatrix:
+    """The rows' stage matrices I - gamma h J from Jacobian values (r, nnz), as one
+    block-diagonal SuperLU (``integrate.sparse_stage_matrix``); ``what`` names the rows in
+    the error of a singular matrix."""
+    try:
+        return ig.sparse_stage_matrix(values, jacobian_pattern(), h)
+    except IntegrationError as err:
+        raise IntegrationError(f"{PLANT_ID} {what}: {err}") from err
+
+
+def _lu_solve(stage: ig.StageMatrix, rhs: FloatArray) -> FloatArray:
+    """(I - gamma h J)^-1 rhs for the rows of ``stage`` (rhs (r, m)); a non-finite rhs row
+    gives a non-finite answer in that row only (the blocks are factorised apart)."""
+    assert stage.lu is not None and stage.perm is not None
+    y = np.asarray(stage.lu.solve(np.ascontiguousarray(rhs).reshape(-1)), dtype=np.float64)
+    out = np.empty_like(rhs)
+    out[:, stage.perm] = y.reshape(rhs.shape)
+    return out
+
+
+class _Stages:
+    """The batch's ROS2 stage matrices, factorised in cohorts: each refresh factorises only
+    the rows it refreshes (one block-diagonal SuperLU, ``_factorise``) and each row is solved
+    with the cohort that factorised it last. A row's factors depend on its Jacobian values and
+    h only, so the cohorts never change a bit of the answer; with more than ``MAX_COHORTS``
+    alive they are merged into one (refactorised from the stored values)."""
+
+    MAX_COHORTS = 4
+
+    def __init__(self, n: int, h: float) -> None:
+        self.n, self.h = n, h
+        self.values: FloatArray | None = None
+        """(n, nnz) each row's Jacobian values (read-only; copy on write: snapshots share it)."""
+        self._owner = np.full(n, -1, dtype=np.int64)
+        self._cohorts: list[tuple[IntArray, ig.StageMatrix]] = []
+
+    def set(self, rows: IntArray, values: FloatArray, what: str) -> None:
+        """New Jacobian values (len(rows), nnz) for ``rows`` (distinct), factorised now."""
+        stage = _factorise(values, self.h, what)
+        full = np.zeros((self.n, values.shape[1])) if self.values is None else self.values.copy()
+        full[rows] = values
+        full.flags.writeable = False
+        self.values = full
+        self._cohorts.append((np.asarray(rows, dtype=np.int64), stage))
+        self._owner[rows] = len(self._cohorts) - 1
+        self._prune()
+
+    def _prune(self) -> None:
+        live = sorted(set(self._owner[self._owner >= 0].tolist()))
+        if len(live) > self.MAX_COHORTS:
+            assert self.values is not None
+            rows = np.flatnonzero(self._owner >= 0)
+            self._cohorts = [(rows, _factorise(self.values[rows], self.h, "(merged)"))]
+            self._owner[:] = -1
+            self._owner[rows] = 0
+            return
+        renumber = {old: new for new, old in enumerate(live)}
+        self._cohorts = [self._cohorts[k] for k in live]
+        self._owner = np.array([renumber.get(int(o), -1) for o in self._owner], dtype=np.int64)
+
+    def solve(self, rhs: FloatArray) -> FloatArray:
+        """(I - gamma h J)^-1 rhs (n, m), each row with its own factors."""
+        out = np.empty_like(rhs)
+        for k, (rows, stage) in enumerate(self._cohorts):
+            mine = self._owner[rows] == k
+            res = _lu_solve(stage, rhs[rows])
+            out[rows[mine]] = res[mine]
+        return out
+
+    def ready(self) -> bool:
+        return bool((self._owner >= 0).all())
 
 
 def _unphysical(X: FloatArray) -> BoolArray:
@@ -416,7 +495,7 @@ class VamPlant:
         self.X, self.control, self.aux = _initial(n)
         self.age = np.zeros(n)
         self.o2_cut = np.zeros(n, dtype=bool)
-        self._stage: FloatArray | None = None
+        self._stages = _Stages(n, self._dt)
         self.jac_age = np.full(n, -1, dtype=np.int64)  # -1: stale, refresh at the next step
         self.memory = FaultMemory.empty(n)
         self._set_malfunctions(self._per_plant(malfunctions, n))
@@ -529,30 +608,13 @@ class VamPlant:
         return _readings(keep[0])
 
     def _refresh(self, rows: IntArray, f0: FloatArray, args: tuple[Any, ...]) -> None:
-        """New stage-matrix inverses for ``rows`` (copy on write: snapshots keep theirs)."""
-        cs, d, aux, time, o2 = args
-        sub = _make_rhs(
-            _tuple_rows(cs, rows),
-            _dist_rows(d, rows),
-            _tuple_rows(aux, rows),
-            time[rows],
-            o2[rows],
+        """New Jacobians (their structural non-zeros, by coloured forward differences in
+        stacked calls) and stage-matrix factors for ``rows``."""
+        sub = _make_rhs(*_rows_args(args, rows))
+        values = ig.fd_jacobian_values(
+            sub, self.X[rows], jacobian_pattern(), f0[rows], scale=_SCALE, stack=True
         )
-        jac = ig.fd_jacobian(
-            sub, self.X[rows], f0[rows], jacobian_pattern(), scale=_SCALE, stack=True
-        )
-        try:
-            inv = ig.stage_matrix(jac, self._dt, "inverse").matrix
-        except IntegrationError as err:
-            raise IntegrationError(
-                f"{PLANT_ID} at t = {self.t:g} min, rows {rows.tolist()}: {err}"
-            ) from err
-        stage = (
-            np.empty((self.n, N_STATES, N_STATES)) if self._stage is None else self._stage.copy()
-        )
-        stage[rows] = inv
-        stage.flags.writeable = False
-        self._stage = stage
+        self._stages.set(rows, values, f"at t = {self.t:g} min, rows {rows.tolist()}")
         self.jac_age[rows] = 0
 
     def _check(self, a: FloatArray, what: str) -> None:
@@ -595,9 +657,7 @@ class VamPlant:
             due = np.flatnonzero((self.jac_age < 0) | (self.jac_age >= self.jacobian_every))
             if due.size:
                 self._refresh(due, f0, args)
-            assert self._stage is not None
-            inv = self._stage
-            X_new, error = _ros2(f, X, f0, inv, h)
+            X_new, error = _ros2(f, X, f0, self._stages.solve, h)
             bad = np.flatnonzero(_rejected(X_new, error))
             if bad.size:  # those rows again in shorter steps, each with a fresh Jacobian
                 X_new[bad] = self._substeps(bad, X[bad], _rows_args(args, bad), h, _SUBSTEP_DEPTH)
@@ -626,14 +686,9 @@ class VamPlant:
         for _ in range(_SUBSTEPS):
             f0 = f(X)
             self._check(f0, "derivative (sub-step)")
-            jac = ig.fd_jacobian(f, X, f0, jacobian_pattern(), scale=_SCALE, stack=True)
-            try:
-                inv = ig.stage_matrix(jac, hs, "inverse").matrix
-            except IntegrationError as err:
-                raise IntegrationError(
-                    f"{PLANT_ID} at t = {self.t:g} min, plants {plants.tolist()}: {err}"
-                ) from err
-            X_next, error = _ros2(f, X, f0, inv, hs)
+            values = ig.fd_jacobian_values(f, X, jacobian_pattern(), f0, scale=_SCALE, stack=True)
+            stage = _factorise(values, hs, f"at t = {self.t:g} min, plants {plants.tolist()}")
+            X_next, error = _ros2(f, X, f0, functools.partial(_lu_solve, stage), hs)
             if depth <= 1:  # the shortest sub-step: accepted if physical, whatever its error
                 lost = np.flatnonzero(_unphysical(X_next))
                 if lost.size:
@@ -710,7 +765,7 @@ class VamPlant:
             _tuple_rows(self.aux, slice(None), frozen=True),
             batch.frozen(self.age),
             _tuple_rows(self.readings, slice(None), frozen=True),
-            self._stage,
+            self._stages.values,
             batch.frozen(self.jac_age),
             batch.frozen(self.o2_cut),
             _tuple_rows(self.memory, slice(None), frozen=True),
@@ -733,8 +788,11 @@ class VamPlant:
             self.aux = _tuple_rows(s.aux, slice(None))
             self.age = np.array(s.age, copy=True)
             self.readings = _tuple_rows(s.readings, slice(None))
-            self._stage = s.stage
             self.jac_age = np.array(s.jac_age, copy=True)
+            self._stages = _Stages(s.n, self._dt)
+            valid = np.flatnonzero(self.jac_age >= 0)
+            if s.jacobian is not None and valid.size:
+                self._stages.set(valid, s.jacobian[valid], "restored")
             self.o2_cut = np.array(s.o2_cut, copy=True)
             self.memory = _tuple_rows(s.memory, slice(None))
             self.trip_since = np.array(s.trip_since, copy=True)
@@ -759,18 +817,10 @@ class VamPlant:
             *(self._put(a, idx, b) for a, b in zip(self.readings, s.readings, strict=True))
         )
         self.age[idx] = s.age - shift
-        if s.stage is None:
-            self.jac_age[idx] = -1
-        else:
-            stage = (
-                np.empty((self.n, N_STATES, N_STATES))
-                if self._stage is None
-                else self._stage.copy()
-            )
-            stage[idx] = s.stage
-            stage.flags.writeable = False
-            self._stage = stage
-            self.jac_age[idx] = s.jac_age
+        self.jac_age[idx] = -1 if s.jacobian is None else s.jac_age
+        valid = np.flatnonzero(self.jac_age[idx] >= 0)
+        if s.jacobian is not None and valid.size:
+            self._stages.set(idx[valid], s.jacobian[valid], "restored")
         self.o2_cut[idx] = s.o2_cut
         self.memory = FaultMemory(
             *(self._put(a, idx, b) for a, b in zip(self.memory, s.memory, strict=True))
