@@ -16,8 +16,12 @@ One step of size ``dt`` (1 min by default) from time t (research note §5; contr
    coloured by a sparsity pattern found once numerically) factorised as a block-diagonal
    sparse LU of the refreshed rows (``_Stages``) and REUSED over ``jacobian_every`` steps
    (default 10; E measured the 1-s reference followed within 2e-3 of every MV range over
-   60 min that way) and refreshed
-   early, per row, after a set-point, output or mode change, a malfunction onset or a restore;
+   60 min that way) and refreshed early, per row, after a mode change, a malfunction's
+   schedule event, a trip or a restore from a snapshot without Jacobians. A set value or a
+   manual output written (the agent writes its elements every minute) keeps the Jacobian:
+   they shift the PI laws and the held MVs, not dF/dX's structure, the W-method keeps its
+   order for any J, and a set-point step with a Jacobian 0-9 steps old follows the reference
+   as closely as with a fresh one (docs/simulator.md);
 3. a row whose step is rejected (a non-finite state, a mole fraction, holdup or
    concentration more than ``_REJECT`` outside its physical range, or a local error estimate
    |X_ROS2 - X_ROS1| above ``_ERROR_TOL`` times the state's normal magnitude: the step left
@@ -224,7 +228,8 @@ def jacobian_pattern() -> ig.JacobianPattern:
     The union of the non-zeros of dense stacked forward-difference Jacobians at the initial
     state and at two points perturbed by 1e-3 relative (``integrate.sparsity_from_samples``'s
     method, one stacked call per probe), plus the diagonal. An entry the probes miss only makes
-    the W-method's Jacobian approximate (ROS2 keeps order 2 for any J).
+    the W-method's Jacobian approximate (ROS2 keeps order 2 for any J). The sparse LU's
+    layout (its COLAMD column order) is computed here too, once per process.
     """
     X0, cs, aux = _initial(1)
     d = model.Disturbances.none(1)
@@ -235,7 +240,9 @@ def jacobian_pattern() -> ig.JacobianPattern:
         f = _make_rhs(cs, d, aux, np.zeros(1), np.zeros(1, dtype=bool))
         jac = ig.fd_jacobian(f, Xk, scale=_SCALE, stack=True)
         found |= (jac[0] != 0.0) & np.isfinite(jac[0])
-    return ig.JacobianPattern.from_sparsity(found)
+    pattern = ig.JacobianPattern.from_sparsity(found)
+    ig.sparse_stage_matrix(np.zeros((1, int(found.sum()))), pattern, 1.0)  # the LU's layout
+    return pattern
 
 
 def _make_rhs(
@@ -911,7 +918,6 @@ class VamPlant:
                     "output"
                 )
             self.control = ctl.set_mode(self.control, col + 1, ctl.MANUAL, rows, full, _TABLE)
-        self.jac_age[rows] = -1
 
     # ----- readings ---------------------------------------------------------------------
     def read(self, tags: Iterable[str] | None = None) -> dict[str, FloatArray]:

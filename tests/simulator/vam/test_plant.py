@@ -125,6 +125,23 @@ def test_batched_rows_equal_single_plants_bit_for_bit():
     assert rb["LC160.PV"][2] > rb["LC160.PV"][0] + 0.5  # less liquid out: the level rises
 
 
+def test_writing_set_values_every_minute_keeps_the_jacobian_and_the_trajectory():
+    """The agent writes its elements every minute; a set value written again (or moved) does
+    not force a Jacobian refresh (that made every agent step a refresh), so writing the
+    current set values changes nothing, bit for bit; a mode change still refreshes."""
+    alone, written = VamPlant(1), VamPlant(1)
+    for _ in range(6):
+        for tag in ("TC131.SV", "PC130.SV"):
+            written.set(tag, written.read([tag])[tag])
+        alone.advance(1.0)
+        written.advance(1.0)
+        assert written.jac_age.tolist() == alone.jac_age.tolist()
+    np.testing.assert_array_equal(written.state, alone.state)
+    assert alone.jac_age[0] == 6  # refreshed once, at the first step
+    written.set_mode("LC160", "MAN")
+    assert written.jac_age[0] == -1
+
+
 def test_the_same_inputs_give_the_same_trajectory():
     a, b = VamPlant(1), VamPlant(1)
     ra, rb = _actions(a), _actions(b)
