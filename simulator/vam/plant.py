@@ -347,10 +347,11 @@ class _Stages:
     """The batch's ROS2 stage matrices, factorised in cohorts: each refresh factorises only
     the rows it refreshes (one block-diagonal SuperLU, ``_factorise``) and each row is solved
     with the cohort that factorised it last. A row's factors depend on its Jacobian values and
-    h only, so the cohorts never change a bit of the answer; with more than ``MAX_COHORTS``
-    alive they are merged into one (refactorised from the stored values)."""
+    h only, so the cohorts never change a bit of the answer. With more than ``MAX_COHORTS``
+    alive (rows refreshed or restored at many different steps), the smallest ones are merged:
+    their remaining rows factorised again as one cohort from the stored values."""
 
-    MAX_COHORTS = 4
+    MAX_COHORTS = 6
 
     def __init__(self, n: int, h: float) -> None:
         self.n, self.h = n, h
@@ -366,34 +367,36 @@ class _Stages:
         full[rows] = values
         full.flags.writeable = False
         self.values = full
-        self._cohorts.append((np.asarray(rows, dtype=np.int64), stage))
-        self._owner[rows] = len(self._cohorts) - 1
-        self._prune()
-
-    def _prune(self) -> None:
-        live = sorted(set(self._owner[self._owner >= 0].tolist()))
+        self._add(np.asarray(rows, dtype=np.int64), stage)
+        live = self._live()
         if len(live) > self.MAX_COHORTS:
-            assert self.values is not None
-            rows = np.flatnonzero(self._owner >= 0)
-            self._cohorts = [(rows, _factorise(self.values[rows], self.h, "(merged)"))]
-            self._owner[:] = -1
-            self._owner[rows] = 0
-            return
-        renumber = {old: new for new, old in enumerate(live)}
+            sizes = {k: int(np.sum(self._owner == k)) for k in live}
+            small = sorted(live, key=lambda k: (sizes[k], k))[: len(live) - self.MAX_COHORTS + 1]
+            merged = np.flatnonzero(np.isin(self._owner, small))
+            self._add(merged, _factorise(self.values[merged], self.h, "(merged cohorts)"))
+
+    def _live(self) -> list[int]:
+        return sorted(set(self._owner[self._owner >= 0].tolist()))
+
+    def _add(self, rows: IntArray, stage: ig.StageMatrix) -> None:
+        self._cohorts.append((rows, stage))
+        self._owner[rows] = len(self._cohorts) - 1
+        live = self._live()  # drop the cohorts that own no row any more
+        renumber = np.full(len(self._cohorts), -1, dtype=np.int64)
+        renumber[live] = np.arange(len(live))
         self._cohorts = [self._cohorts[k] for k in live]
-        self._owner = np.array([renumber.get(int(o), -1) for o in self._owner], dtype=np.int64)
+        self._owner = np.where(self._owner >= 0, renumber[np.maximum(self._owner, 0)], -1)
 
     def solve(self, rhs: FloatArray) -> FloatArray:
         """(I - gamma h J)^-1 rhs (n, m), each row with its own factors."""
         out = np.empty_like(rhs)
         for k, (rows, stage) in enumerate(self._cohorts):
             mine = self._owner[rows] == k
-            res = _lu_solve(stage, rhs[rows])
-            out[rows[mine]] = res[mine]
+            if mine.all():
+                out[rows] = _lu_solve(stage, rhs[rows])
+            else:
+                out[rows[mine]] = _lu_solve(stage, rhs[rows])[mine]
         return out
-
-    def ready(self) -> bool:
-        return bool((self._owner >= 0).all())
 
 
 def _unphysical(X: FloatArray) -> BoolArray:

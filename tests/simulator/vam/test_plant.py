@@ -142,6 +142,27 @@ def test_writing_set_values_every_minute_keeps_the_jacobian_and_the_trajectory()
     assert written.jac_age[0] == -1
 
 
+def test_rows_refreshed_at_different_steps_equal_single_plants_bit_for_bit(monkeypatch):
+    """Each refresh factorises only its rows (a cohort); with more cohorts alive than allowed
+    the smallest are factorised again as one. Neither changes a bit of any row."""
+    from opsynth.simulator.vam import plant as vam_plant
+
+    monkeypatch.setattr(vam_plant._Stages, "MAX_COHORTS", 2)
+    batch = VamPlant(3)
+    singles = [VamPlant(1) for _ in range(3)]
+    for step in range(4):
+        for k in range(3):
+            if step == k + 1:  # row k switches LC160 to MAN at step k + 1: its own cohort
+                batch.set_mode("LC160", "MAN", plants=[k])
+                singles[k].set_mode("LC160", "MAN")
+        batch.advance(1.0)
+        for p in singles:
+            p.advance(1.0)
+    assert len(batch._stages._cohorts) <= 2
+    for k, p in enumerate(singles):
+        np.testing.assert_array_equal(batch.state[k], p.state[0])
+
+
 def test_the_same_inputs_give_the_same_trajectory():
     a, b = VamPlant(1), VamPlant(1)
     ra, rb = _actions(a), _actions(b)
