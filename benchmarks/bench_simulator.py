@@ -11,7 +11,8 @@ continuous PI integrated with the plant (298 states), the analyser loops discret
 h = 1 min with a finite-difference Jacobian (106 colours) refreshed every 10 steps and the
 batch's stage matrices as one block-diagonal sparse LU; and against ``solve_ivp`` (BDF with
 the Jacobian's sparsity) on one plant, with the discrete loops updated every minute. When the
-running plant ``vam-plant`` loads (``opsynth plants``), its ``advance`` is measured too.
+running plant ``vam-plant`` loads (``opsynth plants``), its ``advance`` is measured too, alone
+and with a set value written to every row every minute (as the agent does).
 """
 
 from __future__ import annotations
@@ -347,16 +348,43 @@ def run_vam_plant(repeats: int = 3) -> dict[str, Any]:
     return out
 
 
+AGENT_TAG = "TC131.SV"
+"""The set value the agent-like run writes every minute (its current value, every row)."""
+
+
+def _agent_minutes_per_second(
+    definition: PlantDefinition, n: int, minutes: int, repeats: int
+) -> float:
+    """As ``_plant_minutes_per_second``, with a set value written to every row before each
+    minute, as the agent's ``EpisodeBatch.set_values`` does."""
+    rates = []
+    malfunctions = definition.scenario(definition.default_scenario).malfunctions()
+    for _ in range(repeats):
+        plant = definition.plant(n, malfunctions)
+        t0 = time.perf_counter()
+        for _ in range(minutes):
+            plant.set(AGENT_TAG, plant.read([AGENT_TAG])[AGENT_TAG])
+            plant.advance(1.0)
+        rates.append(n * minutes / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
 def _vam_running_plant(repeats: int) -> dict[str, Any]:
     try:
         definition = resolve_plant(VAM_PLANT)
     except Exception as exc:  # not registered (yet) or does not load
         return {"available": False, "reason": str(exc)}
+    sizes = ((1, 30), (64, 30), (1024, 10))
     rates = {
-        f"n={n}": _plant_minutes_per_second(definition, n, mins, repeats)
-        for n, mins in ((1, 30), (64, 30), (1024, 10))
+        f"n={n}": _plant_minutes_per_second(definition, n, mins, repeats) for n, mins in sizes
     }  # (its advance(1.0) per simulated minute: whatever scheme the plant uses)
-    return {"available": True, "dt": definition.plant(1).dt, "plant_minutes_per_second": rates}
+    agent = {f"n={n}": _agent_minutes_per_second(definition, n, mins, repeats) for n, mins in sizes}
+    return {
+        "available": True,
+        "dt": definition.plant(1).dt,
+        "plant_minutes_per_second": rates,
+        "plant_minutes_per_second_set_value_written_every_minute": agent,
+    }
 
 
 if __name__ == "__main__":
