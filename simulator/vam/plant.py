@@ -14,9 +14,12 @@ One step of size ``dt`` (1 min by default) from time t (research note §5; contr
    F(X) = [model.rhs(x, continuous_mv(z)) | continuous_rhs(z, readings)], with the stage
    matrix I - gamma h J of a forward-difference Jacobian (its structural non-zeros only,
    coloured by a sparsity pattern found once numerically) factorised as a block-diagonal
-   sparse LU of the refreshed rows (``_Stages``) and REUSED over ``jacobian_every`` steps
-   (default 10; E measured the 1-s reference followed within 2e-3 of every MV range over
-   60 min that way) and refreshed early, per row, after a mode change, a malfunction's
+   sparse LU of the refreshed rows (``_Stages``) and REUSED while the row's state stays within
+   ``jacobian_drift`` (0.1) of the state it was taken at (the largest change of a state in
+   units of its normal magnitude ``_SCALE``), at most ``jacobian_every`` (30) steps [ours:
+   on MAL03 at 1.2, 4 refreshes in 60 min and 1.7e-3 of an MV range off a 15-s fresh-Jacobian
+   run, against 6 and 3.1e-3 refreshing every 10 steps; a plant at rest refreshes every 30
+   steps]. It is refreshed early, per row, after a mode change, a malfunction's
    schedule event, a trip or a restore from a snapshot without Jacobians. A set value or a
    manual output written (the agent writes its elements every minute) keeps the Jacobian:
    they shift the PI laws and the held MVs, not dF/dX's structure, the W-method keeps its
@@ -173,8 +176,9 @@ class VamSnapshot(TripRecord):
     the warm starts, ``age`` each row's catalyst-age offset (min; rhs's time is t + age),
     ``readings`` what the plant showed, ``jacobian`` each row's stored Jacobian at its
     structural non-zeros (n, nnz of ``jacobian_pattern()``; None before the first step) and
-    ``jac_age`` the steps since each row's Jacobian, so that a restored plant continues bit for
-    bit as the original (its stage matrices are factorised again from these values).
+    ``jac_age`` the steps since each row's Jacobian and ``jac_x`` (n, 298) the state it was
+    taken at, so that a restored plant continues bit for bit as the original (its stage
+    matrices are factorised again from these values).
     """
 
     t: float
@@ -185,6 +189,7 @@ class VamSnapshot(TripRecord):
     readings: Readings
     jacobian: FloatArray | None
     jac_age: IntArray
+    jac_x: FloatArray
     o2_cut: BoolArray
     memory: FaultMemory
     malfunctions: tuple[tuple[VamMalfunction, ...], ...]
@@ -203,6 +208,7 @@ class VamSnapshot(TripRecord):
             _tuple_rows(self.readings, idx, frozen=True),
             None if self.jacobian is None else batch.frozen(self.jacobian[idx]),
             batch.frozen(self.jac_age[idx]),
+            batch.frozen(self.jac_x[idx]),
             batch.frozen(self.o2_cut[idx]),
             _tuple_rows(self.memory, idx, frozen=True),
             tuple(self.malfunctions[i] for i in idx),
@@ -480,7 +486,9 @@ class VamPlant:
 
     ``malfunctions``: one sequence of ``VamMalfunction`` for every plant or one per plant
     (onsets in the plant's time). ``dt`` is the
-    integration step (min); ``advance`` takes whole multiples of it. Readings and set values
+    integration step (min); ``advance`` takes whole multiples of it. A row's Jacobian is
+    reused while no state has moved more than ``jacobian_drift`` times its normal magnitude
+    since it was taken, for at most ``jacobian_every`` steps. Readings and set values
     are in the signal table's display units (``opsynth.simulator.vam.signals``).
     """
 
@@ -490,7 +498,8 @@ class VamPlant:
         malfunctions: Sequence[VamMalfunction] | Sequence[Sequence[VamMalfunction]] = (),
         *,
         dt: float = 1.0,
-        jacobian_every: int = 10,
+        jacobian_every: int = 30,
+        jacobian_drift: float = 0.1,
     ) -> None:
         if n < 1:
             raise ValueError(f"n must be >= 1, got {n}")
@@ -498,15 +507,19 @@ class VamPlant:
             raise ValueError(f"dt must be > 0 min, got {dt}")
         if jacobian_every < 1:
             raise ValueError(f"jacobian_every must be >= 1, got {jacobian_every}")
+        if not jacobian_drift > 0:
+            raise ValueError(f"jacobian_drift must be > 0, got {jacobian_drift}")
         self.n = n
         self.t = 0.0
         self._dt = float(dt)
         self.jacobian_every = int(jacobian_every)
+        self.jacobian_drift = float(jacobian_drift)
         self.X, self.control, self.aux = _initial(n)
         self.age = np.zeros(n)
         self.o2_cut = np.zeros(n, dtype=bool)
         self._stages = _Stages(n, self._dt)
         self.jac_age = np.full(n, -1, dtype=np.int64)  # -1: stale, refresh at the next step
+        self.jac_x = np.zeros((n, N_STATES))  # each row's state where its Jacobian was taken
         self.memory = FaultMemory.empty(n)
         self._set_malfunctions(self._per_plant(malfunctions, n))
         self.trip_since = np.full((n, len(TRIP_LIMITS)), np.nan)
@@ -626,6 +639,7 @@ class VamPlant:
         )
         self._stages.set(rows, values, f"at t = {self.t:g} min, rows {rows.tolist()}")
         self.jac_age[rows] = 0
+        self.jac_x[rows] = self.X[rows]
 
     def _check(self, a: FloatArray, what: str) -> None:
         ok = np.isfinite(a)
@@ -664,7 +678,12 @@ class VamPlant:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             f0 = f(X)
             self._check(f0, "derivative")
-            due = np.flatnonzero((self.jac_age < 0) | (self.jac_age >= self.jacobian_every))
+            moved = np.max(np.abs(X - self.jac_x) / _SCALE, axis=1)
+            due = np.flatnonzero(
+                (self.jac_age < 0)
+                | (self.jac_age >= self.jacobian_every)
+                | (moved > self.jacobian_drift)
+            )
             if due.size:
                 self._refresh(due, f0, args)
             X_new, error = _ros2(f, X, f0, self._stages.solve, h)
@@ -777,6 +796,7 @@ class VamPlant:
             _tuple_rows(self.readings, slice(None), frozen=True),
             self._stages.values,
             batch.frozen(self.jac_age),
+            batch.frozen(self.jac_x),
             batch.frozen(self.o2_cut),
             _tuple_rows(self.memory, slice(None), frozen=True),
             self._malfunctions,
@@ -799,6 +819,7 @@ class VamPlant:
             self.age = np.array(s.age, copy=True)
             self.readings = _tuple_rows(s.readings, slice(None))
             self.jac_age = np.array(s.jac_age, copy=True)
+            self.jac_x = np.array(s.jac_x, copy=True)
             self._stages = _Stages(s.n, self._dt)
             valid = np.flatnonzero(self.jac_age >= 0)
             if s.jacobian is not None and valid.size:
@@ -828,6 +849,7 @@ class VamPlant:
         )
         self.age[idx] = s.age - shift
         self.jac_age[idx] = -1 if s.jacobian is None else s.jac_age
+        self.jac_x[idx] = s.jac_x
         valid = np.flatnonzero(self.jac_age[idx] >= 0)
         if s.jacobian is not None and valid.size:
             self._stages.set(idx[valid], s.jacobian[valid], "restored")

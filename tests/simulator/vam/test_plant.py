@@ -163,6 +163,24 @@ def test_rows_refreshed_at_different_steps_equal_single_plants_bit_for_bit(monke
         np.testing.assert_array_equal(batch.state[k], p.state[0])
 
 
+def test_a_row_keeps_its_jacobian_at_rest_and_refreshes_it_when_its_state_moves():
+    """The Jacobian is reused while the state stays within ``jacobian_drift`` of where it was
+    taken (at most ``jacobian_every`` steps): MAL03 at 1.2 moves the plant enough in its first
+    minutes for early refreshes; the plant at rest keeps its first Jacobian."""
+    mal03 = VAM_PLANT.scenario("mal03").malfunctions({"magnitude": 1.2})
+    batch = VamPlant(2, [(), mal03])
+    ages = []
+    for _ in range(6):
+        batch.advance(1.0)
+        ages.append(batch.jac_age.tolist())
+    assert [a[0] for a in ages] == [1, 2, 3, 4, 5, 6]  # at rest: the first Jacobian
+    assert any(a[1] == 1 for a in ages[1:])  # MAL03: refreshed again within 6 minutes
+    moved = np.max(np.abs(batch.state - batch.jac_x) / np.abs(batch.state).clip(1e-3), axis=1)
+    assert moved[0] < batch.jacobian_drift
+    with pytest.raises(ValueError, match="jacobian_drift"):
+        VamPlant(1, jacobian_drift=0.0)
+
+
 def test_the_same_inputs_give_the_same_trajectory():
     a, b = VamPlant(1), VamPlant(1)
     ra, rb = _actions(a), _actions(b)
