@@ -451,13 +451,6 @@ def stage_matrix(
     return StageMatrix(mat, float(h), "solve")
 
 
-def stage_solve(stage: StageMatrix, rhs: FloatArray, step: int | None = None) -> FloatArray:
-    """k (n, m) with (I - gamma h J) k = rhs (n, m) for the n plants of ``stage``; raises
-    IntegrationError naming the plants where the matrix is singular (``step`` for the message).
-    Row i of the answer depends on row i of ``stage`` and ``rhs`` only (bit for bit)."""
-    return _stage_solve(stage, rhs, step)
-
-
 def _stage_solve(stage: StageMatrix, rhs: FloatArray, step: int | None) -> FloatArray:
     if stage.method == "inverse":
         out = np.matmul(stage.matrix, rhs[:, :, None])[:, :, 0]
