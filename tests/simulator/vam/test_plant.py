@@ -125,6 +125,62 @@ def test_batched_rows_equal_single_plants_bit_for_bit():
     assert rb["LC160.PV"][2] > rb["LC160.PV"][0] + 0.5  # less liquid out: the level rises
 
 
+def test_writing_set_values_every_minute_keeps_the_jacobian_and_the_trajectory():
+    """The agent writes its elements every minute; a set value written again (or moved) does
+    not force a Jacobian refresh (that made every agent step a refresh), so writing the
+    current set values changes nothing, bit for bit; a mode change still refreshes."""
+    alone, written = VamPlant(1), VamPlant(1)
+    for _ in range(6):
+        for tag in ("TC131.SV", "PC130.SV"):
+            written.set(tag, written.read([tag])[tag])
+        alone.advance(1.0)
+        written.advance(1.0)
+        assert written.jac_age.tolist() == alone.jac_age.tolist()
+    np.testing.assert_array_equal(written.state, alone.state)
+    assert alone.jac_age[0] == 6  # refreshed once, at the first step
+    written.set_mode("LC160", "MAN")
+    assert written.jac_age[0] == -1
+
+
+def test_rows_refreshed_at_different_steps_equal_single_plants_bit_for_bit(monkeypatch):
+    """Each refresh factorises only its rows (a cohort); with more cohorts alive than allowed
+    the smallest are factorised again as one. Neither changes a bit of any row."""
+    from opsynth.simulator.vam import plant as vam_plant
+
+    monkeypatch.setattr(vam_plant._Stages, "MAX_COHORTS", 2)
+    batch = VamPlant(3)
+    singles = [VamPlant(1) for _ in range(3)]
+    for step in range(4):
+        for k in range(3):
+            if step == k + 1:  # row k switches LC160 to MAN at step k + 1: its own cohort
+                batch.set_mode("LC160", "MAN", plants=[k])
+                singles[k].set_mode("LC160", "MAN")
+        batch.advance(1.0)
+        for p in singles:
+            p.advance(1.0)
+    assert len(batch._stages._cohorts) <= 2
+    for k, p in enumerate(singles):
+        np.testing.assert_array_equal(batch.state[k], p.state[0])
+
+
+def test_a_row_keeps_its_jacobian_at_rest_and_refreshes_it_when_its_state_moves():
+    """The Jacobian is reused while the state stays within ``jacobian_drift`` of where it was
+    taken (at most ``jacobian_every`` steps): MAL03 at 1.2 moves the plant enough in its first
+    minutes for early refreshes; the plant at rest keeps its first Jacobian."""
+    mal03 = VAM_PLANT.scenario("mal03").malfunctions({"magnitude": 1.2})
+    batch = VamPlant(2, [(), mal03])
+    ages = []
+    for _ in range(6):
+        batch.advance(1.0)
+        ages.append(batch.jac_age.tolist())
+    assert [a[0] for a in ages] == [1, 2, 3, 4, 5, 6]  # at rest: the first Jacobian
+    assert any(a[1] == 1 for a in ages[1:])  # MAL03: refreshed again within 6 minutes
+    moved = np.max(np.abs(batch.state - batch.jac_x) / np.abs(batch.state).clip(1e-3), axis=1)
+    assert moved[0] < batch.jacobian_drift
+    with pytest.raises(ValueError, match="jacobian_drift"):
+        VamPlant(1, jacobian_drift=0.0)
+
+
 def test_the_same_inputs_give_the_same_trajectory():
     a, b = VamPlant(1), VamPlant(1)
     ra, rb = _actions(a), _actions(b)
