@@ -615,6 +615,7 @@ class VamPlant:
             *(self._put(m, np.asarray(rows), e) for m, e in zip(self.memory, empty, strict=True))
         )
         self.jac_age[rows] = -1
+        self.readings = self._evaluate()  # what the new malfunctions make the plant read now
 
     def _disturbances(self, t: float) -> model.Disturbances:
         if not any(self._malfunctions):

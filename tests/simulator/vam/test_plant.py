@@ -295,3 +295,12 @@ def test_a_malfunction_acts_on_its_row_only_and_a_clean_row_equals_a_clean_plant
     batch.set_malfunctions(late, plants=[0])
     batch.advance(5.0)
     assert batch.read(["FI101.PV"])["FI101.PV"][0] > r["FI101.PV"][0] + 2.0
+
+
+def test_readings_follow_new_malfunctions_before_the_next_step():
+    mal03 = VAM_PLANT.scenario("mal03").malfunctions({"magnitude": 1.2})
+    later = VamPlant(1)
+    later.set_malfunctions(mal03)
+    built = VamPlant(1, [mal03])
+    np.testing.assert_array_equal(later.read()["FI101.PV"], built.read()["FI101.PV"])
+    assert later.read()["FI101.PV"][0] > VamPlant(1).read()["FI101.PV"][0] + 2.0
