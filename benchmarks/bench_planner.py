@@ -3,6 +3,17 @@
 Cases: the bundled vam-feed base on the MAL03 symptoms, and generated chains of level loops
 with 100, 1,000 and 5,000 elements (a malfunction in the middle unit, every DCS tag observed).
 Prints JSON; ``opsynth bench planner`` calls ``run()``.
+
+``run_whole_plant()`` (``opsynth bench planner --kb vam-plant``) is diagnosis at scale: every
+malfunction scenario of the ``vam-plant`` simulator at its default parameters, read when the
+operator would look (``look_minute``: 5 plant minutes after the onset, or the first minute after
+that at which a tag of the base reads off normal, up to 30), qualified by
+``qualify_observations``, diagnosed and planned with no goal given (the protected tags off
+normal become the goals). Per scenario: the true cause's rank (the first diagnosis naming it),
+the planning time, the elements chosen, and for ties the tags that would separate them. A
+scenario with no symptom at all within 30 minutes is reported as ``silent`` with the base's
+own check for it (the malfunction's cited sentence): the readings cannot separate it from
+normal operation.
 """
 
 from __future__ import annotations
@@ -14,7 +25,13 @@ from typing import Any
 
 from opsynth.knowledge import KnowledgeBase, load_knowledge_base
 from opsynth.knowledge.synthetic import generate_knowledge_base
-from opsynth.planner import PlanRequest, make_request, plan
+from opsynth.planner import (
+    PlanRequest,
+    Unsatisfiable,
+    make_request,
+    plan,
+    qualify_observations,
+)
 
 TARGETS_S = {"vam-feed": 0.2, "generated-1000": 5.0}
 MAL03_OBSERVATIONS = {
@@ -81,5 +98,133 @@ def run(sizes: tuple[int, ...] = (100, 1000, 5000), repeats: int = 5) -> dict[st
     return {"benchmark": "planner", "unit": "s", "cases": cases}
 
 
+WHOLE_PLANT = "vam-plant"
+FIRST_LOOK_MIN = 5
+LAST_LOOK_MIN = 30
+WHOLE_PLANT_TARGETS = {"rank1_fraction": 0.8, "median_planning_s": 0.2}
+
+
+def look_minute(rows: list[dict[str, float]], kb: KnowledgeBase) -> int | None:
+    """The first minute (>= ``FIRST_LOOK_MIN``) at which a tag of ``kb`` reads off normal;
+    ``rows[k]`` are the readings k plant minutes after the onset. None: nothing shows."""
+    for k in range(FIRST_LOOK_MIN, len(rows)):
+        if any(r.value != "normal" for r in qualify_observations(rows[k], kb).values()):
+            return k
+    return None
+
+
+def simulate_whole_plant(name: str, minutes: int = LAST_LOOK_MIN) -> list[dict[str, float]]:
+    """Readings of scenario ``name`` of ``vam-plant`` at its default parameters, one snapshot
+    per plant minute from the onset (index = minutes after the onset), PID alone."""
+    from opsynth.simulator.run import prepare
+
+    plant, _values, _history = prepare(name, {"start_min": 0}, plant=WHOLE_PLANT)
+    rows = []
+    for k in range(minutes + 1):
+        rows.append({tag: float(v[0]) for tag, v in plant.read().items()})
+        if k < minutes:
+            plant.advance(1.0)
+    return rows
+
+
+def scenario_readings(name: str, kb: KnowledgeBase) -> tuple[int | None, dict[str, float]]:
+    """(look minute, readings then) of one whole-plant scenario; for a silent scenario the
+    readings at ``LAST_LOOK_MIN``."""
+    rows = simulate_whole_plant(name)
+    k = look_minute(rows, kb)
+    return k, rows[LAST_LOOK_MIN if k is None else k]
+
+
+def diagnose_scenario(
+    name: str, readings: dict[str, float], kb: KnowledgeBase, repeats: int = 3
+) -> dict[str, Any]:
+    """Qualify, diagnose and plan one scenario's readings: the true cause's rank and timings."""
+    observations = qualify_observations(readings, kb)
+    deviating = {t: r.value for t, r in observations.items() if r.value != "normal"}
+    if not deviating:
+        silent = kb.malfunctions_by_id.get(name)
+        check = silent.citations[0].excerpt if silent is not None and silent.citations else ""
+        return {"rank": None, "silent": True, "cannot_separate": f"no reading is off normal; {check}"}
+    request = make_request(kb, observations, [])
+    times, status, elements, steps = [], "", [], []
+    diagnoses: tuple[Any, ...] = ()
+    discriminators: tuple[Any, ...] = ()
+    for _ in range(repeats):
+        start = time.perf_counter()
+        try:
+            result = plan(request)
+            status, diagnoses, discriminators = result.status, result.diagnosis, result.discriminators
+            elements = [m.element for m in result.manipulations]
+            steps = [f"{m.action} {m.element} {m.direction or m.mode or ''}".strip() for m in result.manipulations]
+        except Unsatisfiable as e:
+            status, diagnoses, elements, steps = "no plan", e.diagnosis or (), [], []
+        times.append(time.perf_counter() - start)
+    ranked = [list(d.malfunctions) for d in diagnoses]
+    rank = next((i + 1 for i, m in enumerate(ranked) if name in m), None)
+    out: dict[str, Any] = {
+        "rank": rank,
+        "silent": False,
+        "observed_off_normal": deviating,
+        "diagnoses": ranked[:3],
+        "planning_s": round(statistics.median(times), 4),
+        "status": status,
+        "plan": steps,
+        "elements": elements,
+    }
+    if rank != 1 and discriminators:
+        out["cannot_separate"] = "check " + ", ".join(d.tag for d in discriminators)
+    elif rank != 1 and len(ranked) > 1:
+        tied = ", ".join(" + ".join(m) for m in ranked[: (rank or 1)])
+        out["cannot_separate"] = (
+            f"the readings fit {tied} as well; no tag of the base separates them "
+            "(the base's malfunction notes name the field check)"
+        )
+    return out
+
+
+def run_whole_plant(
+    readings: dict[str, tuple[int | None, dict[str, float]]] | None = None, repeats: int = 3
+) -> dict[str, Any]:
+    """Diagnosis and planning per whole-plant scenario with the ``vam-plant`` base.
+
+    ``readings`` maps scenario -> (look minute, readings) (e.g. the tests' cache); by default
+    every scenario is simulated (about 1 s each)."""
+    from opsynth.simulator.plants import resolve_plant
+    from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
+
+    kb = load_knowledge_base(WHOLE_PLANT, known_tags=SIGNALS_BY_TAG)
+    names = sorted(n for n in resolve_plant(WHOLE_PLANT).scenarios if n != "normal")
+    cases: dict[str, Any] = {}
+    for name in names:
+        look, values = readings[name] if readings is not None else scenario_readings(name, kb)
+        cases[name] = {"look_min": look} | diagnose_scenario(name, values, kb, repeats)
+    ranks = [c["rank"] for c in cases.values()]
+    times = [c["planning_s"] for c in cases.values() if "planning_s" in c]
+    rank1 = sum(1 for r in ranks if r == 1) / len(ranks)
+    top3_or_explicit = all(
+        (c["rank"] is not None and c["rank"] <= 3) or "cannot_separate" in c for c in cases.values()
+    )
+    median = statistics.median(times) if times else 0.0
+    return {
+        "benchmark": "planner",
+        "knowledge_base": WHOLE_PLANT,
+        "unit": "s",
+        "scenarios": len(cases),
+        "rank1_fraction": round(rank1, 3),
+        "top3_or_cannot_separate": top3_or_explicit,
+        "silent": sorted(n for n, c in cases.items() if c["silent"]),
+        "median_planning_s": round(median, 4),
+        "targets": WHOLE_PLANT_TARGETS,
+        "within_target": {
+            "rank1_fraction": rank1 >= WHOLE_PLANT_TARGETS["rank1_fraction"],
+            "median_planning_s": median <= WHOLE_PLANT_TARGETS["median_planning_s"],
+            "top3_or_cannot_separate": top3_or_explicit,
+        },
+        "cases": cases,
+    }
+
+
 if __name__ == "__main__":
-    print(json.dumps(run(), indent=2))
+    import sys
+
+    print(json.dumps(run_whole_plant() if "--kb" in sys.argv else run(), indent=2))

@@ -21,6 +21,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("bench", help="run a benchmark (JSON figures)")
     p.add_argument("name", choices=sorted(BENCHMARKS), help="what to measure")
     add_plant_option(p)
+    p.add_argument(
+        "--kb",
+        default=None,
+        help="bench planner only: vam-plant = diagnosis and planning per whole-plant scenario",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output (the default)")
     p.set_defaults(handler=run)
 
@@ -32,6 +37,11 @@ PLANT_BENCHMARKS = frozenset({"simulator"})
 def run(args: argparse.Namespace) -> int:
     plant = plant_from(args)
     module = importlib.import_module(BENCHMARKS[args.name])
+    if args.kb is not None:
+        if args.name != "planner" or args.kb != module.WHOLE_PLANT:
+            raise CliError(f"--kb {args.kb!r}: only `bench planner --kb vam-plant` is defined")
+        print_json(module.run_whole_plant())
+        return 0
     if args.name in PLANT_BENCHMARKS:
         print_json(module.run(plant=plant))
         return 0
