@@ -135,6 +135,12 @@ def scenario_readings(name: str, kb: KnowledgeBase) -> tuple[int | None, dict[st
     return k, rows[LAST_LOOK_MIN if k is None else k]
 
 
+def _step(m: Any) -> str:
+    """One manipulation as text: 'switch_mode PC130.MODE MAN', 'move PC130.MV down'."""
+    what = m.direction.value if m.direction is not None else (m.mode or "")
+    return f"{m.action} {m.element} {what}".strip()
+
+
 def diagnose_scenario(
     name: str, readings: dict[str, float], kb: KnowledgeBase, repeats: int = 3
 ) -> dict[str, Any]:
@@ -144,21 +150,27 @@ def diagnose_scenario(
     if not deviating:
         silent = kb.malfunctions_by_id.get(name)
         check = silent.citations[0].excerpt if silent is not None and silent.citations else ""
-        return {"rank": None, "silent": True, "cannot_separate": f"no reading is off normal; {check}"}
+        return {
+            "rank": None,
+            "silent": True,
+            "cannot_separate": f"no reading is off normal; {check}",
+        }
     request = make_request(kb, observations, [])
-    times, status, elements, steps = [], "", [], []
+    times, cpu, status, elements, steps = [], [], "", [], []
     diagnoses: tuple[Any, ...] = ()
     discriminators: tuple[Any, ...] = ()
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         try:
             result = plan(request)
-            status, diagnoses, discriminators = result.status, result.diagnosis, result.discriminators
+            status, diagnoses = result.status, result.diagnosis
+            discriminators = result.discriminators
             elements = [m.element for m in result.manipulations]
-            steps = [f"{m.action} {m.element} {m.direction or m.mode or ''}".strip() for m in result.manipulations]
+            steps = [_step(m) for m in result.manipulations]
         except Unsatisfiable as e:
             status, diagnoses, elements, steps = "no plan", e.diagnosis or (), [], []
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
     ranked = [list(d.malfunctions) for d in diagnoses]
     rank = next((i + 1 for i, m in enumerate(ranked) if name in m), None)
     out: dict[str, Any] = {
@@ -167,6 +179,7 @@ def diagnose_scenario(
         "observed_off_normal": deviating,
         "diagnoses": ranked[:3],
         "planning_s": round(statistics.median(times), 4),
+        "planning_cpu_s": round(statistics.median(cpu), 4),
         "status": status,
         "plan": steps,
         "elements": elements,
@@ -205,6 +218,7 @@ def run_whole_plant(
         (c["rank"] is not None and c["rank"] <= 3) or "cannot_separate" in c for c in cases.values()
     )
     median = statistics.median(times) if times else 0.0
+    cpus = [c["planning_cpu_s"] for c in cases.values() if "planning_cpu_s" in c]
     return {
         "benchmark": "planner",
         "knowledge_base": WHOLE_PLANT,
@@ -214,6 +228,7 @@ def run_whole_plant(
         "top3_or_cannot_separate": top3_or_explicit,
         "silent": sorted(n for n, c in cases.items() if c["silent"]),
         "median_planning_s": round(median, 4),
+        "median_planning_cpu_s": round(statistics.median(cpus), 4) if cpus else 0.0,
         "targets": WHOLE_PLANT_TARGETS,
         "within_target": {
             "rank1_fraction": rank1 >= WHOLE_PLANT_TARGETS["rank1_fraction"],

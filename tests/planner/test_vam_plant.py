@@ -10,12 +10,10 @@ import pytest
 
 from opsynth.benchmarks.bench_planner import diagnose_scenario, look_minute, simulate_whole_plant
 from opsynth.knowledge import load_knowledge_base
-from opsynth.planner import diagnose, make_request, qualify_observations
+from opsynth.planner import diagnose, make_request, plan, qualify_observations
 from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
 
-CACHE = json.loads(
-    Path(__file__).with_name("data").joinpath("vam_plant_readings.json").read_text()
-)
+CACHE = json.loads(Path(__file__).with_name("data").joinpath("vam_plant_readings.json").read_text())
 SILENT = {"analyser_bottoms_hold", "analyser_gas_hold", "tc140_freeze"}
 # Ties on every reading of the base (each is a single-cause explanation of the same signs);
 # the prior ranks the other cause first. Measured, kept visible.
@@ -23,7 +21,7 @@ TIED = {
     "pcv101_stuck": 2,  # with mal03: only the valve stem position would tell
     "lcv160_stuck": 2,  # with column_feed_loss
     "steam_drum_cooling_loss": 2,  # with separator_cw_loss
-    "compressor_degradation": 3,  # with catalyst_decay and o2_feed_loss
+    "catalyst_decay": 2,  # with compressor_degradation
     "pc130_bias": 3,  # with separator_cw_loss and steam_drum_cooling_loss
 }
 
@@ -33,7 +31,13 @@ def kb():
     return load_knowledge_base("vam-plant", known_tags=SIGNALS_BY_TAG)
 
 
-@pytest.mark.parametrize("name", sorted(set(CACHE) - SILENT))
+# The tied scenarios and one of each section; the benchmark diagnoses all 19.
+CHECKED = sorted(
+    set(TIED) | {"mal03", "column_feed_loss", "o2_feed_loss", "hac_feed_loss", "c2h6_feed_step"}
+)
+
+
+@pytest.mark.parametrize("name", CHECKED)
 def test_true_cause_is_diagnosed_within_its_measured_rank(kb, name):
     observations = qualify_observations(CACHE[name]["readings"], kb)
     result = diagnose(make_request(kb, observations, []))
@@ -51,11 +55,26 @@ def test_silent_scenarios_say_what_to_check(kb, name):
 
 
 def test_cache_matches_a_fresh_simulation(kb):
-    """One scenario regenerated (30 plant minutes, about a second) equals the cache."""
-    rows = simulate_whole_plant("hac_feed_loss")
-    look = look_minute(rows, kb)
+    """One scenario regenerated up to its look minute (5 plant minutes) equals the cache."""
+    look = CACHE["hac_feed_loss"]["look_min"]
+    rows = simulate_whole_plant("hac_feed_loss", minutes=look)
+    assert look_minute(rows, kb) == look
     assert look == CACHE["hac_feed_loss"]["look_min"]
     cached = CACHE["hac_feed_loss"]["readings"]
     assert set(rows[look]) == set(cached)
     for tag, value in rows[look].items():
         assert value == pytest.approx(cached[tag], rel=1e-9, abs=1e-9), tag
+
+
+def test_hand_operation_switches_the_mode_first(kb):
+    """With PC130 the only loop left to move and its set point excluded, the gas-loop pressure
+    after a header pressure rise is brought back by hand: PC130 to MAN first, then PC130.MV."""
+    observations = qualify_observations(CACHE["mal03"]["readings"], kb)
+    movable = [m for m in kb.manipulables if m.kind.value != "mode"]
+    excluded = [m.id for m in movable if m.controller != "PC130"] + ["PC130.SV"]
+    result = plan(make_request(kb, observations, ["PC130.PV"], exclude=excluded))
+    steps = [(m.action, m.element) for m in result.manipulations]
+    assert steps[:2] == [("switch_mode", "PC130.MODE"), ("move", "PC130.MV")], steps
+    assert result.manipulations[1].direction.value == "down"
+    assert all(m.because for m in result.manipulations)
+    assert {a.element for a in result.alternatives} >= set(excluded)

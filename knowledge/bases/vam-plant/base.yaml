@@ -11,8 +11,8 @@ description: Qualitative causal knowledge of the whole vinyl acetate plant (gas 
   model "vam-plant".
 paired_simulator: vam-plant
 planner:
-  max_path_length: 12
-  max_steps: 4
+  max_path_length: 8
+  max_steps: 3
   max_causes: 2
   timeout_s: 10
 documents:
@@ -1124,7 +1124,7 @@ manipulables:
   - 0.8294672345777288
   max_step: 0.06894757293168362
   unit: MPaG
-  cost: 2
+  cost: 1
   description: move the PC130 set value (PC130 stays in AUTO)
   citations:
   - document: manual
@@ -1210,7 +1210,7 @@ manipulables:
   - 200.0
   max_step: 10.0
   unit: degC
-  cost: 1
+  cost: 3
   description: move the TC140 set value (TC140 stays in AUTO)
   citations:
   - document: manual
@@ -1258,32 +1258,6 @@ manipulables:
   - document: manual
     section: separator
     excerpt: TC160.SV may be set between 0 and 80 degC, by at most 4 degC per minute.
-- id: TC160.MV
-  kind: output
-  tag: TC160.MV
-  controller: TC160
-  requires_mode: MAN
-  range:
-  - 0.0
-  - 80.0
-  max_step: 8.0
-  unit: degC
-  cost: 2
-  description: set the TC160 output by hand (overrides TC160)
-  citations:
-  - document: manual
-    section: modes
-    excerpt: TC160.MV can be set by hand only after TC160 is switched to MAN, by at most 8 degC per minute.
-- id: TC160.MODE
-  kind: mode
-  controller: TC160
-  cost: 2
-  description: switch TC160 between AUTO and MAN
-  citations:
-  - document: manual
-    section: modes
-    excerpt: While TC160 is in MAN it does not react to its measurement, and changes of TC160.SV have
-      no effect.
 - id: LC160.SV
   kind: setpoint
   tag: LC160.SV
@@ -1343,33 +1317,6 @@ manipulables:
   - document: manual
     section: absorber
     excerpt: LC180.SV may be set between 10 and 90 %, by at most 5 % per minute.
-- id: LC180.MV
-  kind: output
-  tag: LC180.MV
-  controller: LC180
-  requires_mode: MAN
-  range:
-  - 0.0
-  - 272.15999999999997
-  max_step: 27.215999999999998
-  unit: kmol/h
-  cost: 2
-  description: set the LC180 output by hand (overrides LC180)
-  citations:
-  - document: manual
-    section: modes
-    excerpt: LC180.MV can be set by hand only after LC180 is switched to MAN, by at most 27.22 kmol/h
-      per minute.
-- id: LC180.MODE
-  kind: mode
-  controller: LC180
-  cost: 2
-  description: switch LC180 between AUTO and MAN
-  citations:
-  - document: manual
-    section: modes
-    excerpt: While LC180 is in MAN it does not react to its measurement, and changes of LC180.SV have
-      no effect.
 - id: AC190.SV
   kind: setpoint
   tag: AC190.SV
@@ -1386,33 +1333,6 @@ manipulables:
   - document: manual
     section: gas-composition
     excerpt: AC190.SV may be set between 0 and 50 mol%, by at most 2.5 mol% per minute.
-- id: AC190.MV
-  kind: output
-  tag: AC190.MV
-  controller: AC190
-  requires_mode: MAN
-  range:
-  - 0.0
-  - 1360.8
-  max_step: 136.08
-  unit: kmol/h
-  cost: 2
-  description: set the AC190 output by hand (overrides AC190)
-  citations:
-  - document: manual
-    section: modes
-    excerpt: AC190.MV can be set by hand only after AC190 is switched to MAN, by at most 136.1 kmol/h
-      per minute.
-- id: AC190.MODE
-  kind: mode
-  controller: AC190
-  cost: 2
-  description: switch AC190 between AUTO and MAN
-  citations:
-  - document: manual
-    section: modes
-    excerpt: While AC190 is in MAN it does not react to its measurement, and changes of AC190.SV have
-      no effect.
 - id: AC191.SV
   kind: setpoint
   tag: AC191.SV
@@ -1429,33 +1349,6 @@ manipulables:
   - document: manual
     section: gas-composition
     excerpt: AC191.SV may be set between 0 and 100 mol%, by at most 5 mol% per minute.
-- id: AC191.MV
-  kind: output
-  tag: AC191.MV
-  controller: AC191
-  requires_mode: MAN
-  range:
-  - 0.0
-  - 1.3608
-  max_step: 0.13608
-  unit: kmol/h
-  cost: 2
-  description: set the AC191 output by hand (overrides AC191)
-  citations:
-  - document: manual
-    section: modes
-    excerpt: AC191.MV can be set by hand only after AC191 is switched to MAN, by at most 0.1361 kmol/h
-      per minute.
-- id: AC191.MODE
-  kind: mode
-  controller: AC191
-  cost: 2
-  description: switch AC191 between AUTO and MAN
-  citations:
-  - document: manual
-    section: modes
-    excerpt: While AC191 is in MAN it does not react to its measurement, and changes of AC191.SV have
-      no effect.
 - id: LC130.SV
   kind: setpoint
   tag: LC130.SV
@@ -1472,33 +1365,6 @@ manipulables:
   - document: manual
     section: vaporizer
     excerpt: LC130.SV may be set between 10 and 90 %, by at most 5 % per minute.
-- id: LC130.MV
-  kind: output
-  tag: LC130.MV
-  controller: LC130
-  requires_mode: MAN
-  range:
-  - 0.0
-  - 1433.4
-  max_step: 143.34
-  unit: Mcal/min
-  cost: 2
-  description: set the LC130 output by hand (overrides LC130)
-  citations:
-  - document: manual
-    section: modes
-    excerpt: LC130.MV can be set by hand only after LC130 is switched to MAN, by at most 143.3 Mcal/min
-      per minute.
-- id: LC130.MODE
-  kind: mode
-  controller: LC130
-  cost: 2
-  description: switch LC130 between AUTO and MAN
-  citations:
-  - document: manual
-    section: modes
-    excerpt: While LC130 is in MAN it does not react to its measurement, and changes of LC130.SV have
-      no effect.
 - id: FC130.SV
   kind: setpoint
   tag: FC130.SV
@@ -1515,33 +1381,6 @@ manipulables:
   - document: manual
     section: vaporizer
     excerpt: FC130.SV may be set between 0 and 272.16 kmol/h, by at most 27.22 kmol/h per minute.
-- id: FC130.MV
-  kind: output
-  tag: FC130.MV
-  controller: FC130
-  requires_mode: MAN
-  range:
-  - 0.0
-  - 272.15999999999997
-  max_step: 27.215999999999998
-  unit: kmol/h
-  cost: 2
-  description: set the FC130 output by hand (overrides FC130)
-  citations:
-  - document: manual
-    section: modes
-    excerpt: FC130.MV can be set by hand only after FC130 is switched to MAN, by at most 27.22 kmol/h
-      per minute.
-- id: FC130.MODE
-  kind: mode
-  controller: FC130
-  cost: 2
-  description: switch FC130 between AUTO and MAN
-  citations:
-  - document: manual
-    section: modes
-    excerpt: While FC130 is in MAN it does not react to its measurement, and changes of FC130.SV have
-      no effect.
 - id: LC220.SV
   kind: setpoint
   tag: LC220.SV
@@ -1601,33 +1440,6 @@ manipulables:
   - document: manual
     section: column
     excerpt: LC200.SV may be set between 10 and 90 %, by at most 5 % per minute.
-- id: LC200.MV
-  kind: output
-  tag: LC200.MV
-  controller: LC200
-  requires_mode: MAN
-  range:
-  - 0.0
-  - 272.15999999999997
-  max_step: 27.215999999999998
-  unit: kmol/h
-  cost: 2
-  description: set the LC200 output by hand (overrides LC200)
-  citations:
-  - document: manual
-    section: modes
-    excerpt: LC200.MV can be set by hand only after LC200 is switched to MAN, by at most 27.22 kmol/h
-      per minute.
-- id: LC200.MODE
-  kind: mode
-  controller: LC200
-  cost: 2
-  description: switch LC200 between AUTO and MAN
-  citations:
-  - document: manual
-    section: modes
-    excerpt: While LC200 is in MAN it does not react to its measurement, and changes of LC200.SV have
-      no effect.
 - id: AC200.SV
   kind: setpoint
   tag: AC200.SV
@@ -1758,7 +1570,7 @@ rules:
   when:
   - controller: AC140
     mode: AUTO
-  delay: fast
+  delay: immediate
   citations:
   - document: manual
     section: oxygen
@@ -2231,6 +2043,20 @@ rules:
     excerpt: A biased PC130 transmitter moves the reading without moving the pressure; PC130 then holds
       the wrong pressure.
 - id: P34
+  text: IF the PC130 transmitter error increases THEN the gas-loop pressure decreases
+  if:
+    quantity: pc130_error
+    direction: up
+  then:
+    quantity: loop_pressure
+    direction: down
+  delay: fast
+  citations:
+  - document: manual
+    section: gas-loop
+    excerpt: Since PC130 holds its reading at the set point, a transmitter reading high by some amount
+      leaves the true loop pressure low by that amount.
+- id: P35
   text: IF the compressor head increases THEN the gas-loop pressure increases
   if:
     quantity: compressor_head
@@ -2244,7 +2070,7 @@ rules:
     section: gas-loop
     excerpt: The compressor lifts the separator gas to the absorber; a compressor that loses head lowers
       the pressure PC130 reads.
-- id: P35
+- id: P36
   text: IF the fresh O2 flow increases THEN the gas-loop pressure increases
   if:
     quantity: o2_flow
@@ -2258,7 +2084,7 @@ rules:
     section: oxygen
     excerpt: 'The fresh O2 is part of the gas fed to the loop: losing it lowers the loop pressure, and
       PC130 makes up with more ethylene.'
-- id: P36
+- id: P37
   text: IF the reactor temperature increases THEN the gas-loop pressure increases
   if:
     quantity: reactor_temperature
@@ -2271,7 +2097,7 @@ rules:
   - document: manual
     section: reactor
     excerpt: A hotter reactor sends hotter, larger gas volumes round the loop, and the loop pressure rises.
-- id: P37
+- id: P38
   text: IF the separator vapour carries more condensables THEN the gas-loop pressure increases
   if:
     quantity: sep_vapour
@@ -2285,7 +2111,7 @@ rules:
     section: separator
     excerpt: When the separator runs warmer, more VAc, water and acid stay in its vapour, the compressor
       and absorber receive more gas and the loop pressure rises.
-- id: P38
+- id: P39
   text: IF the vaporizer raises more vapour THEN the gas-loop pressure increases
   if:
     quantity: vaporizer_vapour
@@ -2298,7 +2124,7 @@ rules:
   - document: manual
     section: vaporizer
     excerpt: More acid vapour from the vaporizer adds gas to the loop and raises its pressure.
-- id: P39
+- id: P40
   text: IF the column feed increases THEN the gas-loop pressure increases
   if:
     quantity: column_feed
@@ -2312,7 +2138,7 @@ rules:
     section: absorber
     excerpt: The gas dissolved in the column feed is stripped off before the column and sent back to the
       loop, so a loss of column feed also lowers the loop pressure.
-- id: P40
+- id: P41
   text: IF the O2 supply increases THEN the fresh O2 flow increases
   if:
     quantity: o2_supply
@@ -2326,7 +2152,7 @@ rules:
     section: oxygen
     excerpt: FV102 delivers what AC140 asks only while the O2 supply header holds; when the supply is
       lost the flow falls whatever AC140 asks.
-- id: P41
+- id: P42
   text: IF the AC140 output increases THEN the fresh O2 flow increases
   if:
     quantity: ac140_output
@@ -2339,7 +2165,7 @@ rules:
   - document: manual
     section: oxygen
     excerpt: The fresh O2 flow follows the AC140 output AC140.MV.
-- id: P42
+- id: P43
   text: IF the fresh O2 flow increases THEN the reactor-inlet O2 increases
   if:
     quantity: o2_flow
@@ -2353,7 +2179,7 @@ rules:
     section: oxygen
     excerpt: Fresh O2 is added just before the reactor, so the reactor-inlet analyser AI140 sees a change
       of the O2 flow at once.
-- id: P43
+- id: P44
   text: IF the reactor-inlet O2 increases THEN the reaction rate increases
   if:
     quantity: reactor_o2
@@ -2367,7 +2193,7 @@ rules:
     section: reactor
     excerpt: 'Both reactions need oxygen: less O2 at the reactor inlet slows them, and with no O2 they
       stop.'
-- id: P44
+- id: P45
   text: IF the reaction rate increases THEN the reactor-inlet O2 decreases
   if:
     quantity: reaction_rate
@@ -2381,7 +2207,7 @@ rules:
     section: oxygen
     excerpt: The reactions consume O2, so a faster reaction lowers the O2 that returns to the reactor
       inlet and AC140 adds more.
-- id: P45
+- id: P46
   text: IF the reaction rate increases THEN the reactor temperature increases
   if:
     quantity: reaction_rate
@@ -2395,7 +2221,7 @@ rules:
     section: reactor
     excerpt: 'Both reactions are exothermic: a faster reaction heats the tubes and the reactor exit temperature
       rises.'
-- id: P46
+- id: P47
   text: IF the reactor temperature increases THEN the reaction rate increases
   if:
     quantity: reactor_temperature
@@ -2408,7 +2234,7 @@ rules:
   - document: manual
     section: reactor
     excerpt: The rates rise with temperature (Arrhenius), the combustion to CO2 faster than the VAc reaction.
-- id: P47
+- id: P48
   text: IF the TC140 output (shell temperature) increases THEN the reactor temperature increases
   if:
     quantity: tc140_output
@@ -2422,7 +2248,7 @@ rules:
     section: reactor
     excerpt: TC140 sets the shell-side (steam drum) temperature; a hotter shell removes less heat and
       the reactor exit temperature rises.
-- id: P48
+- id: P49
   text: IF the steam drum cooling increases THEN the reactor temperature decreases
   if:
     quantity: drum_cooling
@@ -2436,7 +2262,7 @@ rules:
     section: reactor
     excerpt: Heat is removed by generating steam on the shell side; if the drum removes less heat, for
       example when boiler feed water is short, the tubes heat up.
-- id: P49
+- id: P50
   text: IF the catalyst activity increases THEN the reaction rate increases
   if:
     quantity: catalyst_activity
@@ -2450,7 +2276,7 @@ rules:
     section: reactor
     excerpt: The catalyst deactivates over the year, from activity 1.0 to about 0.8; a less active catalyst
       converts less at the same temperature.
-- id: P50
+- id: P51
   text: IF the gas-loop pressure increases THEN the reaction rate increases
   if:
     quantity: loop_pressure
@@ -2464,7 +2290,7 @@ rules:
     section: reactor
     excerpt: The rates grow with the partial pressures of O2, ethylene and acid, so a higher loop pressure
       speeds both reactions.
-- id: P51
+- id: P52
   text: IF the reactor temperature increases THEN the peak tube temperature increases
   if:
     quantity: reactor_temperature
@@ -2478,7 +2304,7 @@ rules:
     section: reactor
     excerpt: The peak tube temperature moves with the reactor exit temperature and must stay below 200
       degC.
-- id: P52
+- id: P53
   text: IF the separator cooling increases THEN the separator temperature decreases
   if:
     quantity: sep_cooling
@@ -2492,7 +2318,7 @@ rules:
     section: separator
     excerpt: The reactor effluent is cooled with cooling water before the separator; less cooling water
       warms the separator.
-- id: P53
+- id: P54
   text: IF the TC160 output increases THEN the separator temperature increases
   if:
     quantity: tc160_output
@@ -2505,7 +2331,7 @@ rules:
   - document: manual
     section: separator
     excerpt: The separator flashes a few degrees above its jacket temperature TC160.MV.
-- id: P54
+- id: P55
   text: IF the reactor temperature increases THEN the separator temperature increases
   if:
     quantity: reactor_temperature
@@ -2519,7 +2345,7 @@ rules:
     section: separator
     excerpt: A hotter reactor effluent reaches the separator through the FEHE and the cooler and warms
       it.
-- id: P55
+- id: P56
   text: IF the separator temperature increases THEN the separator vapour carries more condensables
   if:
     quantity: sep_temperature
@@ -2532,7 +2358,7 @@ rules:
   - document: manual
     section: separator
     excerpt: At a higher separator temperature less VAc and water condense.
-- id: P56
+- id: P57
   text: IF the separator temperature increases THEN the separator level decreases
   if:
     quantity: sep_temperature
@@ -2545,7 +2371,7 @@ rules:
   - document: manual
     section: separator
     excerpt: 'Less condensate means less liquid: a warmer separator loses level.'
-- id: P57
+- id: P58
   text: IF the LC160 output increases THEN LCV160 opens
   if:
     quantity: lc160_output
@@ -2558,7 +2384,7 @@ rules:
   - document: manual
     section: separator
     excerpt: LCV160 follows the LC160 output LC160.MV.
-- id: P58
+- id: P59
   text: IF LCV160 opens THEN more separator liquid leaves
   if:
     quantity: lcv160_position
@@ -2571,7 +2397,7 @@ rules:
   - document: manual
     section: separator
     excerpt: The separator liquid leaves through LCV160 to the column feed.
-- id: P59
+- id: P60
   text: IF more separator liquid leaves THEN the separator level decreases
   if:
     quantity: sep_liquid_out
@@ -2584,7 +2410,7 @@ rules:
   - document: manual
     section: separator
     excerpt: The separator level falls while more liquid leaves than condenses.
-- id: P60
+- id: P61
   text: IF more separator liquid leaves THEN the column feed increases
   if:
     quantity: sep_liquid_out
@@ -2597,7 +2423,7 @@ rules:
   - document: manual
     section: absorber
     excerpt: The separator liquid and the absorber base liquid together are the column feed.
-- id: P61
+- id: P62
   text: IF the column feed pump runs THEN the separator liquid flows out
   if:
     quantity: column_pump
@@ -2611,7 +2437,7 @@ rules:
     section: absorber
     excerpt: The column feed pump moves both liquids; when it stops, they stay in the separator and the
       absorber base.
-- id: P62
+- id: P63
   text: IF the column feed pump runs THEN the absorber liquid flows out
   if:
     quantity: column_pump
@@ -2624,7 +2450,7 @@ rules:
   - document: manual
     section: absorber
     excerpt: With the column feed pump stopped the absorber base liquid cannot leave either.
-- id: P63
+- id: P64
   text: IF the LC180 output increases THEN more absorber liquid leaves
   if:
     quantity: lc180_output
@@ -2637,7 +2463,7 @@ rules:
   - document: manual
     section: absorber
     excerpt: The absorber base liquid leaves through LCV180, which follows LC180.MV.
-- id: P64
+- id: P65
   text: IF more absorber liquid leaves THEN the absorber level decreases
   if:
     quantity: absorber_liquid_out
@@ -2650,7 +2476,7 @@ rules:
   - document: manual
     section: absorber
     excerpt: The absorber base level falls while more liquid leaves than the scrubbing collects.
-- id: P65
+- id: P66
   text: IF more absorber liquid leaves THEN the column feed increases
   if:
     quantity: absorber_liquid_out
@@ -2663,7 +2489,7 @@ rules:
   - document: manual
     section: absorber
     excerpt: The absorber base liquid joins the separator liquid in the column feed.
-- id: P66
+- id: P67
   text: IF the separator vapour carries more condensables THEN the absorber level increases
   if:
     quantity: sep_vapour
@@ -2677,7 +2503,7 @@ rules:
     section: absorber
     excerpt: The absorber recovers the VAc left in the separator gas, so more condensables in that gas
       fill the absorber base faster.
-- id: P67
+- id: P68
   text: IF the fresh C2H4 flow increases THEN the C2H6 fraction decreases
   if:
     quantity: c2h4_flow
@@ -2690,19 +2516,6 @@ rules:
   - document: manual
     section: gas-composition
     excerpt: More fresh ethylene dilutes the ethane in the gas recycle.
-- id: P68
-  text: IF the reaction rate increases THEN the C2H6 fraction increases
-  if:
-    quantity: reaction_rate
-    direction: up
-  then:
-    quantity: c2h6_fraction
-    direction: up
-  delay: fast
-  citations:
-  - document: manual
-    section: gas-composition
-    excerpt: The reactions consume ethylene but not ethane, so a faster reaction concentrates the ethane.
 - id: P69
   text: IF the C2H6 in the fresh ethylene increases THEN the C2H6 fraction increases
   if:
@@ -3157,7 +2970,7 @@ malfunctions:
     quantity: catalyst_activity
     direction: down
   both_directions: false
-  prior: 1
+  prior: 3
   symptoms:
   - tag: TC140.PV
     direction: down
@@ -3243,7 +3056,7 @@ malfunctions:
   both_directions: true
   prior: 3
   disables:
-  - P57
+  - P58
   symptoms:
   - tag: LC160.PV
     direction: up
