@@ -2637,6 +2637,20 @@ rules:
     section: vaporizer
     excerpt: More heat duty raises more acid vapour.
 - id: P78
+  text: IF the liquid HAc to the vaporizer increases THEN the vaporizer raises more vapour
+  if:
+    quantity: hac_liquid_flow
+    direction: up
+  then:
+    quantity: vaporizer_vapour
+    direction: up
+  delay: fast
+  citations:
+  - document: manual
+    section: vaporizer
+    excerpt: Whatever acid the vaporizer takes in as liquid it sends on as vapour, once LC130 has matched
+      the heat duty to it.
+- id: P79
   text: IF the liquid HAc to the vaporizer increases THEN the HAc tank level decreases
   if:
     quantity: hac_liquid_flow
@@ -2649,7 +2663,7 @@ rules:
   - document: manual
     section: hac-tank
     excerpt: The HAc tank feeds the vaporizer; more liquid to the vaporizer draws the tank down.
-- id: P79
+- id: P80
   text: IF the fresh HAc supply increases THEN the fresh HAc flow increases
   if:
     quantity: hac_supply
@@ -2662,7 +2676,7 @@ rules:
   - document: manual
     section: hac-tank
     excerpt: LCV220 delivers the fresh acid LC220 asks only while the supply holds.
-- id: P80
+- id: P81
   text: IF the LC220 output increases THEN the fresh HAc flow increases
   if:
     quantity: lc220_output
@@ -2675,7 +2689,7 @@ rules:
   - document: manual
     section: hac-tank
     excerpt: The fresh acid flow follows the LC220 output.
-- id: P81
+- id: P82
   text: IF the fresh HAc flow increases THEN the HAc tank level increases
   if:
     quantity: fresh_hac_flow
@@ -2688,7 +2702,7 @@ rules:
   - document: manual
     section: hac-tank
     excerpt: Fresh acid fills the HAc tank.
-- id: P82
+- id: P83
   text: IF the LC200 output increases THEN the HAc tank level increases
   if:
     quantity: lc200_output
@@ -2701,7 +2715,7 @@ rules:
   - document: manual
     section: hac-tank
     excerpt: The column bottoms return acid to the HAc tank.
-- id: P83
+- id: P84
   text: IF the column feed increases THEN the column base level increases
   if:
     quantity: column_feed
@@ -2714,7 +2728,7 @@ rules:
   - document: manual
     section: column
     excerpt: The column base fills with the acid of the column feed.
-- id: P84
+- id: P85
   text: IF the LC200 output increases THEN the column base level decreases
   if:
     quantity: lc200_output
@@ -2727,7 +2741,7 @@ rules:
   - document: manual
     section: column
     excerpt: LC200 draws the column base down through LCV200.
-- id: P85
+- id: P86
   text: IF the column feed increases THEN the water in the bottoms increases
   if:
     quantity: column_feed
@@ -2741,7 +2755,7 @@ rules:
     section: column
     excerpt: The column feed brings the water the column must lift overhead; with less feed the bottoms
       dry out.
-- id: P86
+- id: P87
   text: IF the column feed increases THEN the HAc in the bottoms decreases
   if:
     quantity: column_feed
@@ -2754,7 +2768,7 @@ rules:
   - document: manual
     section: column
     excerpt: When water and VAc leave the bottoms, what remains is richer in acid.
-- id: P87
+- id: P88
   text: IF the water in the bottoms increases THEN the AI200 water reading increases
   if:
     quantity: bottoms_h2o
@@ -2767,7 +2781,7 @@ rules:
   - document: manual
     section: column
     excerpt: AI200 reads the water in the column bottoms every 10 minutes, with 10 minutes dead time.
-- id: P88
+- id: P89
   text: IF the bottom analyser error increases THEN the AI200 water reading increases
   if:
     quantity: ai200_error
@@ -2780,7 +2794,7 @@ rules:
   - document: manual
     section: column
     excerpt: A failed bottom analyser reading 0 shows neither water nor acid in the bottoms.
-- id: P89
+- id: P90
   text: IF the bottom analyser error increases THEN the AI200 HAc reading increases
   if:
     quantity: ai200_error
@@ -2794,7 +2808,7 @@ rules:
     section: column
     excerpt: Water and acid read zero together only when the analyser itself has failed, since they make
       up nearly all of the bottoms.
-- id: P90
+- id: P91
   text: IF the AC200 output (reflux) increases THEN the water in the bottoms decreases
   if:
     quantity: ac200_output
@@ -2807,7 +2821,7 @@ rules:
   - document: manual
     section: column
     excerpt: More organic reflux carries the water overhead and dries the bottoms.
-- id: P91
+- id: P92
   text: IF the column feed increases THEN the decanter organic level increases
   if:
     quantity: column_feed
@@ -2821,7 +2835,7 @@ rules:
     section: decanter
     excerpt: The VAc of the column feed goes overhead into the decanter; less feed drains the organic
       layer.
-- id: P92
+- id: P93
   text: IF the decanter organic level increases THEN the LC211 reading increases
   if:
     quantity: decanter_level
@@ -2834,7 +2848,7 @@ rules:
   - document: manual
     section: decanter
     excerpt: LC211.PV reads the organic level of the decanter.
-- id: P93
+- id: P94
   text: IF the LC211 transmitter error increases THEN the LC211 reading increases
   if:
     quantity: lc211_error
@@ -2848,7 +2862,7 @@ rules:
     section: decanter
     excerpt: A failed LC211 transmitter shows a fixed level; LC211 acts on it and the real organic level
       drains or fills.
-- id: P94
+- id: P95
   text: IF the LC211 output increases THEN the decanter organic level decreases
   if:
     quantity: lc211_output
