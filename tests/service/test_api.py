@@ -289,7 +289,11 @@ def test_knowledge_bases_upload_list_show_and_documents(tmp_path):
             "rules": len(client.get("/knowledge-bases/vam-feed").json()["rules"]),
         }
         listed = [(k["id"], k["origin"]) for k in client.get("/knowledge-bases").json()]
-        assert listed == [("vam-feed", "bundled"), ("vam-copy", "uploaded")]
+        assert listed == [
+            ("vam-feed", "bundled"),
+            ("vam-plant", "bundled"),
+            ("vam-copy", "uploaded"),
+        ]
         page = client.get("/knowledge-bases/vam-copy/documents/manual")
         assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
         assert "<section id='" in page.text
@@ -300,7 +304,8 @@ def test_knowledge_bases_upload_list_show_and_documents(tmp_path):
         }
         unknown = client.get("/knowledge-bases/nope/documents/manual")
         assert (
-            unknown.status_code == 404 and "known: vam-feed, vam-copy" in unknown.json()["detail"]
+            unknown.status_code == 404
+            and "known: vam-feed, vam-plant, vam-copy" in unknown.json()["detail"]
         )
         again = client.post("/knowledge-bases", json=vam_upload("vam-copy"), headers=auth)
         assert again.status_code == 409 and "exists already" in again.json()["detail"]

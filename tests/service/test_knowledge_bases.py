@@ -52,9 +52,10 @@ def test_bundled_base_resolves_loads_and_lists(repo: KnowledgeBaseRepository) ->
     assert repo.resolve("vam-feed") == VAM / "base.yaml"
     kb = repo.load("vam-feed")
     assert kb.name == "vam-feed" and len(kb.rules) >= 25
-    (info,) = repo.list()
+    info, whole = repo.list()  # the bundled bases, by id
     assert (info.id, info.origin, info.rules) == ("vam-feed", "bundled", len(kb.rules))
     assert info.paired_simulator == "vam-feed-section"
+    assert (whole.id, whole.origin, whole.paired_simulator) == ("vam-plant", "bundled", "vam-plant")
 
 
 @pytest.mark.parametrize("name", ["nope", "../vam-feed", "vam-feed/../vam-feed", "", "VAM-FEED"])
@@ -72,7 +73,7 @@ def test_upload_stores_lists_and_serves_documents(repo: KnowledgeBaseRepository)
         "uploaded",
         repo.load("vam-feed").title,
     )
-    assert [i.id for i in repo.list()] == ["vam-feed", "vam-copy"]
+    assert [i.id for i in repo.list()] == ["vam-feed", "vam-plant", "vam-copy"]
     assert repo.origin("vam-copy") == "uploaded"
     kb, doc = repo.document("vam-copy", "manual")
     assert doc.id == "manual" and doc.sections and kb.name == "vam-feed"
@@ -144,7 +145,7 @@ def test_a_stored_base_that_no_longer_loads_is_not_served(repo: KnowledgeBaseRep
     (repo.knowledge_dir / "vam-copy" / "base.yaml").write_text("format_version: 1\n")
     with pytest.raises(BrokenKnowledgeBaseError, match="knowledge base 'vam-copy'"):
         repo.load("vam-copy")
-    assert [i.id for i in repo.list()] == ["vam-feed"]
+    assert [i.id for i in repo.list()] == ["vam-feed", "vam-plant"]
     with pytest.raises(PipelineError, match="knowledge base 'vam-copy'"):
         load_base("vam-copy", repo.knowledge_dir)  # the pipeline goes through the repository
 
@@ -201,6 +202,7 @@ def test_the_cli_finds_uploaded_bases_by_id(data_dir: Path, capsys) -> None:
     rows = json.loads(capsys.readouterr().out)
     assert [(r["name"], r["origin"]) for r in rows] == [
         ("vam-feed", "bundled"),
+        ("vam-plant", "bundled"),
         ("vam-copy", "uploaded"),
     ]
     assert cli(["kb", "lint", "vam-copy"]) == 0
