@@ -64,7 +64,13 @@ class ContextFilter(logging.Filter):
 
 
 def _extras(record: logging.LogRecord) -> dict[str, Any]:
-    return {k: v for k, v in vars(record).items() if k not in _RECORD_ATTRIBUTES}
+    """The fields a call gave as ``extra``: not the standard attributes, nor the private ones
+    a library's record factory adds (Ray's ``_ray_timestamp_ns``)."""
+    return {
+        k: v
+        for k, v in vars(record).items()
+        if k not in _RECORD_ATTRIBUTES and not k.startswith("_")
+    }
 
 
 class JsonFormatter(logging.Formatter):

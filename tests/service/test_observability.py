@@ -74,6 +74,15 @@ def test_a_record_is_one_json_object_with_the_ids_as_fields(root_logging, monkey
 
 
 def test_text_format_keeps_the_same_fields_on_one_line(root_logging, monkeypatch):
+    # a library's record factory may add private attributes (Ray adds _ray_timestamp_ns)
+    factory = logging.getLogRecordFactory()
+
+    def with_private(*args, **kwargs):
+        record = factory(*args, **kwargs)
+        record._library_ns = 1
+        return record
+
+    monkeypatch.setattr(logging, "_logRecordFactory", with_private)
     stream = io.StringIO()
     monkeypatch.setattr(sys, "stderr", stream)
     logs.configure_logging("INFO", "text")
