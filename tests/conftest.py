@@ -50,7 +50,12 @@ TESTS = Path(__file__).resolve().parent
 SHARED_SESSION = ("web",)
 # The groups that take longest (each a minute or more of trainings and spawned servers): a
 # parallel run starts them first, so that no long group is left to run alone at the end.
-LONGEST_FIRST = ("web", "service/test_pipeline_api.py", "service/test_restart.py")
+LONGEST_FIRST = (
+    "web",
+    "service/test_pipeline_api.py",
+    "service/test_pipeline_training.py",
+    "service/test_restart.py",
+)
 
 
 def group_of(path: Path) -> str:

@@ -1,4 +1,5 @@
-"""Fixtures of the service tests: a throwaway PostgreSQL server when one can be had."""
+"""Fixtures of the service tests: a throwaway PostgreSQL server when one can be had, and the
+real app with its pipeline for the pipeline tests."""
 
 import os
 import shutil
@@ -73,3 +74,52 @@ def postgres_url():
             capture_output=True,
         )
         shutil.rmtree(root, ignore_errors=True)
+
+
+# -- the real pipeline behind the real app (test_pipeline_api.py, test_pipeline_training.py) --
+
+
+@pytest.fixture(scope="module")
+def pipeline_client(tmp_path_factory):
+    """The real app with two worker processes, one per module that asks for it."""
+    from fastapi.testclient import TestClient
+
+    from opsynth.service.api.main import create_app
+    from opsynth.service.settings import Settings
+
+    settings = Settings(data_dir=tmp_path_factory.mktemp("var"), workers=2)
+    with TestClient(create_app(settings)) as c:
+        yield c
+
+
+def _finished(client, pid, timeout=240.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        body = client.get(f"/procedures/{pid}").json()
+        if body["status"] in ("done", "failed", "cancelled"):
+            return body
+        time.sleep(0.2)
+    raise AssertionError(body)
+
+
+def _submit(client, name, params=None, timesteps=1024, **extra):
+    body = {
+        "scenario": {"name": name, "params": params or {}},
+        "training": {"timesteps": timesteps, "seed": 1},
+        **extra,
+    }
+    r = client.post("/synthesize", json=body)
+    assert r.status_code == 202, r.text
+    return r.json()["id"]
+
+
+@pytest.fixture(scope="session")
+def finished():
+    """``finished(client, id)``: the procedure's body once it is done, failed or cancelled."""
+    return _finished
+
+
+@pytest.fixture(scope="session")
+def submit():
+    """``submit(client, scenario, params, timesteps, **request)``: the new procedure's id."""
+    return _submit

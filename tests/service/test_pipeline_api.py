@@ -1,48 +1,23 @@
-"""The real pipeline behind the real app, in spawned worker processes (tiny PPO budgets)."""
+"""The real pipeline behind the real app, in worker processes (tiny PPO budgets): planning,
+explanations, why-not and knowledge-base uploads. The trainings of candidates and policy
+families are tests/service/test_pipeline_training.py, so that a parallel run (xdist) runs the
+two modules side by side."""
 
 import json
-import time
 from pathlib import Path
 
 import pytest
-from fastapi.testclient import TestClient
-
-from opsynth.service.api.main import create_app
-from opsynth.service.settings import Settings
 
 VAM = Path(__file__).resolve().parents[2] / "knowledge" / "bases" / "vam-feed"
 
 
 @pytest.fixture(scope="module")
-def client(tmp_path_factory):
-    settings = Settings(data_dir=tmp_path_factory.mktemp("var"), workers=2)
-    with TestClient(create_app(settings)) as c:
-        yield c
-
-
-def finished(client, pid, timeout=240.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        body = client.get(f"/procedures/{pid}").json()
-        if body["status"] in ("done", "failed", "cancelled"):
-            return body
-        time.sleep(0.2)
-    raise AssertionError(body)
-
-
-def submit(client, name, params=None, timesteps=1024, **extra):
-    body = {
-        "scenario": {"name": name, "params": params or {}},
-        "training": {"timesteps": timesteps, "seed": 1},
-        **extra,
-    }
-    r = client.post("/synthesize", json=body)
-    assert r.status_code == 202, r.text
-    return r.json()["id"]
+def client(pipeline_client):
+    return pipeline_client
 
 
 @pytest.fixture(scope="module")
-def mal03(client):
+def mal03(client, submit, finished):
     pid = submit(client, "mal03", {"magnitude": 1.2})
     return pid, finished(client, pid)
 
@@ -90,7 +65,7 @@ def test_why_not_answers_in_plant_terms(client, mal03):
     assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["body", "element"]
 
 
-def test_why_not_with_training_runs_the_forced_plan(client, mal03):
+def test_why_not_with_training_runs_the_forced_plan(client, mal03, finished):
     pid, _ = mal03
     r = client.post(f"/procedures/{pid}/why-not", json={"element": "PC130.MV", "train": True})
     forced = r.json()["training"]["procedure_id"]
@@ -99,7 +74,7 @@ def test_why_not_with_training_runs_the_forced_plan(client, mal03):
     assert {s["element"] for s in body["procedure"]["steps"]} <= {"PC130.MV"}
 
 
-def test_stuck_valve_has_no_plan_and_fails_with_the_reason(client):
+def test_stuck_valve_has_no_plan_and_fails_with_the_reason(client, submit, finished):
     pid = submit(client, "pcv101_stuck")
     body = finished(client, pid)
     assert body["status"] == "failed"
@@ -108,7 +83,7 @@ def test_stuck_valve_has_no_plan_and_fails_with_the_reason(client):
     assert e.status_code == 200 and e.json()["planning"]["reason"]
 
 
-def test_instrument_fault_needs_no_manipulation(client):
+def test_instrument_fault_needs_no_manipulation(client, submit, finished):
     pid = submit(client, "fi101_bias")
     body = finished(client, pid)
     assert body["status"] == "done" and body["procedure"]["steps"] == []
@@ -123,7 +98,7 @@ def test_unknown_knowledge_base_is_422(client):
     assert "known: vam-feed" in r.json()["detail"][0]["msg"]
 
 
-def test_knowledge_bases_listed_shown_and_uploaded_with_lint_errors(client):
+def test_knowledge_bases_listed_shown_and_uploaded_with_lint_errors(client, submit, finished):
     listed = client.get("/knowledge-bases").json()
     assert {"id": "vam-feed", "origin": "bundled"}.items() <= listed[0].items()
     kb = client.get("/knowledge-bases/vam-feed").json()
@@ -187,55 +162,3 @@ def test_odd_uploads_are_422_naming_the_file(client, kb_id, files, loc_end, mess
     assert r.status_code == 422, r.text
     d = r.json()["detail"][0]
     assert d["loc"][-1] == loc_end and message in d["msg"]
-
-
-def test_candidates_are_trained_and_the_best_kept(client):
-    pid = submit(
-        client,
-        "mal03",
-        {"magnitude": 1.2},
-        timesteps=512,
-        training={"timesteps": 512, "seed": 1, "candidates": 2},
-    )
-    body = finished(client, pid)
-    assert body["status"] == "done", body["error"]
-    cands = body["candidates"]
-    assert [c["rank"] for c in cands] == [1, 2]
-    assert cands[0]["elements"] == ["PC130.SV"] and cands[1]["elements"] != ["PC130.SV"]
-    assert sum(c["chosen"] for c in cands) == 1
-    chosen = next(c for c in cands if c["chosen"])
-    assert chosen["kpis"]["reward"] == max(c["kpis"]["reward"] for c in cands)
-    assert body["kpis"]["proposed"]["reward"] == chosen["kpis"]["reward"]
-    e = client.get(f"/procedures/{pid}/explanation").json()
-    assert len(e["candidates"]) == 2
-
-
-def test_a_family_policy_is_stored_and_reused_inside_its_ranges(client):
-    ranges = {"magnitude": [1.0, 1.2], "ramp_min": [0, 10]}
-    first = submit(
-        client,
-        "mal03",
-        {"magnitude": 1.1, "ramp_min": 5},
-        training={"timesteps": 2048, "seed": 2, "ranges": ranges},
-    )
-    body = finished(client, first)
-    assert body["status"] == "done", body["error"] and body["reused"] is None
-    inside = submit(client, "mal03", {"magnitude": 1.15, "ramp_min": 2})
-    again = finished(client, inside)
-    assert again["status"] == "done" and again["reused"]["trained_by"] == first
-    assert again["reused"]["ranges"] == {"magnitude": [1.0, 1.2], "ramp_min": [0.0, 10.0]}
-    assert again["procedure"]["steps"]
-    outside = submit(client, "mal03", {"magnitude": 0.95}, timesteps=256)
-    assert finished(client, outside)["reused"] is None
-
-
-def test_ranges_must_cover_the_request(client):
-    r = client.post(
-        "/synthesize",
-        json={
-            "scenario": {"name": "mal03", "params": {"magnitude": 0.95}},
-            "training": {"ranges": {"magnitude": [1.0, 1.2]}},
-        },
-    )
-    assert r.status_code == 422
-    assert "lies outside the range 1..1.2" in r.json()["detail"][0]["msg"]
