@@ -7,8 +7,12 @@ process (:class:`LocalProcessBackend`, the embedded default) or a Ray task (a se
 with the same four calls: submit, cancel, poll, shutdown) runs it unchanged.
 
 The :class:`Dispatcher` (a thread in the server) feeds queued procedures to the backend up to
-its capacity, reaps finished workers, and at start-up puts back in the queue whatever a killed
-server left running, so no request is lost.
+its capacity and reaps finished workers. Liveness goes through the database only: a claim is a
+lease that the worker's heartbeat thread extends; a job whose lease lapses (its worker was
+stopped or died, or its server died) is killed where it runs and requeued, up to a bounded
+number of attempts, by whichever server sees it first, so several servers can share one
+database and none requeues a job another is running. The dispatcher also deletes finished
+procedures past their retention (:func:`collect_garbage`).
 """
 
 from __future__ import annotations
@@ -19,17 +23,31 @@ import logging
 import multiprocessing
 import multiprocessing.process
 import os
+import shutil
+import socket
 import sys
 import threading
 import time
+import uuid
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from opsynth.service.errors import PipelineError
 from opsynth.service.serialization import dump
-from opsynth.service.storage import AlreadyFinishedError, Status, Store
+from opsynth.service.storage import (
+    DEFAULT_LEASE_S,
+    MAX_ATTEMPTS,
+    AlreadyFinishedError,
+    LeaseLostError,
+    Status,
+    Store,
+)
+
+if TYPE_CHECKING:
+    from opsynth.service.settings import Settings
 
 logger = logging.getLogger(__name__)
 
@@ -46,25 +64,123 @@ class JobSpec:
     # (a test's, or a site's own), found by name in the worker since a spec crosses processes
     pipeline: str | None = None
     knowledge_dir: str | None = None  # uploaded knowledge bases, beside the bundled ones
+    # the attempt the claim counted (0: unfenced, no heartbeat: a job run by hand) and the
+    # lease its heartbeat keeps, in seconds
+    attempt: int = 0
+    lease_s: float = DEFAULT_LEASE_S
+    heartbeat_s: float = 5.0
+
+
+@dataclass(frozen=True)
+class Liveness:
+    """How long a claim holds without a heartbeat (``lease_s``, seconds), how often workers
+    heartbeat (``heartbeat_s``, seconds) and how many attempts a job gets when its worker or
+    server dies (``max_attempts``)."""
+
+    lease_s: float = DEFAULT_LEASE_S
+    heartbeat_s: float = 5.0
+    max_attempts: int = MAX_ATTEMPTS
+
+    def __post_init__(self) -> None:
+        if not 0 < self.heartbeat_s < self.lease_s:
+            raise ValueError(
+                f"heartbeat_s {self.heartbeat_s} must be positive and below lease_s "
+                f"{self.lease_s}, or every lease lapses between two heartbeats"
+            )
+        if self.max_attempts < 1:
+            raise ValueError(f"max_attempts {self.max_attempts} must be at least 1")
+
+    @classmethod
+    def from_settings(cls, settings: Settings) -> Liveness:
+        return cls(settings.lease_s, settings.heartbeat_s, settings.max_attempts)
+
+
+@dataclass(frozen=True)
+class Retention:
+    """Finished procedures older than ``days`` (by their last update) are deleted with their
+    artifacts, checked every ``interval_s`` seconds; ``days`` 0 keeps everything."""
+
+    days: float = 30.0
+    interval_s: float = 3600.0
+
+    @classmethod
+    def from_settings(cls, settings: Settings) -> Retention:
+        return cls(settings.retention_days, settings.gc_interval_s)
+
+
+class Heartbeat:
+    """A daemon thread of the worker that extends its attempt's lease every ``interval_s``
+    seconds; it stops, and sets :attr:`lost`, once the attempt no longer holds the row."""
+
+    def __init__(self, store: Store, spec: JobSpec) -> None:
+        self.store = store
+        self.spec = spec
+        self.lost = threading.Event()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="opsynth-heartbeat", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+
+    def _run(self) -> None:
+        spec = self.spec
+        while not self._stop.wait(spec.heartbeat_s):
+            try:
+                held = self.store.heartbeat(spec.procedure_id, spec.attempt, spec.lease_s)
+            except Exception:  # a database hiccup: the next beat tries again; the lease
+                # runs out by itself if the database stays away
+                logger.exception("procedure %s: heartbeat failed", spec.procedure_id)
+                continue
+            if not held:
+                logger.warning(
+                    "procedure %s: attempt %d no longer holds the row; heartbeat stops",
+                    spec.procedure_id,
+                    spec.attempt,
+                )
+                self.lost.set()
+                return
 
 
 class Reporter:
-    """What a pipeline tells the world while it runs: stage changes and throttled progress."""
+    """What a pipeline tells the world while it runs: stage changes and throttled progress.
 
-    def __init__(self, store: Store, procedure_id: str, min_interval_s: float = 0.5) -> None:
+    With an ``attempt`` (a dispatched job) every write is fenced: once the attempt has lost
+    its lease (``lost`` set by the heartbeat, or the store refusing), it raises
+    :class:`~opsynth.service.storage.LeaseLostError` and the job ends without writing."""
+
+    def __init__(
+        self,
+        store: Store,
+        procedure_id: str,
+        min_interval_s: float = 0.5,
+        attempt: int | None = None,
+        lost: threading.Event | None = None,
+    ) -> None:
         self.store = store
         self.procedure_id = procedure_id
         self.min_interval_s = min_interval_s
+        self.attempt = attempt
+        self._lost = lost
         self._last = 0.0
 
+    def _check(self) -> None:
+        if self._lost is not None and self._lost.is_set():
+            raise LeaseLostError(f"procedure {self.procedure_id}: attempt {self.attempt} lost")
+
     def stage(self, status: Status) -> None:
-        self.store.update(self.procedure_id, status)
+        self._check()
+        self.store.update(self.procedure_id, status, attempt=self.attempt)
 
     def progress(self, data: object, force: bool = False) -> None:
         """Record ``data`` (a typed progress object, or JSON data) as a progress event, at
         most every ``min_interval_s`` unless ``force``."""
         now = time.monotonic()
         if force or now - self._last >= self.min_interval_s:
+            self._check()
             self._last = now
             self.store.add_event(self.procedure_id, "progress", _json(data))
 
@@ -122,35 +238,55 @@ def resolve_pipeline(path: str) -> Pipeline:
 
 
 def execute(spec: JobSpec) -> None:
-    """Run one job to its end; every outcome is recorded in the store, none is raised."""
-    store = Store(spec.database_url)
+    """Run one job to its end; every outcome is recorded in the store, none is raised.
+
+    A dispatched job (``spec.attempt`` > 0) heartbeats its lease while it runs and writes
+    only as that attempt: a requeued attempt's late result is dropped."""
+    store = Store(spec.database_url, migrate=False)  # the server migrated it
     pid = spec.procedure_id
     workdir = Path(spec.artifacts_dir) / pid
     workdir.mkdir(parents=True, exist_ok=True)
-    reporter = Reporter(store, pid)
-    logger.info("procedure %s: worker started", pid)
+    heartbeat = Heartbeat(store, spec) if spec.attempt > 0 else None
+    attempt = spec.attempt or None
+    reporter = Reporter(store, pid, attempt=attempt, lost=heartbeat.lost if heartbeat else None)
+    logger.info("procedure %s: worker %d started (attempt %d)", pid, os.getpid(), spec.attempt)
+    if heartbeat is not None:
+        heartbeat.start()
     try:
         kdir = Path(spec.knowledge_dir) if spec.knowledge_dir else None
         ctx = JobContext(workdir=workdir, knowledge_dir=kdir, store=store, procedure_id=pid)
         result = load_pipeline(spec.pipeline)(spec.request, reporter, ctx)
-    except AlreadyFinishedError:
-        logger.info("procedure %s: finished elsewhere (cancelled?) while running", pid)
+    except (AlreadyFinishedError, LeaseLostError) as exc:
+        logger.info("procedure %s: no longer this worker's (%s)", pid, exc)
         return
     except PipelineError as exc:
-        _finish(store, pid, Status.FAILED, error=str(exc), result=_json(exc.partial))
+        _finish(store, pid, Status.FAILED, attempt, error=str(exc), result=_json(exc.partial))
         return
     except Exception as exc:  # the worker boundary: record the failure, never lose the row
         logger.exception("procedure %s: pipeline raised", pid)
-        _finish(store, pid, Status.FAILED, error=f"internal error: {type(exc).__name__}: {exc}")
+        error = f"internal error: {type(exc).__name__}: {exc}"
+        _finish(store, pid, Status.FAILED, attempt, error=error)
         return
-    _finish(store, pid, Status.DONE, result=_json(result))
+    finally:
+        if heartbeat is not None:
+            heartbeat.stop()
+    _finish(store, pid, Status.DONE, attempt, result=_json(result))
 
 
-def _finish(store: Store, pid: str, status: Status, **kw: Any) -> None:
+def _finish(store: Store, pid: str, status: Status, attempt: int | None, **kw: Any) -> None:
     try:
-        store.update(pid, status, **kw)
-    except AlreadyFinishedError:
-        logger.info("procedure %s: already finished; %s result dropped", pid, status.value)
+        store.update(pid, status, attempt=attempt, **kw)
+    except (AlreadyFinishedError, LeaseLostError) as exc:
+        logger.info("procedure %s: %s result dropped (%s)", pid, status.value, exc)
+
+
+def _stopped(pid: int) -> bool:
+    """Whether process ``pid`` is stopped (state T: SIGSTOP, or traced), from /proc."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rpartition(")")[2].split()[0] in ("T", "t")
 
 
 def _alive(pid: int) -> bool:
@@ -242,14 +378,20 @@ class LocalProcessBackend:
         logger.info("procedure %s: worker pid %s", spec.procedure_id, proc.pid)
 
     def cancel(self, procedure_id: str) -> bool:
-        proc = self._procs.get(procedure_id)
+        """Stop the job's worker: SIGTERM, then SIGKILL after half a second; a stopped
+        (SIGSTOP) worker cannot act on SIGTERM, so it gets SIGKILL at once. The worker is
+        forgotten (``poll`` does not report it)."""
+        proc = self._procs.pop(procedure_id, None)
         if proc is None or not proc.is_alive():
             return False
-        proc.terminate()
-        proc.join(5.0)
-        if proc.is_alive():
+        if proc.pid is not None and _stopped(proc.pid):
             proc.kill()
-            proc.join(5.0)
+        else:
+            proc.terminate()
+            proc.join(0.5)
+            if proc.is_alive():
+                proc.kill()
+        proc.join(5.0)
         return True
 
     def poll(self) -> list[tuple[str, int | None]]:
@@ -301,7 +443,7 @@ class RayBackend:
         logger.info("procedure %s: Ray task submitted", spec.procedure_id)
 
     def cancel(self, procedure_id: str) -> bool:
-        ref = self._refs.get(procedure_id)
+        ref = self._refs.pop(procedure_id, None)
         if ref is None:
             return False
         self._ray.cancel(ref, force=True)
@@ -344,8 +486,82 @@ def make_backend(
     raise ValueError(f"unknown job backend {kind!r}; valid: local, ray")
 
 
+@dataclass(frozen=True)
+class GarbageReport:
+    """What :func:`collect_garbage` deleted (or, dry, would delete): procedures finished
+    before ``cutoff`` (UTC), and artifact folders with the bytes they held."""
+
+    cutoff: datetime
+    procedures: tuple[str, ...]
+    folders: tuple[str, ...]
+    bytes_freed: int
+    dry_run: bool = False
+
+
+def _folder_bytes(folder: Path) -> int:
+    return sum(f.stat().st_size for f in folder.rglob("*") if f.is_file() and not f.is_symlink())
+
+
+def _is_procedure_id(name: str) -> bool:
+    try:
+        return str(uuid.UUID(name)) == name
+    except ValueError:
+        return False
+
+
+def collect_garbage(
+    store: Store,
+    artifacts_dir: Path,
+    older_than_days: float,
+    now: datetime | None = None,
+    dry_run: bool = False,
+) -> GarbageReport:
+    """Delete the procedures finished more than ``older_than_days`` days before ``now``
+    (rows, events, the family policies they trained) and their artifact folders, and the
+    folders of procedures no longer in the store that are as old (left by an interrupted
+    collection). Queued and running procedures are never touched."""
+    if older_than_days <= 0:
+        raise ValueError(f"older_than_days {older_than_days} must be positive")
+    cutoff = (now or datetime.now(UTC)) - timedelta(days=older_than_days)
+    ids = store.finished_before(cutoff) if dry_run else store.purge(cutoff)
+    folders = [artifacts_dir / pid for pid in ids if (artifacts_dir / pid).is_dir()]
+    if artifacts_dir.is_dir():
+        named = [d for d in artifacts_dir.iterdir() if d.is_dir() and _is_procedure_id(d.name)]
+        known = store.existing([d.name for d in named])
+        stamp = cutoff.timestamp()
+        folders += [
+            d
+            for d in named
+            if d.name not in known and d.name not in ids and d.stat().st_mtime < stamp
+        ]
+    freed = 0
+    for folder in folders:
+        freed += _folder_bytes(folder)
+        if not dry_run:
+            shutil.rmtree(folder, ignore_errors=True)
+    report = GarbageReport(
+        cutoff, tuple(ids), tuple(f.name for f in folders), freed, dry_run=dry_run
+    )
+    if ids or folders:
+        logger.info(
+            "gc%s: %d procedures finished before %s, %d artifact folders, %d bytes",
+            " (dry run)" if dry_run else "",
+            len(ids),
+            cutoff.isoformat(),
+            len(folders),
+            freed,
+        )
+    return report
+
+
+def server_id() -> str:
+    """This server's name in the rows it claims: host, process id and a random tag."""
+    return f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
+
+
 class Dispatcher:
-    """Feeds queued procedures to a backend; a daemon thread of the server."""
+    """Feeds queued procedures to a backend, watches their leases, collects garbage; a
+    daemon thread of the server."""
 
     def __init__(
         self,
@@ -356,6 +572,8 @@ class Dispatcher:
         pipeline: str | None = None,
         interval_s: float = 0.2,
         knowledge_dir: Path | None = None,
+        liveness: Liveness | None = None,
+        retention: Retention | None = None,
     ) -> None:
         self.store = store
         self.backend = backend
@@ -364,13 +582,19 @@ class Dispatcher:
         self.pipeline = pipeline
         self.interval_s = interval_s
         self.knowledge_dir = knowledge_dir
+        self.liveness = liveness or Liveness()
+        self.retention = retention or Retention(days=0)
+        self.owner = server_id()
+        self._running: dict[str, int] = {}  # procedure id -> the attempt its worker runs
+        self._next_gc = 0.0
         self._stop = threading.Event()
         self._wake = threading.Event()
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
 
     def start(self) -> None:
-        self.store.requeue_unfinished()
+        """Requeue what dead servers left (expired leases only), then run the thread."""
+        self.store.requeue_expired(self.liveness.max_attempts)
         self._thread = threading.Thread(target=self._run, name="opsynth-dispatcher", daemon=True)
         self._thread.start()
 
@@ -379,13 +603,15 @@ class Dispatcher:
         self._wake.set()
 
     def cancel(self, procedure_id: str) -> None:
-        """Mark cancelled (if not finished) and stop its worker."""
+        """Mark cancelled (if not finished) and stop its worker, if it runs here (one that
+        runs under another server is stopped by that server's next tick)."""
         try:
             self.store.update(procedure_id, Status.CANCELLED, error="cancelled by request")
         except AlreadyFinishedError:
             return
         with self._lock:
             self.backend.cancel(procedure_id)
+            self._running.pop(procedure_id, None)
 
     def stop(self) -> None:
         self._stop.set()
@@ -396,22 +622,24 @@ class Dispatcher:
             self.backend.shutdown()
 
     def tick(self) -> None:
-        """One round: reap ended workers, then start queued jobs up to the capacity."""
+        """One round: reap ended workers, stop those whose lease lapsed or whose row is no
+        longer theirs, requeue expired leases of any server, collect garbage when due, then
+        start queued jobs up to the capacity."""
+        live = self.liveness
         with self._lock:
             for pid, code in self.backend.poll():
-                row = self.store.get(pid)
-                if not row.status.finished:
-                    _finish(
-                        self.store,
-                        pid,
-                        Status.FAILED,
-                        error=f"worker ended without a result (exit code {code})",
-                    )
+                attempt = self._running.pop(pid, None)
+                if attempt is not None:  # ended without a result: a no-op if it finished
+                    reason = f"worker ended without a result (exit code {code})"
+                    self.store.requeue(pid, attempt, reason, live.max_attempts)
+            self._watch_leases()
+            self.store.requeue_expired(live.max_attempts)
+            self._collect_garbage()
             free = self.backend.capacity - len(self.backend.active())
             if free <= 0:
                 return
             for pid in self.store.next_queued(free):
-                if not self.store.claim(pid):
+                if not self.store.claim(pid, lease_s=live.lease_s, owner=self.owner):
                     continue
                 row = self.store.get(pid)
                 spec = JobSpec(
@@ -421,8 +649,40 @@ class Dispatcher:
                     str(self.artifacts_dir),
                     self.pipeline,
                     str(self.knowledge_dir) if self.knowledge_dir else None,
+                    attempt=row.attempts,
+                    lease_s=live.lease_s,
+                    heartbeat_s=live.heartbeat_s,
                 )
                 self.backend.submit(spec)
+                self._running[pid] = row.attempts
+
+    def _watch_leases(self) -> None:
+        """Kill the workers here whose lease lapsed (then requeue or fail their job) or whose
+        row has moved on without them (cancelled or requeued by another server)."""
+        now = datetime.now(UTC)
+        for pid in self.backend.active():
+            attempt = self._running.get(pid)
+            if attempt is None:
+                continue
+            row = self.store.get(pid)
+            mine = row.attempts == attempt and row.status in (Status.PLANNING, Status.TRAINING)
+            expired = row.lease_expires_at is None or row.lease_expires_at < now
+            if mine and not expired:
+                continue
+            self.backend.cancel(pid)
+            self._running.pop(pid, None)
+            if mine:
+                lapse = f"its lease expired (no heartbeat for {self.liveness.lease_s:g} s)"
+                logger.warning("procedure %s attempt %d: %s; worker killed", pid, attempt, lapse)
+                self.store.requeue(pid, attempt, lapse, self.liveness.max_attempts, expired_at=now)
+            else:
+                logger.info("procedure %s moved on (%s); its worker here stopped", pid, row.status)
+
+    def _collect_garbage(self) -> None:
+        if self.retention.days <= 0 or time.monotonic() < self._next_gc:
+            return
+        self._next_gc = time.monotonic() + self.retention.interval_s
+        collect_garbage(self.store, self.artifacts_dir, self.retention.days)
 
     def _run(self) -> None:
         while not self._stop.is_set():

@@ -6,7 +6,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 
@@ -54,6 +54,47 @@ class Settings(BaseSettings):
         if self.database_url:
             return self.database_url
         return f"sqlite:///{(self.data_dir / 'opsynth.db').resolve()}"
+
+    # --- job liveness and retention (issue 13, items 3 and 4) -------------------------------
+    lease_s: float = Field(
+        60.0,
+        gt=0,
+        le=86400,
+        description=(
+            "seconds a running job's claim holds without a heartbeat; a job whose lease "
+            "lapses is killed and requeued"
+        ),
+    )
+    heartbeat_s: float = Field(
+        5.0, gt=0, le=3600, description="seconds between a worker's heartbeats (below lease_s)"
+    )
+    max_attempts: int = Field(
+        3,
+        ge=1,
+        le=100,
+        description="attempts a job gets when its worker or server dies, before it is failed",
+    )
+    retention_days: float = Field(
+        30.0,
+        ge=0,
+        le=36500,
+        description=(
+            "finished procedures older than this many days are deleted with their artifacts "
+            "(by the server and `opsynth gc`); 0 keeps them forever"
+        ),
+    )
+    gc_interval_s: float = Field(
+        3600.0, gt=0, le=86400 * 7, description="seconds between the server's garbage collections"
+    )
+
+    @model_validator(mode="after")
+    def _heartbeat_within_lease(self) -> Settings:
+        if self.heartbeat_s >= self.lease_s:
+            raise ValueError(
+                f"heartbeat_s ({self.heartbeat_s}) must be below lease_s ({self.lease_s}): "
+                "set OPSYNTH_HEARTBEAT_S lower or OPSYNTH_LEASE_S higher"
+            )
+        return self
 
 
 @lru_cache(maxsize=1)

@@ -3,6 +3,11 @@
 One row per procedure request. A request moves queued → planning → training → done|failed
 (or cancelled); a finished row (done, failed, cancelled) is never rewritten. Large artifacts
 (models, normalisation statistics) live in the artifacts folder, the row keeps their paths.
+
+A running row holds a lease: the worker running it moves ``lease_expires_at`` forward with
+each heartbeat, and every write of the worker names the attempt it runs, so a worker whose
+lease has expired and whose job was requeued can no longer write (:class:`LeaseLostError`).
+The schema is owned by the Alembic migrations of :mod:`opsynth.service.migrations`.
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ import logging
 import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
@@ -25,7 +30,9 @@ from sqlalchemy import (
     String,
     Text,
     create_engine,
+    delete,
     event,
+    or_,
     select,
     update,
 )
@@ -35,7 +42,8 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sess
 logger = logging.getLogger(__name__)
 
 
-MAX_ATTEMPTS = 3  # a job that has taken the server down this often is not run again
+MAX_ATTEMPTS = 3  # a job whose worker or server died this often is failed, not run again
+DEFAULT_LEASE_S = 60.0  # how long a claim holds without a heartbeat, in seconds
 
 
 class Status(StrEnum):
@@ -67,6 +75,11 @@ class AlreadyFinishedError(StorageError):
     """A finished procedure is never rewritten."""
 
 
+class LeaseLostError(StorageError):
+    """A worker's attempt is no longer the procedure's: its lease expired and the job was
+    requeued (or finished) by someone else, so it may not write."""
+
+
 def _now() -> datetime:
     return datetime.now(UTC)
 
@@ -81,10 +94,18 @@ class _Record(BaseModel):
 
     model_config = ConfigDict(from_attributes=True, frozen=True)
 
-    @field_validator("created_at", "updated_at", "at", mode="after", check_fields=False)
+    @field_validator(
+        "created_at",
+        "updated_at",
+        "at",
+        "lease_expires_at",
+        "heartbeat_at",
+        mode="after",
+        check_fields=False,
+    )
     @classmethod
-    def _in_utc(cls, t: datetime) -> datetime:
-        return _utc(t)
+    def _in_utc(cls, t: datetime | None) -> datetime | None:
+        return None if t is None else _utc(t)
 
 
 class ProcedureRecord(_Record):
@@ -98,6 +119,9 @@ class ProcedureRecord(_Record):
     attempts: int
     created_at: datetime
     updated_at: datetime
+    lease_expires_at: datetime | None = None  # while running: when its claim lapses (UTC)
+    heartbeat_at: datetime | None = None  # its worker's last heartbeat (UTC)
+    owner: str | None = None  # the server that claimed it (host:pid:tag)
 
 
 class ProcedureListing(_Record):
@@ -153,6 +177,12 @@ class ProcedureRow(Base):
     attempts: Mapped[int] = mapped_column(default=0)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+    # the lease of a running row (migration 0002); None on rows not running
+    lease_expires_at: Mapped[datetime | None] = mapped_column(
+        DateTime(timezone=True), nullable=True
+    )
+    heartbeat_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    owner: Mapped[str | None] = mapped_column(String(128), nullable=True)
 
 
 class EventRow(Base):
@@ -217,12 +247,23 @@ def make_engine(url: str) -> Engine:
     return engine
 
 
-class Store:
-    """Procedure rows behind a small API; safe to share between threads and processes."""
+RUNNING = (Status.PLANNING.value, Status.TRAINING.value)
+FINISHED = tuple(st.value for st in Status if st.finished)
 
-    def __init__(self, url: str) -> None:
+
+class Store:
+    """Procedure rows behind a small API; safe to share between threads and processes.
+
+    ``migrate`` (the default) brings the schema to the newest migration first (servers, the
+    CLI, tests); a worker opens a store the server has already migrated with
+    ``migrate=False``."""
+
+    def __init__(self, url: str, migrate: bool = True) -> None:
         self.engine = make_engine(url)
-        Base.metadata.create_all(self.engine)  # schema created at start-up
+        if migrate:
+            from opsynth.service.migrations import upgrade
+
+            upgrade(self.engine)
         self._sessions = sessionmaker(self.engine, expire_on_commit=False)
 
     @contextmanager
@@ -263,8 +304,12 @@ class Store:
             )
             return [ProcedureListing.model_validate(r) for r in rows]
 
-    def claim(self, procedure_id: str) -> bool:
-        """Atomically move a queued procedure to planning; False if someone else took it."""
+    def claim(
+        self, procedure_id: str, lease_s: float = DEFAULT_LEASE_S, owner: str | None = None
+    ) -> bool:
+        """Atomically move a queued procedure to planning, counting an attempt and taking a
+        lease of ``lease_s`` seconds for ``owner``; False if someone else took it."""
+        now = _now()
         with self._session() as s:
             res = s.execute(
                 update(ProcedureRow)
@@ -272,7 +317,10 @@ class Store:
                 .values(
                     status=Status.PLANNING.value,
                     attempts=ProcedureRow.attempts + 1,
-                    updated_at=_now(),
+                    updated_at=now,
+                    lease_expires_at=now + timedelta(seconds=lease_s),
+                    heartbeat_at=None,
+                    owner=owner,
                 )
             )
             claimed = bool(getattr(res, "rowcount", 0))
@@ -281,6 +329,22 @@ class Store:
                     EventRow(procedure_id=procedure_id, kind="status", data={"status": "planning"})
                 )
             return claimed
+
+    def heartbeat(self, procedure_id: str, attempt: int, lease_s: float) -> bool:
+        """Extend the lease of ``attempt`` by ``lease_s`` seconds from now; False when that
+        attempt no longer holds the row (requeued, finished, or another attempt runs)."""
+        now = _now()
+        with self._session() as s:
+            res = s.execute(
+                update(ProcedureRow)
+                .where(
+                    ProcedureRow.id == procedure_id,
+                    ProcedureRow.attempts == attempt,
+                    ProcedureRow.status.in_(RUNNING),
+                )
+                .values(heartbeat_at=now, lease_expires_at=now + timedelta(seconds=lease_s))
+            )
+            return bool(getattr(res, "rowcount", 0))
 
     def next_queued(self, limit: int) -> list[str]:
         """Ids of the oldest queued procedures."""
@@ -293,39 +357,119 @@ class Store:
             )
             return list(rows)
 
-    def requeue_unfinished(self) -> list[str]:
-        """Put rows left running by a dead server back in the queue (at start-up)."""
-        running = [Status.PLANNING.value, Status.TRAINING.value]
+    def expired(self, now: datetime | None = None) -> list[tuple[str, int]]:
+        """Running procedures whose lease has lapsed at ``now`` (or that have none: rows
+        written before leases existed), as (id, attempt)."""
+        now = now or _now()
         with self._session() as s:
-            ids = list(s.scalars(select(ProcedureRow.id).where(ProcedureRow.status.in_(running))))
-            for pid in ids:
-                row = s.get(ProcedureRow, pid)
-                if row is not None and row.attempts >= MAX_ATTEMPTS:
-                    reason = f"gave up after {row.attempts} attempts (the server died each time)"
-                    row.status, row.error, row.updated_at = Status.FAILED.value, reason, _now()
-                    s.add(
-                        EventRow(
-                            procedure_id=pid,
-                            kind="status",
-                            data={"status": "failed", "error": reason},
-                        )
-                    )
-                    continue
-                s.execute(
-                    update(ProcedureRow)
-                    .where(ProcedureRow.id == pid)
-                    .values(status=Status.QUEUED.value, updated_at=_now())
+            rows = s.execute(
+                select(ProcedureRow.id, ProcedureRow.attempts).where(
+                    ProcedureRow.status.in_(RUNNING),
+                    or_(
+                        ProcedureRow.lease_expires_at.is_(None),
+                        ProcedureRow.lease_expires_at < now,
+                    ),
                 )
-                s.add(
-                    EventRow(
-                        procedure_id=pid,
-                        kind="status",
-                        data={"status": "queued", "reason": "requeued after a restart"},
+            )
+            return [(r.id, r.attempts) for r in rows]
+
+    def requeue(
+        self,
+        procedure_id: str,
+        attempt: int,
+        reason: str,
+        max_attempts: int = MAX_ATTEMPTS,
+        expired_at: datetime | None = None,
+    ) -> Status | None:
+        """Put attempt ``attempt`` of a running procedure back in the queue because of
+        ``reason`` (its worker or server died), or fail it when it has had ``max_attempts``.
+
+        Conditional on the row still running that attempt (and, with ``expired_at``, on its
+        lease having lapsed by then), so of two servers seeing the same expired lease one
+        acts. Returns the new status, or None when nothing was changed."""
+        cond = [
+            ProcedureRow.id == procedure_id,
+            ProcedureRow.attempts == attempt,
+            ProcedureRow.status.in_(RUNNING),
+        ]
+        if expired_at is not None:
+            cond.append(
+                or_(
+                    ProcedureRow.lease_expires_at.is_(None),
+                    ProcedureRow.lease_expires_at < expired_at,
+                )
+            )
+        if attempt >= max_attempts:
+            status, error = Status.FAILED, f"gave up after {attempt} attempts: {reason}"
+            data: dict[str, Any] = {"status": status.value, "error": error}
+        else:
+            status, error = Status.QUEUED, None
+            data = {"status": status.value, "reason": reason}
+        with self._session() as s:
+            res = s.execute(
+                update(ProcedureRow)
+                .where(*cond)
+                .values(status=status.value, error=error, updated_at=_now(), lease_expires_at=None)
+            )
+            if not getattr(res, "rowcount", 0):
+                return None
+            s.add(EventRow(procedure_id=procedure_id, kind="status", data=data))
+        logger.warning("procedure %s attempt %d: %s; now %s", procedure_id, attempt, reason, status)
+        return status
+
+    def requeue_expired(
+        self, max_attempts: int = MAX_ATTEMPTS, now: datetime | None = None
+    ) -> list[str]:
+        """Requeue (or fail, past ``max_attempts``) every running procedure whose lease has
+        lapsed at ``now``: its server or its worker died, or the worker stopped. A lease
+        still held, by this server's workers or another's, is left alone."""
+        now = now or _now()
+        done = []
+        for pid, attempt in self.expired(now):
+            reason = "its lease expired (no heartbeat from its worker)"
+            if self.requeue(pid, attempt, reason, max_attempts, expired_at=now) is not None:
+                done.append(pid)
+        if done:
+            logger.info("requeued %d procedures whose lease expired: %s", len(done), done)
+        return done
+
+    def finished_before(self, cutoff: datetime) -> list[str]:
+        """Ids of the procedures that finished (their last update) before ``cutoff`` (UTC)."""
+        with self._session() as s:
+            return list(
+                s.scalars(
+                    select(ProcedureRow.id).where(
+                        ProcedureRow.status.in_(FINISHED), ProcedureRow.updated_at < cutoff
+                    )
+                )
+            )
+
+    def purge(self, finished_before: datetime) -> list[str]:
+        """Delete the procedures finished before ``finished_before`` (UTC), their events and
+        the family policies they trained (whose files lived in their artifacts); their ids."""
+        ids = self.finished_before(finished_before)
+        with self._session() as s:
+            for k in range(0, len(ids), 500):  # bounded IN lists
+                chunk = ids[k : k + 500]
+                s.execute(delete(EventRow).where(EventRow.procedure_id.in_(chunk)))
+                s.execute(delete(PolicyRow).where(PolicyRow.procedure_id.in_(chunk)))
+                s.execute(
+                    delete(ProcedureRow).where(
+                        ProcedureRow.id.in_(chunk), ProcedureRow.status.in_(FINISHED)
                     )
                 )
         if ids:
-            logger.info("requeued %d procedures left running: %s", len(ids), ids)
+            logger.info("purged %d procedures finished before %s", len(ids), finished_before)
         return ids
+
+    def existing(self, ids: list[str]) -> set[str]:
+        """Which of ``ids`` are procedures in the store."""
+        found: set[str] = set()
+        with self._session() as s:
+            for k in range(0, len(ids), 500):
+                chunk = ids[k : k + 500]
+                found.update(s.scalars(select(ProcedureRow.id).where(ProcedureRow.id.in_(chunk))))
+        return found
 
     def add_policy(
         self,
@@ -385,31 +529,39 @@ class Store:
         status: Status,
         result: dict[str, Any] | None = None,
         error: str | None = None,
+        attempt: int | None = None,
     ) -> ProcedureRecord:
-        """Move a procedure to ``status``; raises AlreadyFinishedError on a finished one.
+        """Move a procedure to ``status``; raises AlreadyFinishedError on a finished one and,
+        when a worker names its ``attempt``, LeaseLostError once that attempt is not the
+        row's (its lease expired and the job was requeued).
 
         The write is conditional on the row not being finished (one UPDATE ... WHERE), so two
         processes racing (a worker's result and a cancel) cannot both win, on SQLite too.
         """
-        finished = [st.value for st in Status if st.finished]
         values: dict[str, Any] = {"status": status.value, "updated_at": _now()}
         if result is not None:
             values["result"] = result
         if error is not None:
             values["error"] = error
+        if status.finished:
+            values["lease_expires_at"] = None
+        cond = [ProcedureRow.id == procedure_id, ProcedureRow.status.not_in(FINISHED)]
+        if attempt is not None:
+            cond += [ProcedureRow.attempts == attempt, ProcedureRow.status.in_(RUNNING)]
         with self._session() as s:
-            res = s.execute(
-                update(ProcedureRow)
-                .where(ProcedureRow.id == procedure_id, ProcedureRow.status.not_in(finished))
-                .values(**values)
-            )
+            res = s.execute(update(ProcedureRow).where(*cond).values(**values))
             if not getattr(res, "rowcount", 0):
                 row = s.get(ProcedureRow, procedure_id)
                 if row is None:
                     raise ProcedureNotFoundError(f"no procedure with id {procedure_id!r}")
-                raise AlreadyFinishedError(
-                    f"procedure {procedure_id} is {row.status}; a finished procedure is never "
-                    "rewritten"
+                if Status(row.status).finished:
+                    raise AlreadyFinishedError(
+                        f"procedure {procedure_id} is {row.status}; a finished procedure is "
+                        "never rewritten"
+                    )
+                raise LeaseLostError(
+                    f"procedure {procedure_id}: attempt {attempt} lost its lease (the row is "
+                    f"{row.status}, attempt {row.attempts})"
                 )
             data: dict[str, Any] = {"status": status.value}
             if error is not None:

@@ -11,7 +11,7 @@ from fastapi.routing import APIRoute
 
 from opsynth.service.api.errors import register_error_handlers
 from opsynth.service.api.routes import docs, health, knowledge_bases, procedures, scenarios, web
-from opsynth.service.jobs import Dispatcher, make_backend
+from opsynth.service.jobs import Dispatcher, Liveness, Retention, make_backend
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
 from opsynth.service.settings import Settings, get_settings
 from opsynth.service.storage import Store
@@ -46,6 +46,8 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
             settings.artifacts_dir,
             pipeline,
             knowledge_dir=settings.knowledge_dir,
+            liveness=Liveness.from_settings(settings),
+            retention=Retention.from_settings(settings),
         )
         app.state.settings = settings
         app.state.store = store

@@ -1,12 +1,20 @@
 """Jobs in real worker processes: results stored, failures recorded, cancel stops the worker,
-a dead server's running jobs are run again, concurrent submissions all finish once."""
+a dead server's running jobs are run again (only once their lease has lapsed), a dying worker's
+job is retried a bounded number of times, concurrent submissions all finish once."""
 
 import os
 import time
 
 import pytest
 
-from opsynth.service.jobs import Dispatcher, JobSpec, LocalProcessBackend, PipelineError, execute
+from opsynth.service.jobs import (
+    Dispatcher,
+    JobSpec,
+    Liveness,
+    LocalProcessBackend,
+    PipelineError,
+    execute,
+)
 from opsynth.service.storage import Status, Store
 
 HERE = __file__  # spawned workers load the pipelines from this file
@@ -84,9 +92,10 @@ def run_until(store, dispatcher, ids, timeout=60.0):
     raise AssertionError([store.get(i).status for i in ids])
 
 
-def make_dispatcher(store, tmp_path, fn, capacity=2):
+def make_dispatcher(store, tmp_path, fn, capacity=2, liveness=None):
     backend = LocalProcessBackend(capacity)
-    return Dispatcher(store, backend, str(store.engine.url), tmp_path, f"{HERE}:{fn}")
+    url = str(store.engine.url)
+    return Dispatcher(store, backend, url, tmp_path, f"{HERE}:{fn}", liveness=liveness)
 
 
 def test_concurrent_submissions_all_finish_once_in_separate_processes(store, tmp_path):
@@ -99,12 +108,15 @@ def test_concurrent_submissions_all_finish_once_in_separate_processes(store, tmp
     assert len({r.result["pid"] for r in rows} | {os.getpid()}) == 6
 
 
-def test_a_worker_that_dies_fails_its_procedure(store, tmp_path):
-    dispatcher = make_dispatcher(store, tmp_path, "dies")
+def test_a_worker_that_keeps_dying_is_retried_then_failed(store, tmp_path):
+    dispatcher = make_dispatcher(store, tmp_path, "dies", liveness=Liveness(max_attempts=2))
     pid = store.create({}).id
     run_until(store, dispatcher, [pid])
     got = store.get(pid)
-    assert got.status == "failed" and "exit code 3" in got.error
+    assert got.status == "failed" and got.attempts == 2
+    assert got.error == "gave up after 2 attempts: worker ended without a result (exit code 3)"
+    reasons = [e.data.get("reason") for e in store.events(pid)]
+    assert "worker ended without a result (exit code 3)" in reasons
 
 
 def test_cancel_stops_the_worker_and_keeps_the_row_cancelled(store, tmp_path):
@@ -121,12 +133,15 @@ def test_cancel_stops_the_worker_and_keeps_the_row_cancelled(store, tmp_path):
     assert store.get(pid).status == "cancelled"
 
 
-def test_jobs_left_running_by_a_dead_server_run_again(store, tmp_path):
+def test_jobs_left_running_by_a_dead_server_run_again_once_their_lease_lapsed(store, tmp_path):
     pid = store.create({"n": 7}).id
-    store.claim(pid)
-    store.update(pid, Status.TRAINING)  # the server died here
+    store.claim(pid, lease_s=0.001, owner="dead-server")
+    store.update(pid, Status.TRAINING)  # the server died here; its lease runs out
+    held = store.create({"n": 8}).id
+    store.claim(held, lease_s=600, owner="live-server")  # another server's running job
+    time.sleep(0.01)
     dispatcher = make_dispatcher(store, tmp_path, "quick")
-    dispatcher.start()  # start-up requeues, the thread runs it
+    dispatcher.start()  # start-up requeues the expired lease only, the thread runs it
     try:
         end = time.monotonic() + 60
         while store.get(pid).status != "done" and time.monotonic() < end:
@@ -134,5 +149,8 @@ def test_jobs_left_running_by_a_dead_server_run_again(store, tmp_path):
     finally:
         dispatcher.stop()
     got = store.get(pid)
-    assert got.status == "done" and got.attempts == 2
-    assert any(e.data.get("reason") == "requeued after a restart" for e in store.events(pid))
+    assert got.status == "done" and got.attempts == 2 and got.owner == dispatcher.owner
+    reason = "its lease expired (no heartbeat from its worker)"
+    assert any(e.data.get("reason") == reason for e in store.events(pid))
+    other = store.get(held)
+    assert other.status == "planning" and other.attempts == 1 and other.owner == "live-server"

@@ -1,9 +1,13 @@
 """Storage: rows survive a new Store on the same file; finished rows are never rewritten."""
 
+from datetime import UTC, datetime, timedelta
+
 import pytest
 
 from opsynth.service.settings import Settings
 from opsynth.service.storage import AlreadyFinishedError, ProcedureNotFoundError, Status, Store
+
+LATER = datetime.now(UTC) + timedelta(days=1)  # every lease taken in these tests has lapsed
 
 
 @pytest.fixture
@@ -20,7 +24,8 @@ def test_a_request_survives_a_restart(url):
     got = again.get(row.id)
     assert got.status == "training" and got.attempts == 1
     assert got.request == {"scenario": {"name": "mal03"}}
-    assert again.requeue_unfinished() == [row.id]
+    assert again.requeue_expired() == []  # its lease still holds: another server runs it
+    assert again.requeue_expired(now=LATER) == [row.id]
     assert again.get(row.id).status == "queued"
 
 
@@ -31,7 +36,7 @@ def test_finished_rows_are_never_rewritten(url):
     with pytest.raises(AlreadyFinishedError, match="never rewritten"):
         store.update(row.id, Status.FAILED, error="late")
     assert store.get(row.id).result == {"kpis": {"proposed": {"reward": 27.0}}}
-    assert store.requeue_unfinished() == []
+    assert store.requeue_expired(now=LATER) == []
 
 
 def test_unknown_id_is_not_found(url):
@@ -77,6 +82,6 @@ def test_a_job_that_killed_the_server_three_times_is_given_up(url):
     for _ in range(3):
         store.claim(pid)
         store.update(pid, Status.TRAINING)
-        store.requeue_unfinished()
+        store.requeue_expired(now=LATER)
     got = store.get(pid)
     assert got.status == "failed" and "gave up after 3 attempts" in got.error
