@@ -10,6 +10,7 @@ from importlib import metadata
 from opsynth.service.cli import (
     bench,
     client,
+    gc,
     kb,
     plan,
     plant,
@@ -21,7 +22,19 @@ from opsynth.service.cli import (
 )
 from opsynth.service.cli.common import CliError
 
-COMMAND_MODULES = (plants, plant, simulate, scenarios, plan, kb, synthesize, serve, client, bench)
+COMMAND_MODULES = (
+    plants,
+    plant,
+    simulate,
+    scenarios,
+    plan,
+    kb,
+    synthesize,
+    serve,
+    client,
+    bench,
+    gc,
+)
 
 
 def _version() -> str:

@@ -1,5 +1,6 @@
 """Durability: the server killed during training loses nothing; after a restart the job runs
-again and finishes with a valid procedure. `opsynth submit/status/explain` talk to it."""
+again (once its lease, 5 s here, has lapsed) and finishes with a valid procedure.
+`opsynth submit/status/explain` talk to it."""
 
 import json
 import os
@@ -26,7 +27,13 @@ def free_port():
 
 
 def start_server(data_dir, port):
-    env = {**os.environ, "OPSYNTH_DATA_DIR": str(data_dir), "OPSYNTH_WORKERS": "1"}
+    env = {
+        **os.environ,
+        "OPSYNTH_DATA_DIR": str(data_dir),
+        "OPSYNTH_WORKERS": "1",
+        "OPSYNTH_LEASE_S": "5",
+        "OPSYNTH_HEARTBEAT_S": "0.5",
+    }
     proc = subprocess.Popen(
         [str(OPSYNTH), "serve", "--port", str(port), "--log-level", "warning"],
         env=env,
