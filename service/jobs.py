@@ -128,13 +128,13 @@ class Heartbeat:
 
     def _run(self) -> None:
         spec = self.spec
-        while not self._stop.wait(spec.heartbeat_s):
+        while True:  # the first beat at once: the claim's lease started before this process
             try:
                 held = self.store.heartbeat(spec.procedure_id, spec.attempt, spec.lease_s)
             except Exception:  # a database hiccup: the next beat tries again; the lease
                 # runs out by itself if the database stays away
                 logger.exception("procedure %s: heartbeat failed", spec.procedure_id)
-                continue
+                held = True
             if not held:
                 logger.warning(
                     "procedure %s: attempt %d no longer holds the row; heartbeat stops",
@@ -142,6 +142,8 @@ class Heartbeat:
                     spec.attempt,
                 )
                 self.lost.set()
+                return
+            if self._stop.wait(spec.heartbeat_s):
                 return
 
 
@@ -655,6 +657,9 @@ class Dispatcher:
                 )
                 self.backend.submit(spec)
                 self._running[pid] = row.attempts
+                # the lease counts from the worker's start: a submit can wait (a fork server
+                # still importing torch, seconds) longer than a lease
+                self.store.heartbeat(pid, row.attempts, live.lease_s)
 
     def _watch_leases(self) -> None:
         """Kill the workers here whose lease lapsed (then requeue or fail their job) or whose

@@ -174,6 +174,43 @@ def test_a_worker_whose_job_was_cancelled_by_another_server_is_stopped(store, tm
     assert here.backend.active() == [] and store.get(pid).status == "cancelled"
 
 
+class SlowStart:
+    """A backend whose workers take longer to start than a lease (a fork server still
+    importing torch); the job itself is never run."""
+
+    capacity = 1
+
+    def __init__(self):
+        self.started, self.cancelled = [], []
+
+    def submit(self, spec):
+        time.sleep(FAST.lease_s * 1.2)
+        self.started.append(spec.procedure_id)
+
+    def cancel(self, procedure_id):
+        self.cancelled.append(procedure_id)
+        return True
+
+    def poll(self):
+        return []
+
+    def active(self):
+        return [p for p in self.started if p not in self.cancelled]
+
+    def shutdown(self):
+        pass
+
+
+def test_the_lease_counts_from_the_workers_start(store, tmp_path):
+    backend = SlowStart()
+    d = Dispatcher(store, backend, "", tmp_path, liveness=FAST)
+    pid = store.create({}).id
+    d.tick()  # claims, then waits longer than a lease for the worker to start
+    d.tick()
+    assert backend.cancelled == [] and store.get(pid).attempts == 1
+    assert store.get(pid).status == Status.PLANNING
+
+
 # --- two servers on one database ---------------------------------------------------------
 
 
