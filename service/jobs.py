@@ -635,7 +635,7 @@ class Dispatcher:
                     reason = f"worker ended without a result (exit code {code})"
                     self.store.requeue(pid, attempt, reason, live.max_attempts)
             self._watch_leases()
-            self.store.requeue_expired(live.max_attempts)
+            self.store.requeue_expired(live.max_attempts, skip=set(self._running))
             self._collect_garbage()
             free = self.backend.capacity - len(self.backend.active())
             if free <= 0:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import logging
 import uuid
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime, timedelta
 from enum import StrEnum
@@ -418,14 +418,20 @@ class Store:
         return status
 
     def requeue_expired(
-        self, max_attempts: int = MAX_ATTEMPTS, now: datetime | None = None
+        self,
+        max_attempts: int = MAX_ATTEMPTS,
+        now: datetime | None = None,
+        skip: Collection[str] = (),
     ) -> list[str]:
         """Requeue (or fail, past ``max_attempts``) every running procedure whose lease has
         lapsed at ``now``: its server or its worker died, or the worker stopped. A lease
-        still held, by this server's workers or another's, is left alone."""
+        still held, by this server's workers or another's, is left alone, and so are the
+        ids in ``skip`` (a server's own jobs, which it kills before it requeues them)."""
         now = now or _now()
         done = []
         for pid, attempt in self.expired(now):
+            if pid in skip:
+                continue
             reason = "its lease expired (no heartbeat from its worker)"
             if self.requeue(pid, attempt, reason, max_attempts, expired_at=now) is not None:
                 done.append(pid)

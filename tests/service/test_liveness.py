@@ -4,14 +4,14 @@ worker kills it at once; two servers on one database run 10 jobs, each done exac
 though one server is killed mid-run.
 
 Workers fork straight from the test process (or from the server scripts below), so no fork
-server importing torch is started; leases are a second, heartbeats a fifth of one.
+server importing torch is started; leases are 2 s (a loaded machine may starve a process for a
+second), heartbeats every 0.25 s.
 """
 
 import json
+import multiprocessing
 import os
 import signal
-import subprocess
-import sys
 import time
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
@@ -22,7 +22,7 @@ from opsynth.service.jobs import Dispatcher, Liveness, LocalProcessBackend
 from opsynth.service.storage import LeaseLostError, Status, Store
 
 HERE = __file__  # workers load the pipelines from this file
-FAST = Liveness(lease_s=1.0, heartbeat_s=0.2, max_attempts=3)
+FAST = Liveness(lease_s=2.0, heartbeat_s=0.25, max_attempts=3)
 
 
 def stops_first_time(request, report, ctx):
@@ -49,10 +49,10 @@ def sleeps(request, report, ctx):
 
 
 def two_server_job(request, report, ctx):
-    """1.5 s of 'training' (a worker notices its server's death within 0.5 s, so one killed
-    in training never finishes); the result says which attempt and server made it."""
+    """2 s of 'training' (a worker notices its server's death within 0.5 s, so one killed
+    in training does not finish); the result says which attempt and server made it."""
     report.stage(Status.TRAINING)
-    time.sleep(1.5)
+    time.sleep(2.0)
     return {"n": request["n"], "attempt": report.attempt, "server": os.getppid()}
 
 
@@ -108,7 +108,7 @@ def test_a_stopped_worker_loses_its_lease_is_killed_and_its_job_requeued(store, 
     assert beat.lease_expires_at > beat.updated_at  # the claim took a lease
     assert exited(worker), "the stopped worker was not killed"
     requeued = [e for e in store.events(pid) if e.data.get("status") == "queued"]
-    assert [e.data["reason"] for e in requeued] == ["its lease expired (no heartbeat for 1 s)"]
+    assert [e.data["reason"] for e in requeued] == ["its lease expired (no heartbeat for 2 s)"]
 
 
 def test_a_worker_killed_from_outside_is_run_again(store, tmp_path):
@@ -214,30 +214,30 @@ def test_the_lease_counts_from_the_workers_start(store, tmp_path):
 # --- two servers on one database ---------------------------------------------------------
 
 
-def start_servers(db_url, artifacts, n=2):
-    """This file run as ``n`` servers: each a dispatcher (two forked workers) on ``db_url``."""
-    procs = [
-        subprocess.Popen(
-            [sys.executable, HERE, db_url, str(artifacts)],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-        )
-        for _ in range(n)
-    ]
-    for proc in procs:
-        assert proc.stdout.readline().strip() == "ready"
-    return procs
-
-
-def serve(db_url, artifacts):
+def serve(db_url, artifacts, ready):
+    """A server of the two-server test: a dispatcher with two forked workers on ``db_url``,
+    until it is killed (its workers follow it: they watch their parent)."""
     store = Store(db_url)
     backend = LocalProcessBackend(2, start_method="fork")
     d = Dispatcher(store, backend, db_url, Path(artifacts), f"{HERE}:two_server_job", liveness=FAST)
     d.start()
-    print("ready", flush=True)
-    while True:  # until killed; SIGTERM ends it too, its workers follow it (parent watch)
+    ready.set()
+    while True:
         time.sleep(3600)
+
+
+def start_servers(db_url, artifacts, n=2):
+    """``n`` server processes, forked from this one (no interpreter start-up, no imports)."""
+    ctx = multiprocessing.get_context("fork")
+    servers = []
+    for _ in range(n):
+        ready = ctx.Event()
+        proc = ctx.Process(target=serve, args=(db_url, str(artifacts), ready))
+        proc.start()
+        servers.append((proc, ready))
+    for _, ready in servers:
+        assert ready.wait(60), "a server did not start"
+    return [proc for proc, _ in servers]
 
 
 def test_two_servers_share_one_database_and_survive_one_being_killed(store, tmp_path):
@@ -253,7 +253,7 @@ def test_two_servers_share_one_database_and_survive_one_being_killed(store, tmp_
             assert time.monotonic() < end, "server A ran nothing"
             time.sleep(0.02)
         a.kill()  # mid-run: A holds a job in training
-        a.wait(10)
+        a.join(10)
         killed_at = datetime.now(UTC)
         end = time.monotonic() + 60
         while not all(store.get(i).status.finished for i in ids):
@@ -261,9 +261,8 @@ def test_two_servers_share_one_database_and_survive_one_being_killed(store, tmp_
             time.sleep(0.1)
     finally:
         for p in (a, b):
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-                p.wait(20)
+            p.kill()
+            p.join(10)
     rows = [store.get(i) for i in ids]
     assert all(r.status == "done" for r in rows), [(r.status, r.error) for r in rows]
     assert [r.result["n"] for r in rows] == list(range(10))
@@ -278,7 +277,3 @@ def test_two_servers_share_one_database_and_survive_one_being_killed(store, tmp_
         (requeue,) = [e for e in store.events(r.id) if e.data.get("status") == "queued"]
         assert requeue.at >= killed_at  # only A's death requeued anything
     json.dumps([r.model_dump(mode="json") for r in rows])  # rows stay JSON-readable
-
-
-if __name__ == "__main__":  # a server of the two-server test
-    serve(sys.argv[1], sys.argv[2])
