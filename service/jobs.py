@@ -589,6 +589,7 @@ class Dispatcher:
         self.owner = server_id()
         self._running: dict[str, int] = {}  # procedure id -> the attempt its worker runs
         self._next_gc = 0.0
+        self._next_sweep = 0.0
         self._stop = threading.Event()
         self._wake = threading.Event()
         self._lock = threading.Lock()
@@ -625,8 +626,8 @@ class Dispatcher:
 
     def tick(self) -> None:
         """One round: reap ended workers, stop those whose lease lapsed or whose row is no
-        longer theirs, requeue expired leases of any server, collect garbage when due, then
-        start queued jobs up to the capacity."""
+        longer theirs, requeue expired leases of any server (once per heartbeat interval),
+        collect garbage when due, then start queued jobs up to the capacity."""
         live = self.liveness
         with self._lock:
             for pid, code in self.backend.poll():
@@ -635,7 +636,9 @@ class Dispatcher:
                     reason = f"worker ended without a result (exit code {code})"
                     self.store.requeue(pid, attempt, reason, live.max_attempts)
             self._watch_leases()
-            self.store.requeue_expired(live.max_attempts, skip=set(self._running))
+            if time.monotonic() >= self._next_sweep:  # other servers' leases: per heartbeat
+                self._next_sweep = time.monotonic() + live.heartbeat_s
+                self.store.requeue_expired(live.max_attempts, skip=set(self._running))
             self._collect_garbage()
             free = self.backend.capacity - len(self.backend.active())
             if free <= 0:

@@ -17,6 +17,7 @@ from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 import pytest
+from sqlalchemy import text
 
 from opsynth.service.jobs import Dispatcher, Liveness, LocalProcessBackend
 from opsynth.service.storage import LeaseLostError, Status, Store
@@ -240,7 +241,24 @@ def start_servers(db_url, artifacts, n=2):
     return [proc for proc, _ in servers]
 
 
-def test_two_servers_share_one_database_and_survive_one_being_killed(store, tmp_path):
+# the PostgreSQL case joins test_postgres.py's xdist group, so a parallel run starts one server
+ON_POSTGRES = [pytest.mark.postgres, pytest.mark.xdist_group("service/test_postgres.py")]
+
+
+@pytest.fixture(params=["sqlite", pytest.param("postgresql", marks=ON_POSTGRES)])
+def shared(request, tmp_path):
+    """The database two servers share: a SQLite file, or PostgreSQL when a server can be had
+    (the ``postgres_url`` fixture of conftest.py, else skipped)."""
+    if request.param == "sqlite":
+        return Store(f"sqlite:///{tmp_path / 'db.sqlite'}")
+    s = Store(request.getfixturevalue("postgres_url"))
+    with s.engine.begin() as conn:
+        conn.execute(text("TRUNCATE events, policies, procedures"))
+    return s
+
+
+def test_two_servers_share_one_database_and_survive_one_being_killed(shared, tmp_path):
+    store = shared
     url = store.engine.url.render_as_string(hide_password=False)
     a, b = start_servers(url, tmp_path)
     try:
