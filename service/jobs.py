@@ -109,8 +109,9 @@ class Retention:
 
 
 class Heartbeat:
-    """A daemon thread of the worker that extends its attempt's lease every ``interval_s``
-    seconds; it stops, and sets :attr:`lost`, once the attempt no longer holds the row."""
+    """A daemon thread of the worker that extends its attempt's lease by ``spec.lease_s`` at
+    once and then every ``spec.heartbeat_s`` seconds; it stops, and sets :attr:`lost`, once
+    the attempt no longer holds the row."""
 
     def __init__(self, store: Store, spec: JobSpec) -> None:
         self.store = store
