@@ -21,7 +21,7 @@ from opsynth.service.api.routes import (
     scenarios,
     web,
 )
-from opsynth.service.jobs import Dispatcher, make_backend
+from opsynth.service.jobs import Dispatcher, Liveness, Retention, make_backend
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository, UploadLimits
 from opsynth.service.settings import Settings, get_settings
 from opsynth.service.storage import Store
@@ -56,6 +56,8 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
             settings.artifacts_dir,
             pipeline,
             knowledge_dir=settings.knowledge_dir,
+            liveness=Liveness.from_settings(settings),
+            retention=Retention.from_settings(settings),
         )
         app.state.settings = settings
         app.state.store = store

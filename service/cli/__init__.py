@@ -30,6 +30,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "status": ("client", "status and result of a procedure"),
     "explain": ("client", "the explanation of a procedure"),
     "bench": ("bench", "run a benchmark (JSON figures)"),
+    "gc": ("gc", "delete finished procedures older than the retention, with their artifacts"),
 }
 
 
