@@ -149,6 +149,21 @@ class EventRecord(_Record):
     at: datetime
 
 
+class AuditRecord(_Record):
+    """A write request: what (method, path, the procedure or base it named), when, its
+    status, from which client address, with which token (its name), under which request id."""
+
+    seq: int = 0
+    at: datetime
+    method: str
+    path: str
+    status: int
+    target: str | None = None
+    client: str | None = None
+    token: str | None = None
+    request_id: str | None = None
+
+
 class PolicyRecord(_Record):
     """A stored family policy: the scenario ranges it covers, its run folder, who trained it."""
 
@@ -197,6 +212,23 @@ class EventRow(Base):
     kind: Mapped[str] = mapped_column(String(32))
     data: Mapped[dict[str, Any]] = mapped_column(JSON)
     at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+
+class AuditRow(Base):
+    """One write request to the service (``api/middleware.py`` records every POST, PUT,
+    PATCH and DELETE, refused ones too)."""
+
+    __tablename__ = "audit"
+
+    seq: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now, index=True)
+    method: Mapped[str] = mapped_column(String(8))
+    path: Mapped[str] = mapped_column(String(512))
+    status: Mapped[int] = mapped_column(Integer)
+    target: Mapped[str | None] = mapped_column(String(128), nullable=True)
+    client: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    token: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    request_id: Mapped[str | None] = mapped_column(String(64), nullable=True)
 
 
 class PolicyRow(Base):
@@ -514,6 +546,19 @@ class Store:
                 if row.covers(values) and Path(row.run_dir).is_dir():
                     return PolicyRecord.model_validate(row)
         return None
+
+    def add_audit(self, record: AuditRecord) -> None:
+        """Append one write request to the audit trail."""
+        with self._session() as s:
+            s.add(AuditRow(**record.model_dump(exclude={"seq"})))
+
+    def audit(self, limit: int = 100, after: int = 0) -> list[AuditRecord]:
+        """The audit trail's rows with ``seq`` greater than ``after``, oldest first."""
+        with self._session() as s:
+            rows = s.scalars(
+                select(AuditRow).where(AuditRow.seq > after).order_by(AuditRow.seq).limit(limit)
+            ).all()
+            return [AuditRecord.model_validate(r) for r in rows]
 
     def add_event(self, procedure_id: str, kind: str, data: dict[str, Any]) -> None:
         with self._session() as s:

@@ -13,22 +13,65 @@ written when the stream ends.
 from __future__ import annotations
 
 import logging
+import re
 import time
 from collections.abc import Sequence
+from datetime import UTC, datetime
 from typing import Any
 
+from starlette.concurrency import run_in_threadpool
 from starlette.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from opsynth.service import logs
+from opsynth.service.storage import AuditRecord, Store
 
 access_logger = logging.getLogger("opsynth.access")
+logger = logging.getLogger(__name__)
+
+
+WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+# the procedure or knowledge base a write names in its path (POST /synthesize: its Location)
+_TARGET = re.compile(r"^/(?:procedures|knowledge-bases)/([^/]{1,128})")
+
+
+def _audit_record(
+    scope: Scope, status: int, location: str | None, rid: str, at: datetime
+) -> AuditRecord:
+    path = str(scope.get("path", ""))
+    match = _TARGET.match(location or "") or _TARGET.match(path)
+    client: Any = scope.get("client")
+    state = scope.get("state") or {}
+    return AuditRecord(
+        at=at,
+        method=str(scope.get("method", ""))[:8],
+        path=path[:512],
+        status=status,
+        target=match.group(1) if match else None,
+        client=str(client[0])[:64] if client else None,
+        token=state.get("token_name"),
+        request_id=rid,
+    )
+
+
+async def _write_audit(scope: Scope, record: AuditRecord) -> None:
+    """Append ``record`` to the store's audit trail (in a thread: the store is synchronous);
+    a failure is logged, never the request's."""
+    app: Any = scope.get("app")
+    store: Store | None = getattr(getattr(app, "state", None), "store", None)
+    if store is None:
+        return
+    try:
+        await run_in_threadpool(store.add_audit, record)
+    except Exception:  # the response is already sent; the trail must not break the service
+        logger.exception("audit record of %s %s not written", record.method, record.path)
 
 
 class RequestContextMiddleware:
     """Sets :data:`opsynth.service.logs.request_id` for the request (the client's
     ``X-Request-ID`` when it is a plain token, else a new one), returns it as
-    ``X-Request-ID`` and logs the request when its response is complete."""
+    ``X-Request-ID``, logs the request when its response is complete and records every
+    write (POST, PUT, PATCH, DELETE; refused ones too) in the store's audit trail."""
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app
@@ -41,13 +84,16 @@ class RequestContextMiddleware:
         rid = logs.new_request_id(given.decode("latin-1"))
         token = logs.request_id.set(rid)
         status = 500
+        location: str | None = None
         started = time.perf_counter()
+        at = datetime.now(UTC)
 
         async def send_with_id(message: Message) -> None:
-            nonlocal status
+            nonlocal status, location
             if message["type"] == "http.response.start":
                 status = message["status"]
                 headers = list(message.get("headers") or [])
+                location = dict(headers).get(b"location", b"").decode("latin-1") or None
                 headers.append((b"x-request-id", rid.encode("ascii")))
                 message = {**message, "headers": headers}
             await send(message)
@@ -70,6 +116,8 @@ class RequestContextMiddleware:
                     "client": client[0] if client else None,
                 },
             )
+            if scope.get("method") in WRITE_METHODS:
+                await _write_audit(scope, _audit_record(scope, status, location, rid, at))
             logs.request_id.reset(token)
 
 

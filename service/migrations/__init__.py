@@ -24,7 +24,7 @@ logger = logging.getLogger(__name__)
 
 HERE = Path(__file__).resolve().parent
 BASELINE = "0001"  # the schema as the releases before migrations created it
-HEAD = "0002"  # the newest revision; tests/service/test_migrations.py checks it is the head
+HEAD = "0003"  # the newest revision; tests/service/test_migrations.py checks it is the head
 POSTGRES_LOCK_KEY = 0x6F7073796E7468  # pg_advisory_xact_lock key of opsynth's migrations
 
 

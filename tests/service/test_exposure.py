@@ -63,3 +63,28 @@ def test_named_tokens_are_secrets_and_any_one_is_accepted(tmp_path, monkeypatch)
             assert r.status_code == 404, token  # past the token check
         r = client.delete("/procedures/nope", headers={"x-api-token": "t-wrong"})
         assert r.status_code == 401
+
+
+def test_every_write_is_in_the_audit_trail_with_its_client_and_token(tmp_path, monkeypatch):
+    monkeypatch.setenv("OPSYNTH_API_TOKENS", '{"ops": "t-ops", "ci": "t-ci"}')
+    settings = Settings(data_dir=tmp_path, start_method="spawn")
+    request = {"scenario": {"name": "mal03", "params": {"magnitude": 1.2}}}
+    with TestClient(create_app(settings)) as client:
+        client.app.state.dispatcher.stop()  # the job stays queued: only the trail is tested
+        refused = client.post("/synthesize", json=request)
+        accepted = client.post(
+            "/synthesize", json=request, headers={"authorization": "Bearer t-ops"}
+        )
+        pid = accepted.json()["id"]
+        client.delete(f"/procedures/{pid}", headers={"x-api-token": "t-ci"})
+        client.get(f"/procedures/{pid}")  # a read is not a write
+        trail = client.app.state.store.audit()
+    assert refused.status_code == 401 and accepted.status_code == 202
+    assert [(a.method, a.path, a.status, a.target, a.token) for a in trail] == [
+        ("POST", "/synthesize", 401, None, None),
+        ("POST", "/synthesize", 202, pid, "ops"),
+        ("DELETE", f"/procedures/{pid}", 200, pid, "ci"),
+    ]
+    assert {a.client for a in trail} == {"testclient"}
+    assert trail[1].request_id == accepted.headers["x-request-id"]
+    assert trail[0].at <= trail[1].at <= trail[2].at

@@ -114,7 +114,8 @@ def test_head_is_the_last_revision_and_the_wheel_ships_the_migrations():
     script = ScriptDirectory.from_config(cfg)
     assert script.get_heads() == [migrations.HEAD]
     chain = [r.revision for r in script.walk_revisions()][::-1]
-    assert chain == [migrations.BASELINE, migrations.HEAD]
+    assert chain[0] == migrations.BASELINE and chain[-1] == migrations.HEAD
+    assert chain == sorted(chain)  # one line of revisions, numbered in order
     setup = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     assert {"opsynth.service.migrations", "opsynth.service.migrations.versions"} <= set(
         setup["packages"]
