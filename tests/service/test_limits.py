@@ -275,7 +275,7 @@ def test_uploaded_bases_are_bounded_in_number_and_can_be_deleted(tmp_path):
     assert client.get("/knowledge-bases/one").status_code == 404
     assert client.delete("/knowledge-bases/one", headers=auth).status_code == 404
     assert_bounded(client.delete("/knowledge-bases/vam-feed", headers=auth), 409)
-    assert [k["id"] for k in client.get("/knowledge-bases").json()] == ["vam-feed"]
+    assert [k["id"] for k in client.get("/knowledge-bases").json()] == ["vam-feed", "vam-plant"]
     assert sorted(p.name for p in (tmp_path / "knowledge-bases").iterdir()) == []
 
 
@@ -317,11 +317,11 @@ def test_listing_does_not_reload_unchanged_or_broken_bases(tmp_path, monkeypatch
     monkeypatch.setattr(module, "load_source", lambda p: calls.append(p) or real(p))
     first = [i.id for i in repository.list()]
     second = [i.id for i in repository.list()]
-    assert first == second == ["vam-feed", "copy"]
-    assert len(calls) == 3  # each base once, the broken one too
+    assert first == second == ["vam-feed", "vam-plant", "copy"]
+    assert len(calls) == 4  # each base once, the broken one too
     with pytest.raises(BrokenKnowledgeBaseError):
         repository.load("broken")
-    assert len(calls) == 3
+    assert len(calls) == 4
 
 
 # -- knowledge-base files ------------------------------------------------------------------

@@ -3240,8 +3240,7 @@ actuators:
   tag: PC130.MV
   controller: PC130
   citations:
-  - &id001
-    document: manual
+  - document: manual
     section: control-structure
     excerpt: A controller whose output is at the end of its range cannot act any further in that direction.
 - element: LCV160
@@ -3249,13 +3248,17 @@ actuators:
   tag: LC160.MV
   controller: LC160
   citations:
-  - *id001
+  - document: manual
+    section: control-structure
+    excerpt: A controller whose output is at the end of its range cannot act any further in that direction.
 - element: O2-FEED
   quantity: o2_flow
   tag: AC140.MV
   controller: AC140
   citations:
-  - *id001
+  - document: manual
+    section: control-structure
+    excerpt: A controller whose output is at the end of its range cannot act any further in that direction.
 constraints:
 - tag: PC130.PV
   must_not: up
