@@ -17,6 +17,7 @@ procedures past their retention (:func:`collect_garbage`).
 
 from __future__ import annotations
 
+import contextvars
 import importlib
 import importlib.util
 import logging
@@ -118,7 +119,11 @@ class Heartbeat:
         self.spec = spec
         self.lost = threading.Event()
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="opsynth-heartbeat", daemon=True)
+        # the thread runs in a copy of this context: its records name the job's procedure
+        context = contextvars.copy_context()
+        self._thread = threading.Thread(
+            target=context.run, args=(self._run,), name="opsynth-heartbeat", daemon=True
+        )
 
     def start(self) -> None:
         self._thread.start()

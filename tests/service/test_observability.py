@@ -276,3 +276,24 @@ def test_the_server_and_uvicorn_write_one_json_format(tmp_path):
     access = [r for r in records if r["logger"] == "opsynth.access"]
     assert access[-1]["path"] == "/health/live" and access[-1]["status"] == 200
     assert access[-1]["request_id"]
+
+
+def test_the_heartbeat_thread_logs_with_its_procedure_id(root_logging, monkeypatch, tmp_path):
+    from opsynth.service.jobs import Heartbeat
+
+    stream = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", stream)
+    logs.configure_logging("INFO", "json")
+    store = Store(f"sqlite:///{tmp_path / 'db.sqlite'}")
+    pid = store.create({}).id  # never claimed: attempt 1 does not hold it
+    spec = JobSpec(pid, {}, str(store.engine.url), str(tmp_path), attempt=1)
+    token = logs.procedure_id.set(pid)
+    try:
+        beat = Heartbeat(store, spec)
+    finally:
+        logs.procedure_id.reset(token)
+    beat.start()
+    assert beat.lost.wait(30)
+    beat.stop()
+    lost = [r for r in json_lines(stream.getvalue()) if "heartbeat stops" in r["message"]]
+    assert lost and lost[0]["procedure_id"] == pid
