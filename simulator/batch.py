@@ -62,16 +62,11 @@ def first_time(since: FloatArray) -> FloatArray:
     return out
 
 
-class TripRecord:
-    """The trip answers of a snapshot (or any record) that holds ``malfunctions`` (one tuple
-    per row) and ``trip_since`` (n, number of trips)."""
+class Trips:
+    """The trip answers of anything that holds ``trip_since`` (n, number of trips): a running
+    plant or a snapshot of one."""
 
-    malfunctions: tuple[tuple[Any, ...], ...]
     trip_since: FloatArray
-
-    @property
-    def n(self) -> int:
-        return len(self.malfunctions)
 
     @property
     def tripped(self) -> BoolArray:
@@ -82,6 +77,17 @@ class TripRecord:
     def trip_time(self) -> FloatArray:
         """When each plant first tripped (minutes, NaN if never), shape (n,)."""
         return first_time(self.trip_since)
+
+
+class TripRecord(Trips):
+    """The trip answers of a snapshot (or any record) that holds ``malfunctions`` (one tuple
+    per row) and ``trip_since``; its ``n`` is the number of rows."""
+
+    malfunctions: tuple[tuple[Any, ...], ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.malfunctions)
 
 
 class Limit(NamedTuple):

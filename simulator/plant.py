@@ -26,8 +26,7 @@ from opsynth.simulator import batch
 from opsynth.simulator.batch import (
     Limit,
     TripRecord,
-    any_time,
-    first_time,
+    Trips,
     limit_events,
     row_index,
 )
@@ -103,7 +102,7 @@ def _inputs_rows(inputs: Inputs, rows: Any, frozen: bool = False) -> Inputs:
     return Inputs(**{f.name: take(getattr(inputs, f.name)[rows]) for f in fields(inputs)})
 
 
-class Plant:
+class Plant(Trips):
     """``n`` independent feed sections stepped together (n = 1 for a single plant).
 
     ``malfunctions`` is either one sequence applied to every plant or one sequence per plant.
@@ -156,16 +155,6 @@ class Plant:
     def dt(self) -> float:
         """The DCS scan and integration step, minutes."""
         return self.model.params.dt
-
-    @property
-    def tripped(self) -> BoolArray:
-        """Whether each plant has tripped (any trip of ``TRIPS``), shape (n,)."""
-        return any_time(self.trip_since)
-
-    @property
-    def trip_time(self) -> FloatArray:
-        """When each plant first tripped (minutes, NaN if never), shape (n,)."""
-        return first_time(self.trip_since)
 
     def trips(self) -> tuple[LimitEvent, ...]:
         """Every trip that has fired (and still holds its trip valve shut), by plant row."""

@@ -69,8 +69,7 @@ from opsynth.simulator import batch
 from opsynth.simulator.batch import (
     Limit,
     TripRecord,
-    any_time,
-    first_time,
+    Trips,
     limit_events,
     row_index,
 )
@@ -481,7 +480,7 @@ def _readings(res: model.ModelResult) -> Readings:
     )
 
 
-class VamPlant:
+class VamPlant(Trips):
     """``n`` whole VAM plants stepped together (n = 1 for a single plant).
 
     ``malfunctions``: one sequence of ``VamMalfunction`` for every plant or one per plant
@@ -549,14 +548,6 @@ class VamPlant:
     def state(self) -> FloatArray:
         """(n, 298): the 246 model states then the 52 controller states (``STATE_NAMES``)."""
         return self.X
-
-    @property
-    def tripped(self) -> BoolArray:
-        return any_time(self.trip_since)
-
-    @property
-    def trip_time(self) -> FloatArray:
-        return first_time(self.trip_since)
 
     # ----- malfunctions -----------------------------------------------------------------
     @staticmethod
