@@ -104,7 +104,7 @@ from opsynth.simulator.vam.reactor import pressure_drop as reactor_pressure_drop
 from opsynth.simulator.vam.separator import FLASH_OFFSET, separator
 from opsynth.simulator.vam.separator import UA as SEPARATOR_UA
 from opsynth.simulator.vam.streams import FloatArray, Stream
-from opsynth.simulator.vam.vaporizer import vaporizer
+from opsynth.simulator.vam.vaporizer import VaporizerResult, vaporizer
 
 C2H4_SUPPLY_P_NOMINAL = float(
     c.equipment_list("feeds", "fresh C2H4: 0.999 C2H4 + 0.001 C2H6 at")[1]
@@ -455,24 +455,9 @@ def rhs(
     vap_gas = mix(
         Stream(co.to_fehe.F, co.to_fehe.x, x[:, lay.T_FEHE_COLD_OUT]), co.to_vaporizer, vapour=True
     )
-    vap = vaporizer(
-        x[:, lay.VAPORIZER],
-        x[:, lay.T_VAP_HEATER_OUT],
-        vap_gas,
-        Stream(u[:, 25], x_tank, T_tank),
-        u[:, 4],
-        u[:, 3],
-        u[:, 5],
-    )
-    o2 = Stream(u[:, 0] * d.o2_feed, np.tile(c.FRESH_O2_X, (n, 1)), _full(n, c.FEED_T))
-    rct_feed = mix(vap.heater_out, o2, vapour=True)
-    # the vaporizer exit valve passes no more than the pressure across the reactor drives:
-    # the tube's drop f rho V^2 cannot exceed vaporizer minus separator pressure [ours]
-    F_vap = vapour_exit_limit(u[:, 4], o2.F, rct_feed, vap.P, P_sep)
-    if np.any(F_vap < u[:, 4]):
-        u = u.copy()
-        u[:, 4] = F_vap
-        vap = vaporizer(
+
+    def vaporize(u: FloatArray) -> VaporizerResult:
+        return vaporizer(
             x[:, lay.VAPORIZER],
             x[:, lay.T_VAP_HEATER_OUT],
             vap_gas,
@@ -481,6 +466,17 @@ def rhs(
             u[:, 3],
             u[:, 5],
         )
+
+    vap = vaporize(u)
+    o2 = Stream(u[:, 0] * d.o2_feed, np.tile(c.FRESH_O2_X, (n, 1)), _full(n, c.FEED_T))
+    rct_feed = mix(vap.heater_out, o2, vapour=True)
+    # the vaporizer exit valve passes no more than the pressure across the reactor drives:
+    # the tube's drop f rho V^2 cannot exceed vaporizer minus separator pressure [ours]
+    F_vap = vapour_exit_limit(u[:, 4], o2.F, rct_feed, vap.P, P_sep)
+    if np.any(F_vap < u[:, 4]):
+        u = u.copy()
+        u[:, 4] = F_vap
+        vap = vaporize(u)
         rct_feed = mix(vap.heater_out, o2, vapour=True)
     T_shell = u[:, 6]
     if d.reactor_cooling is not None:
