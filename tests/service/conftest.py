@@ -123,3 +123,24 @@ def finished():
 def submit():
     """``submit(client, scenario, params, timesteps, **request)``: the new procedure's id."""
     return _submit
+
+
+VAM_FEED = Path(__file__).resolve().parents[2] / "knowledge" / "bases" / "vam-feed"
+
+
+def _vam_files(**changes: str) -> dict[str, str]:
+    text = (VAM_FEED / "base.yaml").read_text()
+    for old, new in changes.items():
+        assert old in text
+        text = text.replace(old, new, 1)
+    files = {"base.yaml": text}
+    for doc in (VAM_FEED / "docs").glob("*.md"):
+        files[f"docs/{doc.name}"] = doc.read_text()
+    return files
+
+
+@pytest.fixture(scope="session")
+def vam_files():
+    """``vam_files(old=new, ...)``: the vam-feed base as an upload (file name -> text), with
+    ``old`` replaced by ``new`` once in base.yaml."""
+    return _vam_files

@@ -31,18 +31,6 @@ from opsynth.simulator.signals import SIGNALS_BY_TAG
 VAM = Path(__file__).resolve().parents[2] / "knowledge" / "bases" / "vam-feed"
 
 
-def vam_files(**changes: str) -> dict[str, str]:
-    """The vam-feed base as an upload, with ``old=new`` replacements in base.yaml."""
-    text = (VAM / "base.yaml").read_text()
-    for old, new in changes.items():
-        assert old in text
-        text = text.replace(old, new, 1)
-    files = {"base.yaml": text}
-    for doc in (VAM / "docs").glob("*.md"):
-        files[f"docs/{doc.name}"] = doc.read_text()
-    return files
-
-
 @pytest.fixture
 def repo(tmp_path: Path) -> KnowledgeBaseRepository:
     return KnowledgeBaseRepository(tmp_path / "knowledge-bases")
@@ -66,7 +54,7 @@ def test_unknown_names_are_refused_listing_the_known(
         repo.resolve(name)
 
 
-def test_upload_stores_lists_and_serves_documents(repo: KnowledgeBaseRepository) -> None:
+def test_upload_stores_lists_and_serves_documents(repo: KnowledgeBaseRepository, vam_files) -> None:
     info = repo.upload("vam-copy", vam_files())
     assert (info.id, info.origin, info.title) == (
         "vam-copy",
@@ -83,13 +71,15 @@ def test_upload_stores_lists_and_serves_documents(repo: KnowledgeBaseRepository)
 
 
 @pytest.mark.parametrize("taken", ["vam-feed", "vam-copy"])
-def test_a_taken_id_is_a_conflict(repo: KnowledgeBaseRepository, taken: str) -> None:
+def test_a_taken_id_is_a_conflict(repo: KnowledgeBaseRepository, taken: str, vam_files) -> None:
     repo.upload("vam-copy", vam_files())
     with pytest.raises(KnowledgeBaseExistsError, match="exists already"):
         repo.upload(taken, vam_files())
 
 
-def test_lint_problems_name_the_file_relative_to_the_base(repo: KnowledgeBaseRepository) -> None:
+def test_lint_problems_name_the_file_relative_to_the_base(
+    repo: KnowledgeBaseRepository, vam_files
+) -> None:
     with pytest.raises(LintFailedError) as caught:
         repo.upload("vam-broken", vam_files(**{"{tag: FI101.PV": "{tag: FI999.PV"}))
     issue = next(i for i in caught.value.issues if "FI999.PV" in i.message)
@@ -98,7 +88,7 @@ def test_lint_problems_name_the_file_relative_to_the_base(repo: KnowledgeBaseRep
     assert not list(repo.knowledge_dir.iterdir())  # the staging folder is gone
 
 
-def test_an_upload_must_name_its_simulator(repo: KnowledgeBaseRepository) -> None:
+def test_an_upload_must_name_its_simulator(repo: KnowledgeBaseRepository, vam_files) -> None:
     with pytest.raises(LintFailedError) as caught:
         repo.upload("unpaired", vam_files(**{"paired_simulator: vam-feed-section\n": ""}))
     assert [i.code for i in caught.value.issues] == ["not-paired"]
@@ -130,7 +120,7 @@ def test_size_limits_are_too_large(repo: KnowledgeBaseRepository) -> None:
         repo.upload("big", {"base.yaml": "x", "big.md": "y" * 2_000_001})
 
 
-def test_loads_are_cached_until_a_file_changes(repo: KnowledgeBaseRepository) -> None:
+def test_loads_are_cached_until_a_file_changes(repo: KnowledgeBaseRepository, vam_files) -> None:
     repo.upload("vam-copy", vam_files())
     first = repo.load("vam-copy")
     assert repo.load("vam-copy") is first
@@ -141,7 +131,9 @@ def test_loads_are_cached_until_a_file_changes(repo: KnowledgeBaseRepository) ->
     assert again is not first and again.rules == first.rules
 
 
-def test_a_stored_base_that_no_longer_loads_is_not_served(repo: KnowledgeBaseRepository) -> None:
+def test_a_stored_base_that_no_longer_loads_is_not_served(
+    repo: KnowledgeBaseRepository, vam_files
+) -> None:
     repo.upload("vam-copy", vam_files())
     (repo.knowledge_dir / "vam-copy" / "base.yaml").write_text("format_version: 1\n")
     with pytest.raises(BrokenKnowledgeBaseError, match="knowledge base 'vam-copy'"):
@@ -194,7 +186,7 @@ def data_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
     get_settings.cache_clear()
 
 
-def test_the_cli_finds_uploaded_bases_by_id(data_dir: Path, capsys) -> None:
+def test_the_cli_finds_uploaded_bases_by_id(data_dir: Path, capsys, vam_files) -> None:
     repo = KnowledgeBaseRepository(get_settings().knowledge_dir)
     repo.upload("vam-copy", vam_files())
     assert repo.source("vam-copy") == repo.knowledge_dir / "vam-copy" / "base.yaml"

@@ -30,7 +30,6 @@ from opsynth.service.knowledge_bases import (
 from opsynth.service.settings import Settings
 from opsynth.service.storage import Store
 
-VAM = Path(__file__).resolve().parents[2] / "knowledge" / "bases" / "vam-feed"
 BODY = {"scenario": {"name": "mal03", "params": {"magnitude": 1.2}}, "training": {"timesteps": 64}}
 
 
@@ -65,17 +64,6 @@ def bare_client(tmp_path: Path, **settings: object) -> TestClient:
 def client(tmp_path_factory):
     """One app for the attacks that change nothing stored (its base cache warms once)."""
     return bare_client(tmp_path_factory.mktemp("limits"))
-
-
-def vam_files(**changes: str) -> dict[str, str]:
-    text = (VAM / "base.yaml").read_text()
-    for old, new in changes.items():
-        assert old in text
-        text = text.replace(old, new, 1)
-    files = {"base.yaml": text}
-    for doc in (VAM / "docs").glob("*.md"):
-        files[f"docs/{doc.name}"] = doc.read_text()
-    return files
 
 
 def post_raw(client: TestClient, path: str, raw: str | bytes):
@@ -234,7 +222,7 @@ def test_query_parameters_stay_in_sql_ranges(client, query):
     assert_bounded(client.get(f"/procedures?{query}"), 422)
 
 
-def test_long_ids_are_refused_without_touching_the_filesystem(client):
+def test_long_ids_are_refused_without_touching_the_filesystem(client, vam_files):
     long_id = "a" * 300
     assert_bounded(client.get(f"/knowledge-bases/{long_id}"), 404)
     assert_bounded(client.get(f"/knowledge-bases/{long_id}/documents/{'d' * 5000}"), 404)
@@ -262,7 +250,7 @@ def test_upload_bytes_per_file_and_per_base_are_bounded(tmp_path):
     assert "OPSYNTH_MAX_UPLOAD_BASE_BYTES" in r.json()["detail"]
 
 
-def test_uploaded_bases_are_bounded_in_number_and_can_be_deleted(tmp_path):
+def test_uploaded_bases_are_bounded_in_number_and_can_be_deleted(tmp_path, vam_files):
     client = bare_client(tmp_path, max_uploaded_bases=1, api_token="s3cret")
     auth = {"Authorization": "Bearer s3cret"}
     first = {"id": "one", "files": vam_files()}
@@ -304,10 +292,10 @@ def test_stale_staging_folders_are_removed_at_start_up(tmp_path):
     assert sorted(p.name for p in root.iterdir()) == [".running-x2", "kept"]
 
 
-def test_listing_does_not_reload_unchanged_or_broken_bases(tmp_path, monkeypatch):
+def test_listing_does_not_reload_unchanged_or_broken_bases(tmp_path, monkeypatch, vam_files):
     root = tmp_path / "kbs"
     repository = KnowledgeBaseRepository(root, UploadLimits())
-    write_base(root, "copy")
+    write_base(root, vam_files(), "copy")
     (root / "broken").mkdir()
     (root / "broken" / "base.yaml").write_text("format_version: 1\n")
     calls = []
@@ -358,9 +346,9 @@ def test_yaml_past_its_bounds_is_an_issue_not_an_expansion(text, code):
     assert data is None and [i.code for i in issues] == [code]
 
 
-def write_base(tmp_path: Path, name: str = "base", **changes: str) -> Path:
+def write_base(tmp_path: Path, files: dict[str, str], name: str = "base") -> Path:
     folder = tmp_path / name
-    for name, text in vam_files(**changes).items():
+    for name, text in files.items():
         (folder / name).parent.mkdir(parents=True, exist_ok=True)
         (folder / name).write_text(text)
     return folder
@@ -383,7 +371,7 @@ def test_the_bundled_base_is_within_every_bound():
         ("cost: 1", "cost: 1000001", "out-of-range", "cost at most 1000000"),
     ],
 )
-def test_knowledge_numbers_are_finite_and_in_range(tmp_path, old, new, code, message):
-    issues = lint_knowledge_base(write_base(tmp_path, **{old: new}))
+def test_knowledge_numbers_are_finite_and_in_range(tmp_path, old, new, code, message, vam_files):
+    issues = lint_knowledge_base(write_base(tmp_path, vam_files(**{old: new})))
     assert [i.code for i in issues] == [code], issues
     assert message in issues[0].message and issues[0].line is not None
