@@ -20,6 +20,12 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
+@pytest.fixture
+def free_port() -> int:
+    """A loopback TCP port free at the time of asking, for a server a test starts."""
+    return _free_port()
+
+
 def _as_postgres(args: list[str]) -> list[str]:
     # PostgreSQL refuses to run as root; CI runs as root, so run the server as `postgres`.
     if os.geteuid() == 0 and shutil.which("runuser"):

@@ -4,7 +4,6 @@ import io
 import json
 import logging
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -234,14 +233,8 @@ def test_failure_reasons_are_few_labels(error, reason):
     assert failure_reason(error) == reason
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def test_the_server_and_uvicorn_write_one_json_format(tmp_path):
-    port = _free_port()
+def test_the_server_and_uvicorn_write_one_json_format(tmp_path, free_port):
+    port = free_port
     env = {
         **os.environ,
         "OPSYNTH_DATA_DIR": str(tmp_path),

@@ -5,7 +5,6 @@ again (once its lease, 5 s here, has lapsed) and finishes with a valid procedure
 import json
 import os
 import signal
-import socket
 import sqlite3
 import subprocess
 import sys
@@ -18,12 +17,6 @@ import pytest
 pytestmark = pytest.mark.slow
 
 OPSYNTH = Path(sys.executable).parent / "opsynth"
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def start_server(data_dir, port):
@@ -108,8 +101,8 @@ def alive(pid):
     return st.exists() and st.read_text().split()[2] != "Z"
 
 
-def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path):
-    port = free_port()
+def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path, free_port):
+    port = free_port
     url = f"http://127.0.0.1:{port}"
     server = start_server(tmp_path, port)
     try:

@@ -1,7 +1,6 @@
 """A stop (SIGTERM: uvicorn's should_exit) with a browser following a run's event stream
 ends the server within its shutdown timeout: the stream is cut, the worker stopped."""
 
-import socket
 import threading
 import time
 import urllib.request
@@ -20,18 +19,12 @@ def endless(request, report, ctx):
     return {}
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def test_a_stop_with_an_event_stream_open_ends_within_the_shutdown_timeout(tmp_path):
+def test_a_stop_with_an_event_stream_open_ends_within_the_shutdown_timeout(tmp_path, free_port):
     import uvicorn
 
     settings = Settings(data_dir=tmp_path, start_method="spawn", shutdown_timeout_s=1)
     app = create_app(settings, pipeline=f"{HERE}:endless")
-    port = _free_port()
+    port = free_port
     server = uvicorn.Server(server_config(app, settings, "127.0.0.1", port, "warning"))
     serving = threading.Thread(target=server.run, daemon=True)
     serving.start()

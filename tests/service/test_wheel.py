@@ -10,7 +10,6 @@ import json
 import os
 import re
 import shutil
-import socket
 import subprocess
 import sys
 import sysconfig
@@ -190,12 +189,6 @@ def test_wheel_holds_opsynth_only_with_everything_the_service_serves(wheel):
     assert "Requires-Dist: torch<3,>=2.3" in metadata
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def get(url: str) -> tuple[int, bytes]:
     try:
         with urllib.request.urlopen(url, timeout=30) as r:
@@ -241,7 +234,9 @@ def installed(wheel, tmp_path) -> Path:
 
 
 @pytest.mark.slow
-def test_installed_wheel_serves_the_client_the_chart_and_offline_docs(installed, tmp_path):
+def test_installed_wheel_serves_the_client_the_chart_and_offline_docs(
+    installed, tmp_path, free_port
+):
     python = installed / "bin" / "python"
     cwd = tmp_path / "elsewhere"
     cwd.mkdir()
@@ -260,7 +255,7 @@ def test_installed_wheel_serves_the_client_the_chart_and_offline_docs(installed,
     assert not (package_web / "node_modules").exists()
     assert (package_web / "vendor" / "swagger-ui-bundle.js").is_file()
 
-    port = free_port()
+    port = free_port
     base = f"http://127.0.0.1:{port}"
     log = (tmp_path / "serve.log").open("w")
     server = subprocess.Popen(
