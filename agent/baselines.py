@@ -21,15 +21,22 @@ proportional set-value rule on the objective's loop.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
+import os
+import pickle
+import tempfile
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares, minimize
 
+from opsynth.agent.config import dump
 from opsynth.agent.episodes import EpisodeBatch, StartStates
 from opsynth.agent.rollout import BatchRollout, run_pid, run_values
 from opsynth.agent.spec import EnvSpec
@@ -55,6 +62,7 @@ class OracleResult:
     rollout: BatchRollout
     evaluations: int  # batched simulations used
     iterations: int  # L-BFGS-B iterations, summed over problems
+    cached: bool = False  # the values came from an OracleCache (then no optimisation ran)
 
     @property
     def total_reward(self) -> FloatArray:
@@ -241,14 +249,100 @@ class _Problems:
         return np.clip(((values - prev) / self.step).reshape(self.m, self.dim), -1.0, 1.0)
 
 
+class OracleCache:
+    """The oracle's optimised values on disk, one small ``.npy`` file per exact problem.
+
+    The key is a SHA-256 of everything the optimisation depends on: the spec (elements,
+    objective, cadence), the start states themselves (pickled: the plant's state, inputs and
+    malfunctions, so a change of the simulator's numerics is a new key), ``max_iter``,
+    ``fd_step`` and the opsynth version. A hit replays the stored values on the current
+    simulator, so the KPIs beside a procedure are always those of this code; only the search
+    is skipped. Writes are atomic (a temporary file renamed), so concurrent workers sharing
+    the folder never read half a file; the oldest files beyond ``keep`` are removed.
+    """
+
+    def __init__(self, root: Path | str, keep: int = 1000) -> None:
+        self.root = Path(root)
+        self.keep = keep
+
+    @staticmethod
+    def key(spec: EnvSpec, starts: StartStates, max_iter: int, fd_step: float) -> str:
+        from opsynth import __version__
+
+        h = hashlib.sha256()
+        meta = {"v": __version__, "spec": dump(spec), "max_iter": max_iter, "fd": fd_step}
+        h.update(json.dumps(meta, sort_keys=True).encode())
+        h.update(pickle.dumps(starts, protocol=5))
+        return h.hexdigest()
+
+    def path(self, key: str) -> Path:
+        return self.root / f"{key}.npy"
+
+    def get(self, key: str, shape: tuple[int, ...]) -> FloatArray | None:
+        """The stored values of ``key`` if present, readable and of ``shape``, else None."""
+        try:
+            values = np.load(self.path(key), allow_pickle=False)
+        except (OSError, ValueError) as exc:
+            if not isinstance(exc, FileNotFoundError):
+                logger.warning("oracle cache: %s unreadable (%s); recomputing", key[:12], exc)
+            return None
+        if values.shape != shape or values.dtype != np.float64:
+            return None
+        return np.asarray(values, dtype=np.float64)
+
+    def put(self, key: str, values: FloatArray) -> None:
+        """Store ``values`` under ``key`` (best effort: a full disk only loses the cache)."""
+        tmp: str | None = None
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=self.root, suffix=".tmp")
+            with os.fdopen(fd, "wb") as f:
+                np.save(f, np.asarray(values, dtype=np.float64), allow_pickle=False)
+            os.replace(tmp, self.path(key))
+            tmp = None
+            self._prune()
+        except OSError as exc:
+            logger.warning("oracle cache: could not store %s (%s)", key[:12], exc)
+        finally:
+            if tmp is not None:
+                Path(tmp).unlink(missing_ok=True)
+
+    def _prune(self) -> None:
+        files = sorted(self.root.glob("*.npy"), key=lambda f: f.stat().st_mtime, reverse=True)
+        for stale in files[self.keep :]:
+            stale.unlink(missing_ok=True)
+
+
 def oracle(
     spec: EnvSpec,
     starts: StartStates,
     plant: PlantDefinition | None = None,
     max_iter: int = 60,
     fd_step: float = 1e-6,
+    cache: OracleCache | None = None,
 ) -> OracleResult:
-    """Optimise each start state's open-loop values (deterministic; see module docstring)."""
+    """Optimise each start state's open-loop values (deterministic; see module docstring).
+
+    With a ``cache``, a problem solved before is answered by replaying its stored values."""
+    key = cache.key(spec, starts, max_iter, fd_step) if cache is not None else ""
+    if cache is not None:
+        stored = cache.get(key, (starts.m, spec.episode_minutes, len(spec.elements)))
+        if stored is not None:
+            logger.info("oracle over %d scenarios: from the cache (%s)", starts.m, key[:12])
+            return OracleResult(stored, run_values(spec, starts, stored, plant), 0, 0, True)
+    result = _optimise(spec, starts, plant, max_iter, fd_step)
+    if cache is not None:
+        cache.put(key, result.values)
+    return result
+
+
+def _optimise(
+    spec: EnvSpec,
+    starts: StartStates,
+    plant: PlantDefinition | None,
+    max_iter: int,
+    fd_step: float,
+) -> OracleResult:
     probs = _Problems(spec, starts, plant, fd_step)
     rule = probs.rule_start()
     for s in range(starts.m):

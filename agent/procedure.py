@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from opsynth.agent.baselines import OracleResult, oracle
+from opsynth.agent.baselines import OracleCache, OracleResult, oracle
 from opsynth.agent.episodes import StartStates, warm_up
 from opsynth.agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy, run_values
 from opsynth.agent.spec import Element, EnvSpec, Objective, plant_definition
@@ -308,12 +308,14 @@ def synthesize_procedure(
     oracle_iterations: int = 40,
     merge_fractions: Sequence[float] = MERGE_FRACTIONS,
     keep_reward: float = KEEP_REWARD,
+    oracle_cache: OracleCache | None = None,
 ) -> Procedure:
     """Roll ``policy`` out on scenario ``params`` and build the operator's :class:`Procedure`.
 
-    The policy, PID alone and the oracle (``oracle_result`` if given, computed for the same
-    spec and parameters) run once. Then, coarsest first, each of ``merge_fractions`` (of each
-    element's range) merges smaller changes into the step before; the steps are replayed open
+    The policy, PID alone and the oracle (``oracle_result`` if given, else computed for the
+    same spec and parameters, through ``oracle_cache`` if given) run once. Then, coarsest
+    first, each of ``merge_fractions`` (of each element's range) merges smaller changes into
+    the step before; the steps are replayed open
     loop, and the first whose reward keeps ``keep_reward`` of the policy's is taken (else the
     finest). ``tolerance`` (per tag, in the element's unit) replaces the search with one
     fixed tolerance.
@@ -324,7 +326,7 @@ def synthesize_procedure(
     assert closed.values is not None
     policy_reward = float(closed.total_reward[0])
     initial = np.array([closed.signals[e.tag][0, 0] for e in spec.elements])
-    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations)
+    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations, cache=oracle_cache)
     fixed = {
         "pid": Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements),
         "oracle": Trajectory.from_rollout("oracle", orc.rollout, spec.elements),
@@ -366,13 +368,14 @@ def hold_procedure(
     oracle_result: OracleResult | None = None,
     oracle_iterations: int = 40,
     note: str = HOLD_NOTE,
+    oracle_cache: OracleCache | None = None,
 ) -> Procedure:
     """The procedure "change nothing": no steps, the plant under PID alone as "proposed",
     with the oracle on ``spec``'s elements beside it (how much better any procedure could do)."""
     values = spec.scenario.definition().resolve(params)
     starts = warm_up(spec.scenario.name, [values], spec.plant)
     pid = Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements)
-    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations)
+    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations, cache=oracle_cache)
     trajectories = {
         "proposed": replace(pid, label="proposed"),
         "pid": pid,

@@ -65,6 +65,7 @@ class JobSpec:
     # (a test's, or a site's own), found by name in the worker since a spec crosses processes
     pipeline: str | None = None
     knowledge_dir: str | None = None  # uploaded knowledge bases, beside the bundled ones
+    cache_dir: str | None = None  # results worth keeping across jobs (the oracle's values)
     # the attempt the claim counted (0: unfenced, no heartbeat: a job run by hand) and the
     # lease its heartbeat keeps, in seconds
     attempt: int = 0
@@ -195,12 +196,14 @@ class Reporter:
 
 @dataclass(frozen=True)
 class JobContext:
-    """Where a job keeps its files: its own artifacts folder and the uploaded bases."""
+    """Where a job keeps its files: its own artifacts folder, the uploaded bases and the cache
+    the jobs of one data folder share."""
 
     workdir: Path
     knowledge_dir: Path | None = None
     store: Store | None = None  # for policy reuse; None runs without (the CLI)
     procedure_id: str = ""
+    cache_dir: Path | None = None  # shared by the jobs of one data folder; None: no cache
 
 
 # A pipeline serves one request; it returns its typed result (or JSON data, as test fakes do).
@@ -271,7 +274,8 @@ def _execute(spec: JobSpec) -> None:
         heartbeat.start()
     try:
         kdir = Path(spec.knowledge_dir) if spec.knowledge_dir else None
-        ctx = JobContext(workdir=workdir, knowledge_dir=kdir, store=store, procedure_id=pid)
+        cache = Path(spec.cache_dir) if spec.cache_dir else None
+        ctx = JobContext(workdir, kdir, store, pid, cache)
         result = load_pipeline(spec.pipeline)(spec.request, reporter, ctx)
     except (AlreadyFinishedError, LeaseLostError) as exc:
         logger.info("procedure %s: no longer this worker's (%s)", pid, exc)
@@ -600,6 +604,7 @@ class Dispatcher:
         knowledge_dir: Path | None = None,
         liveness: Liveness | None = None,
         retention: Retention | None = None,
+        cache_dir: Path | None = None,
     ) -> None:
         self.store = store
         self.backend = backend
@@ -608,6 +613,7 @@ class Dispatcher:
         self.pipeline = pipeline
         self.interval_s = interval_s
         self.knowledge_dir = knowledge_dir
+        self.cache_dir = cache_dir
         self.liveness = liveness or Liveness()
         self.retention = retention or Retention(days=0)
         self.owner = server_id()
@@ -683,6 +689,7 @@ class Dispatcher:
                     str(self.artifacts_dir),
                     self.pipeline,
                     str(self.knowledge_dir) if self.knowledge_dir else None,
+                    str(self.cache_dir) if self.cache_dir else None,
                     attempt=row.attempts,
                     lease_s=live.lease_s,
                     heartbeat_s=live.heartbeat_s,

@@ -20,7 +20,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
-from opsynth.agent.baselines import OracleResult, oracle
+from opsynth.agent.baselines import OracleCache, OracleResult, oracle
 from opsynth.agent.config import dump
 from opsynth.agent.episodes import warm_up
 from opsynth.agent.errors import AgentError
@@ -216,7 +216,7 @@ def run_pipeline(
         # the goal already holds: the procedure is to change nothing; the oracle (on the
         # base's default element) says how much better any procedure could do
         env = EnvSpec.for_plant(plant.id, name, values, objective=objective)
-        held = hold_procedure(env, values)
+        held = hold_procedure(env, values, oracle_cache=oracle_cache(ctx))
         return SynthesisResult(
             the_plan, held, explanation(the_plan, held, seen), seen, training=None, reused=None
         )
@@ -308,7 +308,9 @@ def _procedure_for(
     if stored is not None:
         report.progress(StageProgress("extracting", reused=stored.id), force=True)
         policy = load_run(stored.run_dir)
-        procedure = synthesize_procedure(policy.spec, values, policy.act)
+        procedure = synthesize_procedure(
+            policy.spec, values, policy.act, oracle_cache=oracle_cache(ctx)
+        )
         logger.info("procedure for %s %s from stored policy %s", name, values, stored.id)
         reused = Reused(stored.id, dict(stored.ranges), stored.trained_by)
         return procedure, None, reused
@@ -329,9 +331,11 @@ def _procedure_for(
     ceiling: OracleResult = oracle(
         replace(env, scenario=ScenarioSpace(name, params=values, plant=plant.id)),
         warm_up(name, [values], plant.id),
+        cache=oracle_cache(ctx),
     )
     best = float(ceiling.total_reward[0])
-    report.progress(OracleProgress(best, tuple(e.tag for e in elements)), force=True)
+    tags = tuple(e.tag for e in elements)
+    report.progress(OracleProgress(best, tags, ceiling.cached), force=True)
     spec = TrainingSpec(
         env=env,
         run_dir=str(workdir / "run"),
@@ -364,6 +368,12 @@ def _procedure_for(
             {"best_eval_reward": trained.best_eval_reward, "timesteps": trained.timesteps},
         )
     return procedure, trained, None
+
+
+def oracle_cache(ctx: JobContext) -> OracleCache | None:
+    """The oracle's cache in the job's cache folder (shared by the jobs of one data folder), if
+    it has one."""
+    return OracleCache(ctx.cache_dir / "oracle") if ctx.cache_dir is not None else None
 
 
 def element_for(m: Manipulation, plant: str = DEFAULT_PLANT) -> Element:

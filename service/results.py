@@ -137,6 +137,7 @@ class OracleProgress:
 
     oracle_reward: float
     elements: tuple[str, ...]
+    oracle_cached: bool = False  # replayed from the oracle cache: no optimisation ran
 
 
 @dataclass(frozen=True)

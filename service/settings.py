@@ -22,6 +22,11 @@ class Settings(BaseSettings):
     database_url: str | None = Field(
         None, description="any SQLAlchemy URL; default: SQLite file opsynth.db in data_dir"
     )
+    cache_dir: Path | None = Field(
+        None,
+        description="results jobs share (the oracle's values per exact problem), safe to "
+        "delete; default: data_dir/cache",
+    )
     workers: int = Field(1, ge=1, le=64, description="training jobs at once")
     backend: Literal["local", "ray"] = Field(
         "local", description="where jobs run: local worker processes, or Ray tasks"
@@ -113,6 +118,10 @@ class Settings(BaseSettings):
     @property
     def artifacts_dir(self) -> Path:
         return self.data_dir / "artifacts"
+
+    @property
+    def resolved_cache_dir(self) -> Path:
+        return self.cache_dir if self.cache_dir is not None else self.data_dir / "cache"
 
     @property
     def knowledge_dir(self) -> Path:

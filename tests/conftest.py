@@ -22,9 +22,15 @@ and OpenMP thread per process (set before numpy or torch is imported, and
 inherited by the servers and workers the tests start). Two xdist workers already fill the two
 cores; OpenBLAS's extra threads would only spin against each other (the whole-plant property
 tests took 47 s of CPU with the default threads and 19 s with one, on a loaded machine).
+Cache: every server, worker and CLI the tests start shares one oracle cache
+(OPSYNTH_CACHE_DIR, made by the first process and removed at its end), so an exact problem
+that several tests' jobs face (MAL03 at magnitude 1.2 on PC130.SV) is optimised once per run;
+tests/agent/test_baselines.py tests the cache itself on folders of its own.
 """
 
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -35,6 +41,10 @@ for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 # FastAPI's TestClient sends `Host: testserver`; the service answers loopback names only
 # unless told otherwise (tests/service/test_exposure.py checks the defaults themselves)
 os.environ.setdefault("OPSYNTH_ALLOWED_HOSTS", '["localhost", "127.0.0.1", "::1", "testserver"]')
+# made by the first process (xdist's controller); its workers inherit the variable
+_OWN_CACHE = "OPSYNTH_CACHE_DIR" not in os.environ
+if _OWN_CACHE:
+    os.environ["OPSYNTH_CACHE_DIR"] = tempfile.mkdtemp(prefix="opsynth-test-cache-")
 
 settings.register_profile(
     "opsynth",
@@ -81,3 +91,8 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     # --no-loadscope-reorder): the longest groups first, the rest in collection order.
     if os.environ.get("PYTEST_XDIST_WORKER"):
         items.sort(key=start_rank)
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    if _OWN_CACHE:
+        shutil.rmtree(os.environ["OPSYNTH_CACHE_DIR"], ignore_errors=True)

@@ -58,6 +58,7 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
             knowledge_dir=settings.knowledge_dir,
             liveness=Liveness.from_settings(settings),
             retention=Retention.from_settings(settings),
+            cache_dir=settings.resolved_cache_dir,
         )
         app.state.settings = settings
         app.state.store = store

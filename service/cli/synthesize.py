@@ -186,7 +186,10 @@ def synthesize(args: argparse.Namespace) -> dict[str, Any]:
     workdir.mkdir(parents=True, exist_ok=True)
     report = BarReport(args.timesteps, enabled=not args.no_progress)
     try:
-        result = run_pipeline(request, report, JobContext(workdir, get_settings().knowledge_dir))
+        # the oracle's cache (as the service's: OPSYNTH_CACHE_DIR, else beside the runs)
+        cache_dir = Path(os.environ.get("OPSYNTH_CACHE_DIR") or data_dir / "cache")
+        ctx = JobContext(workdir, get_settings().knowledge_dir, cache_dir=cache_dir)
+        result = run_pipeline(request, report, ctx)
     except PipelineError as exc:
         partial = dump(exc.partial) if exc.partial is not None else {}
         return {

@@ -1,10 +1,12 @@
 """PID alone and the oracle on known cases."""
 
+import os
+
 import numpy as np
 import pytest
 
 from opsynth.agent import MAL03_STEP_ID, EnvSpec, ScenarioSpace, spec_for
-from opsynth.agent.baselines import oracle, pid_baseline
+from opsynth.agent.baselines import OracleCache, oracle, pid_baseline
 from opsynth.agent.episodes import warm_up
 from opsynth.simulator import simulate
 
@@ -42,10 +44,45 @@ def test_oracle_beats_the_proportional_rule_on_the_step(step_oracle):
     assert not result.rollout.tripped[0]
 
 
-def test_oracle_is_deterministic(step_oracle):
+def test_oracle_is_deterministic_and_its_cache_replays_it(step_oracle, tmp_path):
     spec, result = step_oracle
-    again = oracle(spec, warm_up("mal03", [spec.scenario.fixed_values()]), max_iter=10)
+    cache = OracleCache(tmp_path)
+    again = oracle(spec, warm_up("mal03", [spec.scenario.fixed_values()]), max_iter=10, cache=cache)
     np.testing.assert_array_equal(again.values, result.values)
+    assert not again.cached and again.evaluations > 0
+    assert len(list(tmp_path.glob("*.npy"))) == 1
+    # the same problem again (start states built anew): the stored values, replayed
+    hit = oracle(spec, warm_up("mal03", [spec.scenario.fixed_values()]), max_iter=10, cache=cache)
+    assert hit.cached and hit.evaluations == 0
+    np.testing.assert_array_equal(hit.values, result.values)
+    assert hit.total_reward[0] == result.total_reward[0]
+    np.testing.assert_array_equal(
+        hit.rollout.signals["PC130.PV"], result.rollout.signals["PC130.PV"]
+    )
+
+
+def test_the_oracle_cache_keys_the_exact_problem_and_survives_bad_files(tmp_path):
+    spec = spec_for(MAL03_STEP_ID)
+    starts = warm_up("mal03", [spec.scenario.fixed_values()])
+    key = OracleCache.key(spec, starts, 10, 1e-6)
+    other_start = warm_up("mal03", [{**spec.scenario.fixed_values(), "magnitude": 1.1}])
+    assert OracleCache.key(spec, other_start, 10, 1e-6) != key
+    assert OracleCache.key(spec, starts, 20, 1e-6) != key
+    wider = EnvSpec(spec.scenario, episode_minutes=20)
+    assert OracleCache.key(wider, starts, 10, 1e-6) != key
+    cache = OracleCache(tmp_path)
+    shape = (1, 30, 1)
+    cache.path(key).write_bytes(b"not an array")  # a torn or foreign file: a miss, not an error
+    assert cache.get(key, shape) is None
+    cache.put(key, np.zeros((1, 20, 1)))  # stored under the wrong shape: a miss
+    assert cache.get(key, shape) is None
+    small = OracleCache(tmp_path / "small", keep=2)
+    for i, name in enumerate(("a", "b", "c")):
+        small.put(name, np.full(shape, float(i)))
+        os.utime(small.path(name), (i + 1e9, i + 1e9))  # distinct ages, oldest first
+    assert sorted(f.stem for f in small.root.glob("*")) == ["b", "c"]  # the oldest pruned
+    stored = small.get("c", shape)
+    assert stored is not None and stored[0, 0, 0] == 2.0
 
 
 def test_oracle_handles_several_scenarios_in_one_batch():

@@ -1,5 +1,6 @@
 """Durability: the server killed during training loses nothing; after a restart the job runs
-again (once its lease, 5 s here, has lapsed) and finishes with a valid procedure.
+again (once its lease, 5 s here, has lapsed), without optimising its oracle again (the cache),
+and finishes with a valid procedure.
 `opsynth submit/status/explain` talk to it."""
 
 import json
@@ -136,6 +137,19 @@ def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path, f
         assert wait_status(port, pid, {"done", "failed"}) == "done"
         body = get(port, f"/procedures/{pid}")
         assert body["attempts"] == 2
+        # attempt 1 got past the oracle (it was training): attempt 2 replays its values
+        with sqlite3.connect(tmp_path / "opsynth.db") as conn:
+            oracles = [
+                json.loads(r[0])
+                for r in conn.execute(
+                    "SELECT data FROM events WHERE procedure_id = ? AND kind = 'progress' "
+                    "ORDER BY seq",
+                    (pid,),
+                )
+                if "oracle_reward" in json.loads(r[0])
+            ]
+        assert [o.get("oracle_cached") for o in oracles][-1] is True
+        assert oracles[0]["oracle_reward"] == oracles[-1]["oracle_reward"]
         assert body["procedure"]["steps"] and body["kpis"]["proposed"]["reward"] > 5
         status = cli("status", "--url", url, pid)
         assert status.returncode == 0 and f"procedure {pid}: done" in status.stdout
