@@ -29,7 +29,8 @@ def test_the_file_is_in_rl_zoo_layout():
 
 
 # rl_zoo3 patches gymnasium's TimeLimit process-wide when imported, so it runs in a child
-# process: the other tests keep gymnasium as it is.
+# process: the other tests keep gymnasium as it is. One child builds every id in turn (one
+# interpreter and torch start-up instead of one per id).
 ZOO_SCRIPT = """
 import argparse, json, sys, warnings
 warnings.simplefilter("ignore")
@@ -37,14 +38,16 @@ import torch.nn as nn
 from rl_zoo3.exp_manager import ExperimentManager
 import opsynth
 
-env_id, config, folder = sys.argv[1:4]
-manager = ExperimentManager(
-    argparse.Namespace(), "ppo", env_id, folder, config=config,
+config, folder, env_ids = sys.argv[1], sys.argv[2], sys.argv[3:]
+for env_id in env_ids:
+  manager = ExperimentManager(
+    argparse.Namespace(), "ppo", env_id, f"{folder}/{env_id.replace('/', '_')}", config=config,
     hyperparams={"n_envs": 2},  # the Zoo's --hyperparams override: 2 envs build quickly
     n_timesteps=1, eval_freq=-1, device="cpu", verbose=0,
-)
-model, saved = manager.setup_experiment()
-print(json.dumps({
+  )
+  model, saved = manager.setup_experiment()
+  print(json.dumps({
+    "env_id": env_id,
     "saved": {k: v for k, v in saved.items() if isinstance(v, (int, float, str))},
     "n_envs": model.n_envs, "n_steps": model.n_steps, "batch_size": model.batch_size,
     "n_epochs": model.n_epochs, "gamma": model.gamma, "gae_lambda": model.gae_lambda,
@@ -53,24 +56,28 @@ print(json.dumps({
     "log_std": float(model.policy.log_std.detach()[0]),
     "normalize": manager.normalize, "normalize_kwargs": manager.normalize_kwargs,
     "env": type(model.get_env()).__name__,
-}))
+  }))
 """
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_rl_zoo3_builds_ppo_from_the_file(env_id, tmp_path):
+def test_rl_zoo3_builds_ppo_from_the_file(tmp_path):
     if importlib.util.find_spec("rl_zoo3") is None:  # not imported here: see ZOO_SCRIPT
         pytest.skip("rl_zoo3 is not installed (it is in the dev extra)")
-    hp = load_hyperparams(env_id)
     out = subprocess.run(
-        [sys.executable, "-c", ZOO_SCRIPT, env_id, str(PPO_YML), str(tmp_path)],
+        [sys.executable, "-c", ZOO_SCRIPT, str(PPO_YML), str(tmp_path), *ENV_IDS],
         capture_output=True,
         text=True,
         timeout=300,
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    built = json.loads(out.stdout.strip().splitlines()[-1])
+    lines = [json.loads(line) for line in out.stdout.splitlines() if line.startswith('{"env_id"')]
+    assert [b["env_id"] for b in lines] == list(ENV_IDS)
+    for built in lines:
+        _check_built(built, load_hyperparams(built["env_id"]))
+
+
+def _check_built(built, hp):
     assert built["saved"]["n_envs"] == built["n_envs"] == 2
     assert built["saved"]["n_timesteps"] == hp.n_timesteps
     assert (built["n_steps"], built["batch_size"], built["n_epochs"]) == (30, 480, 10)
