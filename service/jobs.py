@@ -30,11 +30,11 @@ import sys
 import threading
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 from opsynth.service import logs
 from opsynth.service.errors import PipelineError
@@ -49,6 +49,9 @@ from opsynth.service.storage import (
     Status,
     Store,
 )
+
+T = TypeVar("T")
+R = TypeVar("R")
 
 logger = logging.getLogger(__name__)
 
@@ -66,6 +69,7 @@ class JobSpec:
     pipeline: str | None = None
     knowledge_dir: str | None = None  # uploaded knowledge bases, beside the bundled ones
     cache_dir: str | None = None  # results worth keeping across jobs (the oracle's values)
+    backend: str = "local"  # the backend running it: "ray" lets it run sub-tasks side by side
     # the attempt the claim counted (0: unfenced, no heartbeat: a job run by hand) and the
     # lease its heartbeat keeps, in seconds
     attempt: int = 0
@@ -204,6 +208,39 @@ class JobContext:
     store: Store | None = None  # for policy reuse; None runs without (the CLI)
     procedure_id: str = ""
     cache_dir: Path | None = None  # shared by the jobs of one data folder; None: no cache
+    on_ray: bool = False  # inside a Ray task: side_by_side runs its items as Ray tasks
+
+    def side_by_side(self, fn: Callable[[T], R], items: Sequence[T]) -> Callable[[], list[R]]:
+        """Start ``fn`` on every item (as Ray tasks when the job runs on Ray) and return
+        the function that waits for their results, in order; see :func:`side_by_side`."""
+        return side_by_side(fn, items, self.on_ray)
+
+
+PATH_MODULE_PREFIX = "opsynth_pipeline_"  # modules loaded from a file by resolve_pipeline
+
+
+def side_by_side(
+    fn: Callable[[T], R], items: Sequence[T], on_ray: bool = False
+) -> Callable[[], list[R]]:
+    """Run ``fn`` on each of ``items``: on Ray, each as its own task (one CPU each, anywhere
+    in the cluster) started now; else one after the other, in this process, when the
+    returned function is called. That function returns the results in the order of
+    ``items`` and raises the first task's error.
+
+    ``fn`` must be a module-level function; one from a pipeline loaded from a file (which
+    the cluster cannot import by name) travels by value. A task cancelled with its job
+    (``ray.cancel`` is recursive) or orphaned by its job's death ends with it."""
+    if not on_ray or not items:
+        return lambda: [fn(item) for item in items]
+    import ray
+    from ray import cloudpickle
+
+    module = sys.modules.get(fn.__module__)
+    if module is not None and module.__name__.startswith(PATH_MODULE_PREFIX):
+        cloudpickle.register_pickle_by_value(module)
+    task = ray.remote(num_cpus=1, max_retries=0)(fn)
+    refs = [task.remote(item) for item in items]
+    return lambda: list(ray.get(refs))
 
 
 # A pipeline serves one request; it returns its typed result (or JSON data, as test fakes do).
@@ -233,7 +270,7 @@ def resolve_pipeline(path: str) -> Pipeline:
     module, _, name = path.rpartition(":")
     if module.endswith(".py"):
         file = Path(module)
-        key = f"opsynth_pipeline_{abs(hash(str(file.resolve())))}"
+        key = f"{PATH_MODULE_PREFIX}{abs(hash(str(file.resolve())))}"
         loaded = sys.modules.get(key)
         if loaded is None:
             spec = importlib.util.spec_from_file_location(key, file)
@@ -275,7 +312,7 @@ def _execute(spec: JobSpec) -> None:
     try:
         kdir = Path(spec.knowledge_dir) if spec.knowledge_dir else None
         cache = Path(spec.cache_dir) if spec.cache_dir else None
-        ctx = JobContext(workdir, kdir, store, pid, cache)
+        ctx = JobContext(workdir, kdir, store, pid, cache, on_ray=spec.backend == "ray")
         result = load_pipeline(spec.pipeline)(spec.request, reporter, ctx)
     except (AlreadyFinishedError, LeaseLostError) as exc:
         logger.info("procedure %s: no longer this worker's (%s)", pid, exc)
@@ -355,8 +392,10 @@ def _process_entry(spec: dict[str, Any], parent: int) -> None:
 
 
 class JobBackend(Protocol):
-    """Where jobs run. Implementations: :class:`LocalProcessBackend` (embedded default)."""
+    """Where jobs run. Implementations: :class:`LocalProcessBackend` (embedded default) and
+    :class:`RayBackend`."""
 
+    name: str  # told to the jobs (JobSpec.backend)
     capacity: int
 
     def submit(self, spec: JobSpec) -> None: ...
@@ -385,6 +424,8 @@ class LocalProcessBackend:
     ``forkserver`` (the default) starts a fork server that imports the pipeline once; each
     job is a fresh fork of it (no state is shared between jobs: the fork server itself runs
     nothing). ``spawn`` starts each job from a new interpreter."""
+
+    name = "local"
 
     def __init__(self, capacity: int, start_method: str = "forkserver") -> None:
         self.capacity = capacity
@@ -451,6 +492,8 @@ class RayBackend:
     reachable (PostgreSQL) and the artifacts folder on shared storage. When the server dies,
     Ray cancels the tasks it owns, and the restarted server runs them again.
     """
+
+    name = "ray"
 
     def __init__(self, capacity: int, address: str | None = None) -> None:
         import ray
@@ -690,6 +733,7 @@ class Dispatcher:
                     self.pipeline,
                     str(self.knowledge_dir) if self.knowledge_dir else None,
                     str(self.cache_dir) if self.cache_dir else None,
+                    getattr(self.backend, "name", "local"),
                     attempt=row.attempts,
                     lease_s=live.lease_s,
                     heartbeat_s=live.heartbeat_s,

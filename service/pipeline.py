@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -226,12 +226,26 @@ def run_pipeline(
     if req.training.candidates > 1 and not req.force_element:
         plans += _runner_up_plans(plan_request, the_plan, req.training.candidates - 1)
     report.stage(Status.TRAINING)
-    runs = []
-    for rank, candidate in enumerate(plans, start=1):
-        sub = ctx.workdir if len(plans) == 1 else ctx.workdir / f"candidate-{rank}"
-        runs.append(
-            _procedure_for(candidate, req, plant, name, values, objective, kb, ctx, sub, report)
-        )
+    subdirs = [ctx.workdir / f"candidate-{r}" for r in range(1, len(plans) + 1)]
+    if len(plans) == 1:
+        subdirs = [ctx.workdir]
+    here = plans
+    others = None
+    if ctx.on_ray and len(plans) > 1:
+        # on Ray the runners-up train side by side with the first, each as its own task
+        # anywhere in the cluster; the first trains here and reports its progress live
+        here = plans[:1]
+        jobs = [
+            CandidateJob(req.model_dump(mode="json"), p, str(subdirs[i]), _context_fields(ctx))
+            for i, p in enumerate(plans[1:], start=1)
+        ]
+        others = ctx.side_by_side(train_candidate, jobs)
+    runs = [
+        _procedure_for(p, req, plant, name, values, objective, kb, ctx, subdirs[i], report)
+        for i, p in enumerate(here)
+    ]
+    if others is not None:
+        runs += others()
     best = max(range(len(runs)), key=lambda i: runs[i][0].kpis["proposed"].reward)
     chosen_plan, (procedure, training, reused) = plans[best], runs[best]
     candidates = None
@@ -249,6 +263,59 @@ def run_pipeline(
         reused=reused,
         candidates=candidates,
     )
+
+
+@dataclass(frozen=True)
+class CandidateJob:
+    """A runner-up plan to train elsewhere (a Ray task): the request as JSON data, the plan,
+    its run folder and what its job context needs, all picklable."""
+
+    request: dict[str, Any]
+    plan: Plan
+    workdir: str
+    context: dict[str, Any]
+
+
+def _context_fields(ctx: JobContext) -> dict[str, Any]:
+    url = ctx.store.engine.url.render_as_string(hide_password=False) if ctx.store else None
+    return {
+        "knowledge_dir": str(ctx.knowledge_dir) if ctx.knowledge_dir else None,
+        "database_url": url,
+        "procedure_id": ctx.procedure_id,
+        "cache_dir": str(ctx.cache_dir) if ctx.cache_dir else None,
+    }
+
+
+class _Quiet:
+    """The report of a candidate trained elsewhere: its result is what counts, its progress
+    is not streamed (the first candidate's is)."""
+
+    def stage(self, status: Status) -> None:
+        pass
+
+    def progress(self, data: Progress, force: bool = False) -> None:
+        pass
+
+
+def train_candidate(job: CandidateJob) -> tuple[Procedure, TrainingResult | None, Reused | None]:
+    """Train one candidate plan from scratch in this process (a Ray task's body): the base,
+    plant, scenario and objective are resolved again from the request, as the job did."""
+    from opsynth.service.jobs import JobContext
+    from opsynth.service.storage import Store
+
+    c = job.context
+    req = SynthesizeCreate.model_validate(job.request)
+    kdir = Path(c["knowledge_dir"]) if c["knowledge_dir"] else None
+    kb = load_base(req.knowledge_base, kdir)
+    plant = plant_for(req, kb)
+    name = req.scenario.name
+    values = plant.scenario(name).resolve(req.scenario.params)
+    store = Store(c["database_url"], migrate=False) if c["database_url"] else None
+    cache = Path(c["cache_dir"]) if c["cache_dir"] else None
+    workdir = Path(job.workdir)
+    ctx = JobContext(workdir, kdir, store, c["procedure_id"], cache)
+    objective = objective_for(req, plant)
+    return _procedure_for(job.plan, req, plant, name, values, objective, kb, ctx, workdir, _Quiet())
 
 
 def _runner_up_plans(plan_request: PlanRequest, best: Plan, k: int) -> list[Plan]:

@@ -14,6 +14,7 @@ BENCHMARKS = {
     "mal03": "opsynth.benchmarks.bench_mal03",
     "vec": "opsynth.benchmarks.bench_vec",
     "jobs": "opsynth.benchmarks.bench_jobs",
+    "candidates": "opsynth.benchmarks.bench_candidates",
 }
 
 
