@@ -1,7 +1,7 @@
 """The service's domain errors, one tree: routes, repository and pipeline raise these.
 
 Each kind says what went wrong in plant or request terms; ``opsynth.service.api.errors``
-maps each kind to one HTTP status (404, 409, 422, 413, 401) in one place, and the CLI prints
+maps each kind to one HTTP status (404, 409, 422, 413, 401, 503) in one place, and the CLI prints
 the message. Nothing here knows about HTTP.
 """
 
@@ -56,6 +56,15 @@ class TooLargeError(ServiceError):
 
 class UnauthorizedError(ServiceError):
     """A write without the API token (or with a wrong one)."""
+
+
+class UnavailableError(ServiceError):
+    """The service cannot take this request now (a capacity limit is reached, or it is
+    stopping); the client may try again after ``retry_after_s`` seconds."""
+
+    def __init__(self, message: str, retry_after_s: int) -> None:
+        super().__init__(message)
+        self.retry_after_s = retry_after_s
 
 
 class PipelineError(ServiceError):

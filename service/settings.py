@@ -95,7 +95,25 @@ class Settings(BaseSettings):
     max_uploaded_bases: int = Field(
         100, ge=0, le=100_000, description="uploaded knowledge bases stored at once"
     )
+    max_event_streams: int = Field(
+        64,
+        ge=1,
+        le=10_000,
+        description=(
+            "event streams (GET /procedures/{id}/events) open at once; one more is a 503 with "
+            "Retry-After"
+        ),
+    )
     # -- end of limits ------------------------------------------------------------------------
+    event_keepalive_s: float = Field(
+        15.0,
+        ge=0.1,
+        le=15.0,
+        description=(
+            "seconds an event stream may be quiet before it sends a keep-alive comment "
+            "(`: ping`), so that proxies keep it open; at most 15 s, FastAPI's own interval"
+        ),
+    )
 
     @field_validator("api_token")
     @classmethod

@@ -8,6 +8,7 @@
 | ``TooLargeError``                                       | 413    | ErrorBody             |
 | ``InvalidInputError``, request validation               | 422    | ValidationErrorBody   |
 | ``LintFailedError``                                     | 422    | ValidationErrorBody   |
+| ``UnavailableError`` (with ``Retry-After``)             | 503    | ErrorBody             |
 
 Every 422 problem has ``loc``, ``msg`` and ``type`` (FastAPI's shape); a knowledge-base lint
 problem adds ``file``, ``line``, ``code`` and ``message``. Routes raise the domain errors and
@@ -39,6 +40,7 @@ from opsynth.service.errors import (
     ServiceError,
     TooLargeError,
     UnauthorizedError,
+    UnavailableError,
 )
 from opsynth.service.storage import ProcedureNotFoundError, StorageError
 
@@ -77,6 +79,8 @@ _DESCRIPTIONS = {
     409: "the state does not allow it (exists already, not ready yet, already finished)",
     413: "the submission exceeds a size limit (the message names the setting)",
     422: "the request is invalid; each problem names its field (or file and line)",
+    503: "a capacity limit is reached or the server is stopping (the message names the "
+    "setting; Retry-After says when to try again)",
 }
 
 
@@ -196,6 +200,8 @@ def _status_of(exc: Exception) -> int:
         return 422
     if isinstance(exc, ConflictError | StorageError):
         return 409
+    if isinstance(exc, UnavailableError):
+        return 503
     return 500  # a ServiceError kind nobody mapped
 
 
@@ -213,7 +219,11 @@ def error_response(exc: Exception) -> JSONResponse:
         body = ValidationErrorBody(detail=problems)
     else:
         body = ErrorBody(detail=clip(str(exc)))
-    headers = {"WWW-Authenticate": "Bearer"} if code == 401 else None
+    headers: dict[str, str] | None = None
+    if isinstance(exc, UnauthorizedError):
+        headers = {"WWW-Authenticate": "Bearer"}
+    elif isinstance(exc, UnavailableError):
+        headers = {"Retry-After": str(exc.retry_after_s)}
     return JSONResponse(
         status_code=code, content=body.model_dump(mode="json", exclude_none=True), headers=headers
     )

@@ -10,6 +10,7 @@ from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
 from opsynth.service.api.errors import register_error_handlers
+from opsynth.service.api.events import EventStreams
 from opsynth.service.api.limits import BodyLimitMiddleware, BodyLimits
 from opsynth.service.api.middleware import RequestContextMiddleware, TrustedHostMiddleware
 from opsynth.service.api.routes import (
@@ -69,6 +70,7 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
         try:
             yield
         finally:
+            app.state.event_streams.close()  # a server that did not close them already
             dispatcher.stop()
             store.engine.dispose()
 
@@ -82,6 +84,9 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
         redoc_url=None,
         generate_unique_id_function=operation_id,
     )
+    # here, not in the lifespan: the server's stop (cli/serve.py) closes them before the
+    # lifespan ends
+    app.state.event_streams = EventStreams(settings.max_event_streams, settings.event_keepalive_s)
     for module in (procedures, scenarios, knowledge_bases, health, metrics, web, docs):
         app.include_router(module.router)
 

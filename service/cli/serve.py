@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING
 from opsynth.service.cli.common import CliError
 
 if TYPE_CHECKING:
+    import socket
+
     import uvicorn
     from fastapi import FastAPI
 
@@ -29,7 +31,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import uvicorn
 
     from opsynth.service.api.main import create_app
     from opsynth.service.logs import configure_logging
@@ -51,8 +52,25 @@ def run(args: argparse.Namespace) -> int:
     # one format for everything: uvicorn's own handlers and its access log are off (the
     # request middleware writes the access records, with the request id)
     configure_logging(level, settings.log_format)
-    uvicorn.Server(server_config(create_app(settings), settings, args.host, args.port, level)).run()
+    make_server(create_app(settings), settings, args.host, args.port, level).run()
     return 0
+
+
+def make_server(
+    app: FastAPI, settings: Settings, host: str, port: int, level: str
+) -> uvicorn.Server:
+    """The uvicorn server of the service (:func:`server_config`), which on a stop (SIGTERM,
+    Ctrl-C) first ends the app's event streams (``api/events.py``), then lets uvicorn wait
+    for the connections: a browser following a run does not hold the stop until the
+    shutdown timeout cuts it."""
+    import uvicorn
+
+    class Server(uvicorn.Server):
+        async def shutdown(self, sockets: list[socket.socket] | None = None) -> None:
+            app.state.event_streams.close()
+            await super().shutdown(sockets)
+
+    return Server(server_config(app, settings, host, port, level))
 
 
 def server_config(
@@ -60,8 +78,8 @@ def server_config(
 ) -> uvicorn.Config:
     """uvicorn's configuration of the service: no log configuration or access log of its own
     (the request middleware writes the access records, in the one log format), and on SIGTERM
-    at most ``OPSYNTH_SHUTDOWN_TIMEOUT_S`` for open connections (an event stream followed by a
-    browser) before they are cut."""
+    at most ``OPSYNTH_SHUTDOWN_TIMEOUT_S`` for open connections (a request still running; the
+    event streams are ended first, by :func:`make_server`'s server) before they are cut."""
     import uvicorn
 
     return uvicorn.Config(

@@ -35,7 +35,7 @@ ERRORS = {
     "list_procedures": {422},
     "get_procedure": {404, 422},
     "cancel_procedure": {401, 404, 422},
-    "procedure_events": {404, 422},
+    "procedure_events": {404, 422, 503},
     "get_explanation": {404, 409, 422},
     "why_not_element": {401, 404, 409, 413, 422},
     "list_scenarios": {422},
@@ -93,7 +93,9 @@ def test_error_responses_are_documented_with_the_error_model(spec) -> None:
         for code in codes:
             schema = op["responses"][str(code)]["content"]["application/json"]["schema"]
             # a 503 of the health checks is the health body with its problems
-            model = {422: "ValidationErrorBody", 503: "Health"}.get(code, "ErrorBody")
+            health = op["operationId"] in ("health", "readiness")
+            model = {422: "ValidationErrorBody", 503: "Health" if health else "ErrorBody"}
+            model = model.get(code, "ErrorBody")
             assert schema == {"$ref": f"#/components/schemas/{model}"}, (op["operationId"], code)
     schemas = spec["components"]["schemas"]
     assert "HTTPValidationError" not in schemas  # FastAPI's own 422 model is replaced
@@ -106,9 +108,20 @@ def test_error_responses_are_documented_with_the_error_model(spec) -> None:
 def test_the_event_stream_is_described_as_server_sent_events(spec) -> None:
     op = spec["paths"]["/procedures/{procedure_id}/events"]["get"]
     assert list(op["responses"]["200"]["content"]) == ["text/event-stream"]
-    example = op["responses"]["200"]["content"]["text/event-stream"]["example"]
-    assert "event: status\ndata: {" in example and example.endswith('data: {"status": "done"}\n\n')
-    for name in ("event: status | progress", "event: end", "Last-Event-ID"):
+    content = op["responses"]["200"]["content"]["text/event-stream"]
+    assert "event: status\ndata: {" in content["example"]
+    assert content["example"].endswith('data: {"status": "done"}\n\n')
+    # FastAPI's own SSE support describes one event
+    assert {"data", "event", "id", "retry"} == set(content["itemSchema"]["properties"])
+    for name in (
+        "event: status | progress",
+        "event: end",
+        "Last-Event-ID",
+        "OPSYNTH_EVENT_KEEPALIVE_S",
+        "X-Accel-Buffering: no",
+        "OPSYNTH_MAX_EVENT_STREAMS",
+        "Retry-After",
+    ):
         assert name in op["description"]
 
 

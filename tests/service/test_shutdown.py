@@ -1,12 +1,14 @@
 """A stop (SIGTERM: uvicorn's should_exit) with a browser following a run's event stream
-ends the server within its shutdown timeout: the stream is cut, the worker stopped."""
+ends the server at once: the stream is ended by the server (not cut by the shutdown timeout),
+without its `end` event so that the browser reconnects, and the worker is stopped."""
 
+import http.client
 import threading
 import time
 import urllib.request
 
 from opsynth.service.api.main import create_app
-from opsynth.service.cli.serve import server_config
+from opsynth.service.cli.serve import make_server
 from opsynth.service.settings import Settings
 from opsynth.service.storage import Status
 
@@ -19,13 +21,13 @@ def endless(request, report, ctx):
     return {}
 
 
-def test_a_stop_with_an_event_stream_open_ends_within_the_shutdown_timeout(tmp_path, free_port):
-    import uvicorn
-
-    settings = Settings(data_dir=tmp_path, start_method="spawn", shutdown_timeout_s=1)
+def test_a_stop_with_an_event_stream_open_ends_the_stream_and_the_server(tmp_path, free_port):
+    # a shutdown timeout far above the joins below: were the stream not ended by the server,
+    # uvicorn would wait for it that long and the joins would give up first
+    settings = Settings(data_dir=tmp_path, start_method="spawn", shutdown_timeout_s=300)
     app = create_app(settings, pipeline=f"{HERE}:endless")
     port = free_port
-    server = uvicorn.Server(server_config(app, settings, "127.0.0.1", port, "warning"))
+    server = make_server(app, settings, "127.0.0.1", port, "warning")
     serving = threading.Thread(target=server.run, daemon=True)
     serving.start()
     base = f"http://127.0.0.1:{port}"
@@ -41,26 +43,34 @@ def test_a_stop_with_an_event_stream_open_ends_within_the_shutdown_timeout(tmp_p
         time.sleep(0.1)
 
     lines: list[bytes] = []
+    ended: list[str] = []
 
     def follow() -> None:
         try:
             with urllib.request.urlopen(f"{base}/procedures/{pid}/events", timeout=120) as r:
+                headers = r.headers
                 for line in r:
                     lines.append(line)
-        except OSError:
-            pass  # the connection cut by the stop
+            assert headers["Cache-Control"] == "no-cache"
+            assert headers["X-Accel-Buffering"] == "no"
+            ended.append("cleanly")  # the chunked response was terminated by the server
+        except (OSError, http.client.HTTPException) as exc:
+            ended.append(f"cut: {exc!r}")
 
     browser = threading.Thread(target=follow, daemon=True)
     browser.start()
     while not any(line.startswith(b"data:") for line in lines):
         assert time.monotonic() < deadline, "no event arrived"
         time.sleep(0.05)
+    assert app.state.event_streams.open == 1
 
     server.should_exit = True  # what SIGTERM does
     serving.join(60)
     browser.join(60)
-    # without the shutdown timeout the server would wait for the stream, which ends with the
-    # job: in 600 s
     assert not serving.is_alive() and not browser.is_alive()
+    assert ended == ["cleanly"]
+    assert lines[-2:] == [b": server stopping\n", b"\n"]
+    assert not any(line.startswith(b"event: end") for line in lines)  # the browser reconnects
+    assert app.state.event_streams.open == 0  # its slot was given back
     assert store.get(pid).status is Status.TRAINING  # stopped, left for the next start
     assert not app.state.dispatcher.backend.active()  # its worker was stopped

@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
-import asyncio
-import json
+import math
 import re
 from collections.abc import AsyncIterator
 from typing import Annotated
 
-from fastapi import APIRouter, Header, Path, Query, Response, status
-from fastapi.responses import StreamingResponse
+from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response, status
+from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
 from opsynth.knowledge import KnowledgeBase, ManipulableKind
 from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
 from opsynth.service.api.deps import DispatcherDep, KnowledgeBasesDep, StoreDep, TokenDep
 from opsynth.service.api.errors import error_responses
+from opsynth.service.api.events import EventStreams
 from opsynth.service.errors import (
     ConflictError,
     InvalidInputError,
@@ -162,8 +162,27 @@ def cancel_procedure(
     return ProcedurePublic.from_row(store.get(procedure_id))
 
 
-def _sse(event: EventRecord) -> str:
-    return f"id: {event.seq}\nevent: {event.kind}\ndata: {event.model_dump_json()}\n\n"
+def get_event_streams(request: Request) -> EventStreams:
+    streams: EventStreams = request.app.state.event_streams
+    return streams
+
+
+EventStreamsDep = Annotated[EventStreams, Depends(get_event_streams)]
+
+
+async def event_stream_slot(
+    procedure_id: ProcedureId, store: StoreDep, streams: EventStreamsDep
+) -> AsyncIterator[None]:
+    """Before the stream starts: a 503 when OPSYNTH_MAX_EVENT_STREAMS are open (or the server
+    is stopping), a 404 for an unknown procedure; then the slot is held until the response
+    has ended (the client went away, the procedure finished, or the server stops)."""
+    with streams.slot():
+        await run_in_threadpool(store.get, procedure_id)
+        yield
+
+
+def _event(event: EventRecord) -> ServerSentEvent:
+    return ServerSentEvent(raw_data=event.model_dump_json(), event=event.kind, id=str(event.seq))
 
 
 # What GET /procedures/{id}/events sends, for its OpenAPI description.
@@ -171,9 +190,9 @@ EVENTS_DESCRIPTION = """\
 A `text/event-stream` (server-sent events). Each stored event of the procedure comes as
 
 ```
-id: <seq>
 event: status | progress
 data: {"seq": <seq>, "kind": "status" | "progress", "data": {...}, "at": "<ISO 8601 time>"}
+id: <seq>
 ```
 
 - `status`: `data.status` is the new status (`queued`, `planning`, `training`, `done`,
@@ -184,11 +203,19 @@ data: {"seq": <seq>, "kind": "status" | "progress", "data": {...}, "at": "<ISO 8
 When the procedure has finished and every event has been sent, one last
 `event: end` with `data: {"status": "<final status>"}` closes the stream. A client that
 reconnects with `Last-Event-ID: <seq>` gets only the events after that one.
+
+A quiet stream sends a keep-alive comment (`: ping`) every `OPSYNTH_EVENT_KEEPALIVE_S`
+(default 15 s); responses carry `Cache-Control: no-cache` and `X-Accel-Buffering: no` (no
+proxy buffering). When the server stops, open streams end without `end` (after a comment
+`: server stopping`): an EventSource reconnects by itself, with `Last-Event-ID`. At most
+`OPSYNTH_MAX_EVENT_STREAMS` (default 64) streams are open at once; one more is a 503 with
+`Retry-After`.
 """
 
 SSE_EXAMPLE = (
-    'id: 1\nevent: status\ndata: {"seq": 1, "kind": "status", "data": {"status": "planning"}, '
-    '"at": "2026-12-16T14:00:00+00:00"}\n\n'
+    'event: status\ndata: {"seq": 1, "kind": "status", "data": {"status": "planning"}, '
+    '"at": "2026-12-16T14:00:00+00:00"}\nid: 1\n\n'
+    ": ping\n\n"
     'event: end\ndata: {"status": "done"}\n\n'
 )
 
@@ -197,44 +224,48 @@ SSE_EXAMPLE = (
     "/procedures/{procedure_id}/events",
     summary="Progress as server-sent events (status changes and training progress)",
     description=EVENTS_DESCRIPTION,
-    response_class=StreamingResponse,
+    response_class=EventSourceResponse,
+    dependencies=[Depends(event_stream_slot, scope="request")],
     responses={
         200: {
             "description": "the procedure's events, then `end`",
             "content": {
-                "text/event-stream": {
-                    "schema": {"type": "string", "description": "server-sent events"},
-                    "example": SSE_EXAMPLE,
-                }
+                # FastAPI adds the itemSchema of one event (data, event, id, retry)
+                "text/event-stream": {"example": SSE_EXAMPLE}
             },
         },
-        **error_responses(404, 422, non_json_route=True),
+        **error_responses(404, 422, 503, non_json_route=True),
     },
 )
 async def procedure_events(
     procedure_id: ProcedureId,
     store: StoreDep,
+    streams: EventStreamsDep,
     poll_s: float = Query(0.5, ge=0.05, le=10.0),
     last_event_id: Annotated[str | None, Header()] = None,
-) -> StreamingResponse:
-    await run_in_threadpool(store.get, procedure_id)  # 404 before the stream starts
+) -> AsyncIterator[ServerSentEvent]:
     valid = last_event_id is not None and re.fullmatch(r"[0-9]{1,18}", last_event_id)
-    start = int(last_event_id) if valid and last_event_id else 0
-
-    async def stream() -> AsyncIterator[str]:
-        seq = start  # a reconnecting EventSource resumes after the last event it saw
-        while True:
-            events = await run_in_threadpool(store.events, procedure_id, seq)
-            for e in events:
-                seq = e.seq
-                yield _sse(e)
-            row = await run_in_threadpool(store.get, procedure_id)
-            if row.status.finished and not events:
-                yield f"event: end\ndata: {json.dumps({'status': row.status.value})}\n\n"
-                return
-            await asyncio.sleep(poll_s)
-
-    return StreamingResponse(stream(), media_type="text/event-stream")
+    seq = int(last_event_id) if valid and last_event_id else 0
+    # a reconnecting EventSource resumes after the last event it saw; a ping after
+    # keepalive_s without an event, counted in polls
+    quiet_polls = max(1, math.ceil(streams.keepalive_s / poll_s))
+    quiet = 0
+    while True:
+        events = await run_in_threadpool(store.events, procedure_id, seq)
+        for e in events:
+            seq = e.seq
+            yield _event(e)
+        row = await run_in_threadpool(store.get, procedure_id)
+        if row.status.finished and not events:
+            yield ServerSentEvent(data={"status": row.status.value}, event="end")
+            return
+        quiet = 0 if events else quiet + 1
+        if quiet >= quiet_polls:
+            quiet = 0
+            yield ServerSentEvent(comment="ping")
+        if await streams.wait(poll_s):
+            yield ServerSentEvent(comment="server stopping")
+            return
 
 
 @router.get(
