@@ -39,7 +39,10 @@ class ScriptedStore:
 
 @pytest.fixture
 def app(tmp_path):
-    settings = Settings(data_dir=tmp_path, max_event_streams=2, event_keepalive_s=0.1)
+    # spawn: no fork server is started for a test that runs no job
+    settings = Settings(
+        data_dir=tmp_path, start_method="spawn", max_event_streams=2, event_keepalive_s=0.1
+    )
     return create_app(settings, pipeline="unused:pipeline")
 
 
