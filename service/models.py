@@ -393,6 +393,17 @@ class Accepted(BaseModel):
     status: Status
 
 
+class LeasePublic(BaseModel):
+    """A running procedure's claim (docs/service.md, "Liveness"): which server runs it, until
+    when without a heartbeat, and its worker's last heartbeat."""
+
+    owner: str | None = Field(None, description="the server that claimed it (host:pid:tag)")
+    expires_at: datetime | None = Field(
+        None, description="when the claim lapses without a heartbeat (UTC); then it is requeued"
+    )
+    heartbeat_at: datetime | None = Field(None, description="its worker's last heartbeat (UTC)")
+
+
 class ProcedurePublic(BaseModel):
     """A procedure request and, once done, its plan, procedure, KPIs and candidates."""
 
@@ -411,7 +422,13 @@ class ProcedurePublic(BaseModel):
         None, description="with training.candidates > 1: each plan trained, its KPIs, the chosen"
     )
     error: str | None = None
-    attempts: int
+    attempts: int = Field(
+        description="times it was claimed by a worker (a worker or server death requeues it, up "
+        "to OPSYNTH_MAX_ATTEMPTS)"
+    )
+    lease: LeasePublic | None = Field(
+        None, description="while planning or training: the current attempt's claim"
+    )
     created_at: datetime
     updated_at: datetime
 
@@ -425,6 +442,7 @@ class ProcedurePublic(BaseModel):
                 status=row.status,
                 request=row.request,
                 attempts=row.attempts,
+                lease=lease_of(row),
                 error=str(exc),
                 created_at=row.created_at,
                 updated_at=row.updated_at,
@@ -441,9 +459,19 @@ class ProcedurePublic(BaseModel):
             candidates=list(done.candidates) if done and done.candidates else None,
             error=row.error,
             attempts=row.attempts,
+            lease=lease_of(row),
             created_at=row.created_at,
             updated_at=row.updated_at,
         )
+
+
+def lease_of(row: ProcedureRecord) -> LeasePublic | None:
+    """The claim of a running (planning or training) row; None for any other."""
+    if row.status not in (Status.PLANNING, Status.TRAINING):
+        return None
+    return LeasePublic(
+        owner=row.owner, expires_at=row.lease_expires_at, heartbeat_at=row.heartbeat_at
+    )
 
 
 def stored_result(row: ProcedureRecord) -> SynthesisResult | Partial | None:

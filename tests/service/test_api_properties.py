@@ -165,8 +165,9 @@ def sendable_in_a_url(value) -> bool:
     return not isinstance(value, list | dict) and "\ud800" not in str(value)
 
 
-# a path parameter as a client can send it: not empty, not `.`/`..` (which a client resolves)
-PATH_TEXT = st.text(min_size=1, max_size=70).filter(lambda s: s not in (".", ".."))
+# a path parameter as a client can send it: not empty, not `.`/`..` (which a client resolves),
+# no `/` (Starlette routes the decoded path: `%2F` is another path, not another id)
+PATH_TEXT = st.text(min_size=1, max_size=70).filter(lambda s: s not in (".", "..") and "/" not in s)
 HEADER_TEXT = st.text(string.printable.strip(), max_size=24)
 
 
@@ -189,7 +190,11 @@ class Api:
     def call(self, method: str, path: str, params: dict, body=None, headers=None):
         """The request, and every check on its response; the response."""
         url = path.format(**{k: quote(str(v), safe="") for k, v in params.get("path", {}).items()})
-        kwargs = {"params": params.get("query") or None, "headers": headers}
+        kwargs = {
+            "params": params.get("query") or None,
+            "headers": headers,
+            "follow_redirects": False,
+        }
         if body is not None:
             kwargs["content"] = json.dumps(body)
             kwargs["headers"] = {**(headers or {}), "Content-Type": "application/json"}
@@ -283,7 +288,10 @@ def test_every_response_is_documented_and_matches_its_schema(api) -> None:
             r = api.call("post", "/synthesize", {}, body)
             assert r.status_code == 202, r.text
             assert r.json()["status"] == "queued"
-            return r.json()["id"]
+            pid = r.json()["id"]
+            got = api.call("get", "/procedures/{procedure_id}", {"path": {"procedure_id": pid}})
+            assert (got.json()["attempts"], got.json()["lease"]) == (0, None)  # not claimed
+            return pid
 
         @rule(target=finished, pid=queued)
         def cancel(self, pid):
@@ -363,7 +371,7 @@ def test_every_parameter_and_body_field_at_its_edges_is_answered_as_documented(a
                 text = str(value)
                 if "\ud800" in text or (p["in"] == "header" and not text.isascii()):
                     continue  # not encodable in a URL or a header
-                if p["in"] == "path" and (not text or text in (".", "..")):
+                if p["in"] == "path" and (not text or text in (".", "..") or "/" in text):
                     continue  # not a path a client can send
                 params: dict[str, dict] = {"path": {}, "query": {}}
                 for other in op.get("parameters", []):

@@ -3,6 +3,7 @@ ends the server at once: the stream is ended by the server (not cut by the shutd
 without its `end` event so that the browser reconnects, and the worker is stopped."""
 
 import http.client
+import json
 import threading
 import time
 import urllib.request
@@ -41,6 +42,12 @@ def test_a_stop_with_an_event_stream_open_ends_the_stream_and_the_server(tmp_pat
     while store.get(pid).status is not Status.TRAINING:
         assert time.monotonic() < deadline, store.get(pid).status
         time.sleep(0.1)
+
+    # the procedure's claim, as GET /procedures/{id} shows it while it runs
+    with urllib.request.urlopen(f"{base}/procedures/{pid}", timeout=30) as r:
+        lease = json.load(r)["lease"]
+    assert lease["owner"] == app.state.dispatcher.owner
+    assert lease["expires_at"] > lease["heartbeat_at"]
 
     lines: list[bytes] = []
     ended: list[str] = []
