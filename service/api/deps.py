@@ -8,6 +8,7 @@ from typing import Annotated
 from fastapi import Depends, Request
 from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
 
+from opsynth.service.api.events import EventStreams
 from opsynth.service.errors import UnauthorizedError
 from opsynth.service.jobs import Dispatcher
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
@@ -35,10 +36,16 @@ def get_knowledge_bases(request: Request) -> KnowledgeBaseRepository:
     return repository
 
 
+def get_event_streams(request: Request) -> EventStreams:
+    streams: EventStreams = request.app.state.event_streams
+    return streams
+
+
 StoreDep = Annotated[Store, Depends(get_store)]
 DispatcherDep = Annotated[Dispatcher, Depends(get_dispatcher)]
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 KnowledgeBasesDep = Annotated[KnowledgeBaseRepository, Depends(get_knowledge_bases)]
+EventStreamsDep = Annotated[EventStreams, Depends(get_event_streams)]
 
 # Both are optional (auto_error=False): with no OPSYNTH_API_TOKEN set, nothing is needed, and
 # the check below says which request lacked the token. OpenAPI shows both as security schemes.

@@ -7,15 +7,20 @@ import re
 from collections.abc import AsyncIterator
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response, status
+from fastapi import APIRouter, Depends, Header, Path, Query, Response, status
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
 from opsynth.knowledge import KnowledgeBase, ManipulableKind
 from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
-from opsynth.service.api.deps import DispatcherDep, KnowledgeBasesDep, StoreDep, TokenDep
+from opsynth.service.api.deps import (
+    DispatcherDep,
+    EventStreamsDep,
+    KnowledgeBasesDep,
+    StoreDep,
+    TokenDep,
+)
 from opsynth.service.api.errors import error_responses
-from opsynth.service.api.events import EventStreams
 from opsynth.service.errors import (
     ConflictError,
     InvalidInputError,
@@ -160,14 +165,6 @@ def cancel_procedure(
     store.get(procedure_id)  # 404 for an unknown id
     dispatcher.cancel(procedure_id)
     return ProcedurePublic.from_row(store.get(procedure_id))
-
-
-def get_event_streams(request: Request) -> EventStreams:
-    streams: EventStreams = request.app.state.event_streams
-    return streams
-
-
-EventStreamsDep = Annotated[EventStreams, Depends(get_event_streams)]
 
 
 async def event_stream_slot(
