@@ -1,10 +1,14 @@
 """The ASP planner: diagnosis by abduction, selection and ordering of manipulations, cited
 explanations (clingo, encodings in ``planner/encodings``)."""
 
+from opsynth.planner.bounded import PlannerProcess, deadline_for, plan, why_not
 from opsynth.planner.diagnosis import DiagnosisResult, diagnose
 from opsynth.planner.errors import (
     InvalidRequestError,
+    PlannerProcessError,
     PlanningError,
+    PlanningLimitError,
+    PlanningMemoryError,
     PlanningTimeoutError,
     Unsatisfiable,
 )
@@ -28,11 +32,12 @@ from opsynth.planner.explanation import (
 from opsynth.planner.qualify import qualify_observations, qualify_reading, qualify_readings
 from opsynth.planner.request import PlanRequest, make_request
 from opsynth.planner.restrictions import Restriction
-from opsynth.planner.selection import plan, why_not
+from opsynth.planner.solving import Deadline
 
 __all__ = [
     "Alternative",
     "Cause",
+    "Deadline",
     "Diagnosis",
     "DiagnosisResult",
     "Discriminator",
@@ -43,7 +48,11 @@ __all__ = [
     "Manipulation",
     "Plan",
     "PlanRequest",
+    "PlannerProcess",
+    "PlannerProcessError",
     "PlanningError",
+    "PlanningLimitError",
+    "PlanningMemoryError",
     "PlanningTimeoutError",
     "Reason",
     "ReasoningStep",
@@ -53,6 +62,7 @@ __all__ = [
     "SideEffect",
     "Unsatisfiable",
     "WhyNot",
+    "deadline_for",
     "diagnose",
     "make_request",
     "plan",

@@ -25,16 +25,46 @@ class InvalidRequestError(PlanningError):
         super().__init__(f"{field} {item!r}: {message}")
 
 
-class PlanningTimeoutError(PlanningError):
-    """The solver did not finish within the time limit."""
+class PlanningLimitError(PlanningError):
+    """Planning went past one of its limits: ``limit`` names it (a setting such as
+    ``OPSYNTH_PLANNER_DEADLINE_S``, or the knowledge base's ``planner.timeout_s``) and
+    ``stage`` says what the planner was doing then."""
 
-    def __init__(self, stage: str, timeout_s: float) -> None:
+    def __init__(self, message: str, stage: str, limit: str) -> None:
         self.stage = stage
+        self.limit = limit
+        super().__init__(message)
+
+
+class PlanningTimeoutError(PlanningLimitError):
+    """Planning did not finish within its time limit (one deadline for a whole planning
+    call: grounding, solving and the unsat-core loop)."""
+
+    def __init__(self, stage: str, timeout_s: float, limit: str = "planner.timeout_s") -> None:
         self.timeout_s = timeout_s
         super().__init__(
-            f"planning stopped at the time limit of {timeout_s:g} s during {stage}; "
-            "raise the time limit or shorten max_path_length in the knowledge base"
+            f"planning stopped at the time limit of {timeout_s:g} s ({limit}) during {stage}; "
+            "raise the time limit or shorten max_path_length in the knowledge base",
+            stage,
+            limit,
         )
+
+
+class PlanningMemoryError(PlanningLimitError):
+    """Planning needed more memory than its limit allows (the planner's child process)."""
+
+    def __init__(self, stage: str, memory_mb: int, limit: str) -> None:
+        self.memory_mb = memory_mb
+        super().__init__(
+            f"planning stopped at the memory limit of {memory_mb} MB ({limit}) during {stage}; "
+            "raise the memory limit or shorten max_path_length in the knowledge base",
+            stage,
+            limit,
+        )
+
+
+class PlannerProcessError(PlanningError):
+    """The planner's child process ended without an answer (a crash, a signal)."""
 
 
 class Unsatisfiable(PlanningError):  # noqa: N818 - the name the design gives it

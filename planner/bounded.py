@@ -1,0 +1,378 @@
+"""Planning bounded as a whole: one deadline, and a memory limit in a child process.
+
+``plan`` and ``why_not`` (exported as ``planner.plan`` / ``planner.why_not``) run the
+planner in this process under one :class:`~opsynth.planner.solving.Deadline` for the whole
+call: the request's ``timeout_s`` (else the base's ``planner.timeout_s``), capped by
+``deadline_s``, covers the grounding of every program, every solve and the unsat-core loop.
+In-process, a grounding that runs past the deadline is noticed only when it returns.
+
+:class:`PlannerProcess` runs the same calls in a child process, so that nothing a knowledge
+base makes the planner do can outlast its limits or stay in the caller's memory: the child
+is killed at the deadline (grounding or not; ``PlanningTimeoutError`` naming the stage it was
+in), and its address space may grow by at most ``memory_mb`` (``RLIMIT_AS``; past it
+``PlanningMemoryError``). The answer comes back as the planner's own objects (``Plan``,
+``WhyNot``), and the planner's errors (``InvalidRequestError``, ``Unsatisfiable``,
+``PlanningTimeoutError``, ...) are raised again in the caller with their fields and messages;
+a child that ends without an answer is a ``PlannerProcessError``. The child's log records
+(clingo's warnings among them) are logged again by the caller.
+
+It lives in ``planner`` rather than ``service``: it bounds planner calls and needs nothing
+but the planner (the service passes its settings in as numbers), so the child imports only
+``opsynth.planner`` and clingo, and ``opsynth plan`` could use it as well.
+
+Children come from multiprocessing's fork server, which imports the planner once and forks
+each child from it: a call costs a fork and the pickling of the request and the answer, not
+an interpreter start. In the API server the fork server is the job backend's (it has imported
+the whole pipeline; the memory limit counts from what the child starts with); in a job worker
+the first call starts one of its own (:meth:`PlannerProcess.warm`, before the deadline starts).
+A child ends itself if its parent goes away or is stopped well past the deadline.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import multiprocessing
+import os
+import resource
+import signal
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from typing import Any, TypeVar
+
+from opsynth.planner import selection
+from opsynth.planner.errors import (
+    PlannerProcessError,
+    PlanningError,
+    PlanningMemoryError,
+    PlanningTimeoutError,
+)
+from opsynth.planner.explanation import Plan, WhyNot
+from opsynth.planner.request import PlanRequest
+from opsynth.planner.solving import Deadline, within
+
+logger = logging.getLogger(__name__)
+
+T = TypeVar("T")
+
+DEADLINE_SETTING = "OPSYNTH_PLANNER_DEADLINE_S"
+MEMORY_SETTING = "OPSYNTH_PLANNER_MEMORY_MB"
+# the child reports its own timeout at the deadline when it is solving; the parent waits this
+# much longer for that report before it kills the child (which it does at once when grounding)
+KILL_GRACE_S = 0.2
+# a child whose parent is stopped (SIGSTOP) ends itself this long after the deadline
+ORPHAN_GRACE_S = 2.0
+WATCH_INTERVAL_S = 0.05
+
+
+def deadline_for(request: PlanRequest, deadline_s: float | None = None) -> Deadline:
+    """The one deadline of a planning call for ``request``, started now: its ``timeout_s``
+    (else the base's ``planner.timeout_s``), capped by ``deadline_s``; the limit that holds is
+    the one the timeout error names."""
+    own = request.timeout
+    if deadline_s is not None and deadline_s < own:
+        return Deadline(deadline_s, f"{DEADLINE_SETTING}={deadline_s:g}")
+    if request.timeout_s is not None:
+        return Deadline(own, f"the request's timeout_s={own:g}")
+    return Deadline(own, f"planner.timeout_s={own:g} of knowledge base {request.kb.name!r}")
+
+
+def plan(request: PlanRequest, *, deadline: Deadline | None = None) -> Plan:
+    """``planner.selection.plan`` under one deadline for the whole call (see the module)."""
+    with within(deadline or deadline_for(request)):
+        return selection.plan(request)
+
+
+def why_not(
+    request: PlanRequest,
+    element: str,
+    baseline: Plan | None = None,
+    *,
+    deadline: Deadline | None = None,
+) -> WhyNot:
+    """``planner.selection.why_not`` under one deadline for the whole call: the baseline
+    plan (when not given) and the forced plan share it."""
+    with within(deadline or deadline_for(request)):
+        return selection.why_not(request, element, baseline)
+
+
+# --- the child process -----------------------------------------------------------------------
+
+
+class _ToParent(logging.Handler):
+    """The child's log records, sent to the parent to be logged there."""
+
+    def __init__(self, conn: Connection) -> None:
+        super().__init__()
+        self.conn = conn
+
+    def emit(self, record: logging.LogRecord) -> None:
+        with contextlib.suppress(Exception):  # a log record is never worth the answer
+            self.conn.send(("log", record.name, record.levelno, record.getMessage()))
+
+
+def _address_space() -> int:
+    """Bytes of this process's address space (VmSize), 0 if /proc cannot tell."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmSize:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 0
+
+
+def _limit_memory(memory_mb: int) -> None:
+    """Let the address space grow by ``memory_mb`` MB from what it is now (RLIMIT_AS)."""
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
+    soft = _address_space() + memory_mb * 2**20
+    if hard != resource.RLIM_INFINITY:
+        soft = min(soft, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+
+
+def _watch(parent: int, hard_deadline: float, used: Any, origin: list[int]) -> None:
+    """End the child when its parent is gone (re-parented) or long past the deadline; keep
+    the most address space it has added (since ``origin[0]``, once set) in ``used``."""
+    while True:
+        if os.getppid() != parent or time.monotonic() > hard_deadline:
+            os._exit(4)
+        if origin[0]:
+            used.value = max(used.value, _address_space() - origin[0])
+        time.sleep(WATCH_INTERVAL_S)
+
+
+# what a failed allocation looks like when it does not come as MemoryError: clingo's own
+# bad_alloc, a solver thread that cannot get its stack (EAGAIN)
+_NO_MEMORY = ("bad_alloc", "Resource temporarily unavailable", "Cannot allocate memory")
+# a child that dies of a signal after adding this share of its memory limit ran out of it
+# (glibc aborts when a new thread cannot get its thread-local storage)
+_NEAR_LIMIT = 0.75
+
+
+def _portable(exc: BaseException) -> tuple[str, Any]:
+    """An error as a message the parent can raise again: the planner's errors whole (class,
+    args, fields: their constructors take other arguments than ``args``), anything else as
+    its type, text and traceback."""
+    if isinstance(exc, PlanningError):
+        return ("error", (type(exc), exc.args, dict(vars(exc))))
+    text = "".join(traceback.format_exception(exc))
+    return ("crash", (type(exc).__name__, str(exc), text))
+
+
+def _child(
+    conn: Connection,
+    target: Callable[..., Any],
+    args: tuple[Any, ...],
+    limit: tuple[float, str, float],
+    memory_mb: int | None,
+    level: int,
+    used: Any,
+) -> None:
+    seconds, name, remaining = limit
+    deadline = Deadline(
+        seconds,
+        name,
+        at=time.monotonic() + remaining,
+        on_stage=lambda stage: conn.send(("stage", stage)),
+    )
+    hard_deadline = deadline.at + KILL_GRACE_S + ORPHAN_GRACE_S
+    origin = [0]
+    watch = threading.Thread(
+        target=_watch,
+        args=(os.getppid(), hard_deadline, used, origin),
+        name="opsynth-planner-watch",
+        daemon=True,
+    )
+    watch.start()
+    root = logging.getLogger()
+    root.handlers[:] = [_ToParent(conn)]
+    root.setLevel(level)
+    if memory_mb is not None:
+        origin[0] = _address_space()
+        _limit_memory(memory_mb)
+    message: tuple[str, Any] | None = None
+    try:
+        with within(deadline):
+            message = ("ok", target(*args))
+    except MemoryError as exc:
+        if memory_mb is None:
+            message = _portable(exc)
+        # else: below, once the frames (and the ground program in them) are freed
+    except RuntimeError as exc:
+        if memory_mb is None or not any(m in str(exc) for m in _NO_MEMORY):
+            message = _portable(exc)
+    except BaseException as exc:  # the child's boundary: everything goes back
+        message = _portable(exc)
+    if message is None:
+        assert memory_mb is not None
+        message = _portable(PlanningMemoryError(deadline.stage, memory_mb, _memory(memory_mb)))
+    try:
+        conn.send(message)
+    except Exception as exc:  # e.g. an answer that does not pickle
+        conn.send(_portable(PlannerProcessError(f"the planner's answer could not be sent: {exc}")))
+    conn.close()
+
+
+def _memory(memory_mb: int | None) -> str:
+    return f"{MEMORY_SETTING}={memory_mb}"
+
+
+def _rebuilt(cls: type[BaseException], args: tuple[Any, ...], fields: dict[str, Any]) -> Any:
+    exc = cls.__new__(cls)
+    exc.args = args
+    exc.__dict__.update(fields)
+    return exc
+
+
+def _signal_name(code: int | None) -> str:
+    if code is None or code >= 0:
+        return f"exit code {code}"
+    try:
+        return f"signal {signal.Signals(-code).name}"
+    except ValueError:
+        return f"signal {-code}"
+
+
+class PlannerProcess:
+    """Planner calls in a child process, killed at their deadline, with ``memory_mb`` MB of
+    address space to grow by (None: no memory limit); ``deadline_s`` caps each call's
+    deadline (None: the request's own timeout alone). See the module docstring."""
+
+    def __init__(
+        self,
+        deadline_s: float | None = None,
+        memory_mb: int | None = None,
+        start_method: str = "forkserver",
+    ) -> None:
+        self.deadline_s = deadline_s
+        self.memory_mb = memory_mb
+        self._ctx = multiprocessing.get_context(start_method)
+        self.last_pid: int | None = None  # the child of the latest call (for tests, logs)
+
+    def warm(self) -> None:
+        """Start the fork server if it is not running (a cold start imports the planner in
+        it: a few tenths of a second, which no deadline should pay)."""
+        if self._ctx.get_start_method() != "forkserver":
+            return
+        from multiprocessing import forkserver
+
+        server = forkserver._forkserver
+        if getattr(server, "_forkserver_pid", None) is not None:
+            # running already: it keeps its preload (the job backend's has imported the whole
+            # pipeline, the planner with it)
+            return
+        # a new one imports the planner and, as multiprocessing's default does, the main
+        # module; one child waits for its imports to finish
+        self._ctx.set_forkserver_preload(["__main__", "opsynth.planner"])
+        forkserver.ensure_running()
+        proc = self._ctx.Process(target=os.getpid)  # type: ignore[attr-defined]
+        proc.start()
+        proc.join()
+
+    def deadline(self, request: PlanRequest) -> Deadline:
+        """The one deadline for a planning call (or stage) on ``request``, started now, after
+        the fork server is warm."""
+        self.warm()
+        return deadline_for(request, self.deadline_s)
+
+    def plan(self, request: PlanRequest, *, deadline: Deadline | None = None) -> Plan:
+        """``planner.plan`` in a child; ``deadline`` may be shared with other calls."""
+        deadline = deadline or self.deadline(request)
+        result: Plan = self.call(selection.plan, (request,), deadline)
+        return result
+
+    def why_not(
+        self,
+        request: PlanRequest,
+        element: str,
+        baseline: Plan | None = None,
+        *,
+        deadline: Deadline | None = None,
+    ) -> WhyNot:
+        """``planner.why_not`` in a child; ``deadline`` may be shared with other calls."""
+        deadline = deadline or self.deadline(request)
+        # the request is the child's to plan; a baseline travels as it is
+        result: WhyNot = self.call(selection.why_not, (request, element, baseline), deadline)
+        return result
+
+    def call(self, target: Callable[..., T], args: tuple[Any, ...], deadline: Deadline) -> T:
+        """``target(*args)`` in a child under ``deadline``; ``target`` must be importable by
+        name in the child (a module-level function of ``opsynth.planner``: the fork server
+        has imported the planner, nothing else)."""
+        deadline.check("the start of the planner process")
+        self.warm()
+        parent_conn, child_conn = self._ctx.Pipe(duplex=False)
+        level = logging.getLogger("opsynth").getEffectiveLevel()
+        limit = (deadline.seconds, deadline.limit, deadline.remaining())
+        used = self._ctx.Value("q", 0, lock=False)  # bytes the child added (shared memory)
+        proc = self._ctx.Process(  # type: ignore[attr-defined]
+            target=_child,
+            args=(child_conn, target, args, limit, self.memory_mb, level, used),
+            name="opsynth-planner",
+            daemon=False,
+        )
+        proc.start()
+        self.last_pid = proc.pid
+        child_conn.close()
+        try:
+            return self._answer(parent_conn, proc, deadline, used)
+        finally:
+            if proc.is_alive():
+                proc.kill()
+            proc.join()
+            parent_conn.close()
+
+    def _answer(
+        self,
+        conn: Connection,
+        proc: multiprocessing.process.BaseProcess,
+        deadline: Deadline,
+        used: Any,
+    ) -> Any:
+        stage = "the start of the planner process"
+        while True:
+            left = deadline.remaining() + KILL_GRACE_S
+            if left <= 0 or not conn.poll(left):
+                proc.kill()  # grounding cannot be interrupted: the child goes, whatever it does
+                raise PlanningTimeoutError(stage, deadline.seconds, deadline.limit)
+            try:
+                kind, payload = conn.recv()
+            except EOFError:
+                proc.join(1.0)
+                memory_mb = self.memory_mb
+                if memory_mb and used.value >= _NEAR_LIMIT * memory_mb * 2**20:
+                    raise PlanningMemoryError(stage, memory_mb, _memory(memory_mb)) from None
+                raise PlannerProcessError(
+                    f"the planner process ended without an answer ({_signal_name(proc.exitcode)})"
+                    f" during {stage}"
+                    + (f" (memory limit {_memory(self.memory_mb)})" if self.memory_mb else "")
+                ) from None
+            if kind == "stage":
+                stage = payload
+                deadline.stage = payload
+            elif kind == "log":
+                name, levelno, text = payload
+                logging.getLogger(name).log(levelno, "%s", text)
+            elif kind == "ok":
+                return payload
+            elif kind == "error":
+                raise _rebuilt(*payload)
+            else:
+                name, text, trace = payload
+                logger.error("the planner process failed:\n%s", trace)
+                raise PlannerProcessError(f"the planner process failed: {name}: {text}")
+
+
+__all__ = [
+    "DEADLINE_SETTING",
+    "MEMORY_SETTING",
+    "PlannerProcess",
+    "deadline_for",
+    "plan",
+    "why_not",
+]

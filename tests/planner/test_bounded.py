@@ -1,0 +1,143 @@
+"""Planning bounded as a whole (issue #13 item 2): one deadline for grounding, solving and the
+unsat-core loop; in a child process, killed at the deadline and held to a memory limit."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from opsynth.knowledge import KnowledgeBase
+from opsynth.knowledge.loader import knowledge_base_from_data
+from opsynth.knowledge.synthetic import generate_data
+from opsynth.planner import (
+    Deadline,
+    InvalidRequestError,
+    PlannerProcess,
+    PlannerProcessError,
+    PlanningMemoryError,
+    PlanningTimeoutError,
+    Unsatisfiable,
+    deadline_for,
+    make_request,
+    plan,
+    why_not,
+)
+
+MAL03 = {"FI101.PV": "up", "PC130.PV": "up"}
+NO_PLAN = {  # the heat exchanger with its valve stuck and the process valve excluded
+    "TC1.PV": "down",
+    "TC1.MV": "up",
+    "FI2.PV": "down",
+    "FI1.PV": "normal",
+    "TI2.PV": "normal",
+    "TV1.POS": "down",
+}
+
+
+def _deep(elements: int, max_path_length: int) -> KnowledgeBase:
+    data, document = generate_data(elements)
+    data.setdefault("planner", {})["max_path_length"] = max_path_length
+    return knowledge_base_from_data(data, file="<dense>", documents={"notes": document})
+
+
+@pytest.fixture(scope="module")
+def dense() -> KnowledgeBase:
+    """50 level loops followed 200 rules deep: a small valid base whose diagnosis takes
+    seconds to ground (the whole plan some 20 s)."""
+    return _deep(250, 200)
+
+
+@pytest.fixture(scope="module")
+def large() -> KnowledgeBase:
+    """100 level loops followed 50 rules deep: its diagnosis grounds to tens of MB."""
+    return _deep(500, 50)
+
+
+def test_one_deadline_spans_every_stage(vam) -> None:
+    stages: list[str] = []
+    deadline = Deadline(30, "test", on_stage=stages.append)
+    plan(make_request(vam, MAL03, ["PC130.PV"]), deadline=deadline)
+    assert stages == [
+        "grounding for diagnosis",
+        "solving for diagnosis",
+        "grounding for selection",
+        "solving for selection",
+    ]
+
+
+def test_the_unsat_core_loop_draws_on_the_same_deadline(exchanger) -> None:
+    stages: list[str] = []
+    request = make_request(exchanger, NO_PLAN, ["TC1.PV"], exclude=("FV1.MV",))
+    with pytest.raises(Unsatisfiable):
+        plan(request, deadline=Deadline(30, "test", on_stage=stages.append))
+    assert "unsat core for selection" in stages
+    assert stages[-1] == "solving for selection"  # the relaxed solve after the core
+
+
+def test_a_spent_deadline_fails_at_once_naming_the_limit(vam) -> None:
+    request = make_request(vam, MAL03, ["PC130.PV"])
+    with pytest.raises(PlanningTimeoutError) as info:
+        why_not(request, "PC130.MV", deadline=deadline_for(request, deadline_s=1e-9))
+    assert info.value.limit == "OPSYNTH_PLANNER_DEADLINE_S=1e-09"
+    assert "time limit of 1e-09 s (OPSYNTH_PLANNER_DEADLINE_S=1e-09)" in str(info.value)
+    assert info.value.stage == "grounding for diagnosis"
+
+
+def test_the_deadline_is_the_tighter_of_the_base_and_the_cap(vam) -> None:
+    request = make_request(vam, MAL03, ["PC130.PV"])
+    assert deadline_for(request, 60).limit == "planner.timeout_s=10 of knowledge base 'vam-feed'"
+    assert deadline_for(request, 60).seconds == vam.planner.timeout_s
+    assert deadline_for(request, 2).limit == "OPSYNTH_PLANNER_DEADLINE_S=2"
+    mine = make_request(vam, MAL03, ["PC130.PV"], timeout_s=1)
+    assert deadline_for(mine, 60).limit == "the request's timeout_s=1"
+
+
+def test_the_child_answers_with_the_planner_objects(vam) -> None:
+    request = make_request(vam, MAL03, ["PC130.PV"])
+    child = PlannerProcess(deadline_s=30, memory_mb=256)
+    assert child.plan(request) == plan(request)
+    assert child.last_pid is not None and child.last_pid != os.getpid()
+    answer = child.why_not(request, "PC130.MV")
+    assert answer.feasible and answer.forced_plan is not None
+
+
+def test_the_childs_errors_are_raised_again_whole(vam, exchanger) -> None:
+    child = PlannerProcess(deadline_s=30)
+    with pytest.raises(InvalidRequestError) as bad:
+        child.why_not(make_request(vam, MAL03, ["PC130.PV"]), "XX9.SV")
+    assert bad.value.field == "element" and bad.value.item == "XX9.SV"
+    assert str(bad.value).startswith("element 'XX9.SV': not a manipulable element")
+    with pytest.raises(Unsatisfiable) as none:
+        child.plan(make_request(exchanger, NO_PLAN, ["TC1.PV"], exclude=("FV1.MV",)))
+    assert none.value.stage == "selection" and len(none.value.core) == 3
+    assert none.value.diagnosis[0].malfunctions == ("tv1_stuck",)
+
+
+def test_a_dense_base_is_killed_at_the_deadline_naming_it(dense) -> None:
+    request = make_request(dense, {"FI1.PV": "up", "LC1.PV": "up"}, ["LC1.PV"])
+    child = PlannerProcess(deadline_s=0.3)
+    with pytest.raises(PlanningTimeoutError) as info:
+        child.plan(request)
+    # killed while grounding (clingo cannot be interrupted there), not asked to stop
+    assert str(info.value).startswith(
+        "planning stopped at the time limit of 0.3 s (OPSYNTH_PLANNER_DEADLINE_S=0.3) "
+        "during grounding for diagnosis"
+    )
+    assert child.last_pid is not None
+    with pytest.raises(ProcessLookupError):
+        os.kill(child.last_pid, 0)
+
+
+def test_a_base_past_the_memory_limit_fails_naming_it(large) -> None:
+    request = make_request(large, {"FI1.PV": "up", "LC1.PV": "up"}, ["LC1.PV"])
+    with pytest.raises(PlanningMemoryError) as info:
+        PlannerProcess(deadline_s=60, memory_mb=8).plan(request)
+    assert info.value.limit == "OPSYNTH_PLANNER_MEMORY_MB=8"
+    assert "memory limit of 8 MB (OPSYNTH_PLANNER_MEMORY_MB=8) during " in str(info.value)
+
+
+def test_a_child_that_dies_is_a_clear_error() -> None:
+    with pytest.raises(PlannerProcessError) as info:
+        PlannerProcess().call(os.abort, (), Deadline(30))
+    assert "ended without an answer (signal SIGABRT)" in str(info.value)
