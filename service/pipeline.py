@@ -30,13 +30,14 @@ from opsynth.agent.spec import Element, EnvSpec, Objective, ScenarioSpace
 from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
 from opsynth.knowledge import Direction, KnowledgeBase
 from opsynth.planner import (
+    Deadline,
     Plan,
+    PlannerProcess,
     PlanningError,
+    PlanningLimitError,
     Unsatisfiable,
     make_request,
-    plan,
     qualify_readings,
-    why_not,
 )
 from opsynth.planner.explanation import Manipulation
 from opsynth.planner.request import PlanRequest
@@ -63,6 +64,7 @@ from opsynth.service.results import (
     StepEvidence,
     SynthesisResult,
 )
+from opsynth.service.settings import Settings, get_settings
 from opsynth.service.storage import Status
 from opsynth.simulator.plants import DEFAULT_PLANT, PlantDefinition, PlantError, get_plant
 from opsynth.simulator.run import SEED_SCALE, prepare
@@ -180,7 +182,9 @@ def run_pipeline(
     # 1-2. the plant as the planner sees it, qualified against the knowledge base
     seen = observe(name, values, kb, objective.target, plant)
 
-    # 3. plan (or, for a why-not training, the plan re-solved with the element forced)
+    # 3. plan (or, for a why-not training, the plan re-solved with the element forced), in a
+    # child process, under one deadline for the whole stage (the candidates' plans included)
+    planner = planner_process()
     try:
         operator = [(o.tag, o.reading) for o in req.observations]
         given = {tag for tag, _ in operator}
@@ -188,15 +192,16 @@ def run_pipeline(
         plan_request = make_request(
             kb, [*simulated, *operator], [objective.target], equipment=req.equipment
         )
+        deadline = planner.deadline(plan_request)
         if req.force_element:
-            forced = why_not(plan_request, req.force_element)
+            forced = planner.why_not(plan_request, req.force_element, deadline=deadline)
             if forced.forced_plan is None:
                 raise PipelineError(
                     f"no plan uses {req.force_element}: {forced.summary}", Partial(seen)
                 )
             the_plan = forced.forced_plan
         else:
-            the_plan = plan(plan_request)
+            the_plan = planner.plan(plan_request, deadline=deadline)
     except Unsatisfiable as exc:
         failure = PlanningFailure(
             exc.stage,
@@ -224,7 +229,9 @@ def run_pipeline(
     # 4-5. for each candidate plan: env from the plan, PPO (or a stored policy), procedure
     plans = [the_plan]
     if req.training.candidates > 1 and not req.force_element:
-        plans += _runner_up_plans(plan_request, the_plan, req.training.candidates - 1)
+        plans += _runner_up_plans(
+            plan_request, the_plan, req.training.candidates - 1, planner, deadline
+        )
     report.stage(Status.TRAINING)
     runs = []
     for rank, candidate in enumerate(plans, start=1):
@@ -251,12 +258,29 @@ def run_pipeline(
     )
 
 
-def _runner_up_plans(plan_request: PlanRequest, best: Plan, k: int) -> list[Plan]:
-    """The next ``k`` plans by the planner's cost: each rejected element forced in turn."""
+def planner_process() -> PlannerProcess:
+    """The planner's child process under the OPSYNTH_PLANNER_* settings (their defaults if
+    the environment's settings do not validate: the server refused to start with them)."""
+    try:
+        settings = get_settings()
+    except ValueError:
+        settings = Settings.model_construct()
+    return PlannerProcess(settings.planner_deadline_s, settings.planner_memory_mb)
+
+
+def _runner_up_plans(
+    plan_request: PlanRequest, best: Plan, k: int, planner: PlannerProcess, deadline: Deadline
+) -> list[Plan]:
+    """The next ``k`` plans by the planner's cost: each rejected element forced in turn,
+    within what is left of the planning stage's deadline (the plans found by then, if it
+    passes)."""
     forced = []
     for alt in best.alternatives:
         try:
-            answer = why_not(plan_request, alt.element, baseline=best)
+            answer = planner.why_not(plan_request, alt.element, baseline=best, deadline=deadline)
+        except PlanningLimitError as exc:
+            logger.warning("candidate plans: %s; going on with those found", exc)
+            break
         except PlanningError:
             continue
         if answer.forced_plan is not None and answer.forced_plan.elements != best.elements:

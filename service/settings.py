@@ -96,6 +96,26 @@ class Settings(BaseSettings):
         100, ge=0, le=100_000, description="uploaded knowledge bases stored at once"
     )
     # -- end of limits ------------------------------------------------------------------------
+    # -- planner (issue #13 item 2): planning runs in a child process under these ------------
+    planner_deadline_s: float = Field(
+        60.0,
+        gt=0,
+        le=3600,
+        description=(
+            "cap on a knowledge base's planner.timeout_s: one deadline for a whole planning "
+            "call (grounding, solving, the unsat-core loop), at which its process is killed"
+        ),
+    )
+    planner_memory_mb: int = Field(
+        1024,
+        ge=16,
+        le=1_048_576,
+        description=(
+            "MB of address space (RLIMIT_AS) a planning call's process may add to what it "
+            "starts with"
+        ),
+    )
+    # -- end of planner ----------------------------------------------------------------------
 
     @field_validator("api_token")
     @classmethod

@@ -6,6 +6,7 @@
 | ``NotFoundError``, storage ``ProcedureNotFoundError``   | 404    | ErrorBody             |
 | ``ConflictError``, storage ``StorageError``             | 409    | ErrorBody             |
 | ``TooLargeError``                                       | 413    | ErrorBody             |
+| planner ``PlanningLimitError`` (time, memory)           | 413    | ErrorBody             |
 | ``InvalidInputError``, request validation               | 422    | ValidationErrorBody   |
 | ``LintFailedError``                                     | 422    | ValidationErrorBody   |
 
@@ -31,6 +32,7 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
 
 from opsynth.knowledge import LintIssue
+from opsynth.planner.errors import PlanningLimitError
 from opsynth.service.errors import (
     ConflictError,
     InvalidInputError,
@@ -75,7 +77,10 @@ _DESCRIPTIONS = {
     401: "the API token is missing or wrong (OPSYNTH_API_TOKEN is set)",
     404: "no such procedure, knowledge base or document",
     409: "the state does not allow it (exists already, not ready yet, already finished)",
-    413: "the submission exceeds a size limit (the message names the setting)",
+    413: (
+        "a limit is exceeded: a size, or the planner's time or memory (the message names "
+        "the setting and its value)"
+    ),
     422: "the request is invalid; each problem names its field (or file and line)",
 }
 
@@ -190,7 +195,7 @@ def _status_of(exc: Exception) -> int:
         return 401
     if isinstance(exc, NotFoundError | ProcedureNotFoundError):
         return 404
-    if isinstance(exc, TooLargeError):
+    if isinstance(exc, TooLargeError | PlanningLimitError):
         return 413
     if isinstance(exc, InvalidInputError | LintFailedError):
         return 422
@@ -233,4 +238,8 @@ def register_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(StorageError)
     async def _storage(_request: Request, exc: StorageError) -> JSONResponse:
+        return error_response(exc)
+
+    @app.exception_handler(PlanningLimitError)
+    async def _planning_limit(_request: Request, exc: PlanningLimitError) -> JSONResponse:
         return error_response(exc)

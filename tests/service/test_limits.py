@@ -13,13 +13,14 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from opsynth.knowledge import load_knowledge_base
+from opsynth.knowledge import Direction, load_knowledge_base
 from opsynth.knowledge.loader import (
     MAX_PLANNER_TIMEOUT_S,
     MAX_YAML_DEPTH,
     lint_knowledge_base,
     parse_yaml,
 )
+from opsynth.planner.solving import GroundProgram
 from opsynth.service.api.errors import EXCERPT_CHARS, MAX_MESSAGE_CHARS, MAX_PROBLEMS
 from opsynth.service.api.main import create_app, knowledge_repository
 from opsynth.service.knowledge_bases import (
@@ -27,8 +28,10 @@ from opsynth.service.knowledge_bases import (
     KnowledgeBaseRepository,
     UploadLimits,
 )
+from opsynth.service.results import Observed, Partial
+from opsynth.service.serialization import dump
 from opsynth.service.settings import Settings
-from opsynth.service.storage import Store
+from opsynth.service.storage import Status, Store
 
 BODY = {"scenario": {"name": "mal03", "params": {"magnitude": 1.2}}, "training": {"timesteps": 64}}
 
@@ -375,3 +378,40 @@ def test_knowledge_numbers_are_finite_and_in_range(tmp_path, old, new, code, mes
     issues = lint_knowledge_base(write_base(tmp_path, vam_files(**{old: new})))
     assert [i.code for i in issues] == [code], issues
     assert message in issues[0].message and issues[0].line is not None
+
+
+# -- planning (issue #13 item 2) ----------------------------------------------------------------
+
+
+def observed_procedure(client: TestClient) -> str:
+    """A failed procedure with its observations stored: what a why-not plans from."""
+    store = client.app.state.store
+    row = store.create(BODY)
+    up = {"FI101.PV": Direction.UP, "PC130.PV": Direction.UP}
+    seen = Observed(2.0, {"FI101.PV": 1.1, "PC130.PV": 0.8}, up)
+    store.update(row.id, Status.FAILED, result=dump(Partial(seen)), error="stopped here")
+    return row.id
+
+
+def test_why_not_plans_in_a_child_process_not_in_the_server(client, monkeypatch):
+    def in_the_server(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the server process grounded a knowledge base")
+
+    # the child imports the planner afresh (fork server): only this process is patched
+    monkeypatch.setattr(GroundProgram, "__init__", in_the_server)
+    r = client.post(
+        f"/procedures/{observed_procedure(client)}/why-not", json={"element": "PC130.MV"}
+    )
+    assert r.status_code == 200, r.text
+    assert r.json()["feasible"] is True and r.json()["forced_plan"]["manipulations"]
+
+
+def test_why_not_past_the_planner_deadline_is_a_413_naming_it(tmp_path):
+    client = bare_client(tmp_path, planner_deadline_s=1e-9)
+    r = client.post(
+        f"/procedures/{observed_procedure(client)}/why-not", json={"element": "PC130.MV"}
+    )
+    assert_bounded(r, 413)
+    assert r.json()["detail"].startswith(
+        "planning stopped at the time limit of 1e-09 s (OPSYNTH_PLANNER_DEADLINE_S=1e-09)"
+    )

@@ -13,8 +13,20 @@ from fastapi.responses import StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
 from opsynth.knowledge import KnowledgeBase, ManipulableKind
-from opsynth.planner import InvalidRequestError, PlanningError, make_request, why_not
-from opsynth.service.api.deps import DispatcherDep, KnowledgeBasesDep, StoreDep, TokenDep
+from opsynth.planner import (
+    InvalidRequestError,
+    PlannerProcess,
+    PlanningError,
+    PlanningLimitError,
+    make_request,
+)
+from opsynth.service.api.deps import (
+    DispatcherDep,
+    KnowledgeBasesDep,
+    SettingsDep,
+    StoreDep,
+    TokenDep,
+)
 from opsynth.service.api.errors import error_responses
 from opsynth.service.errors import (
     ConflictError,
@@ -269,6 +281,11 @@ def get_explanation(procedure_id: ProcedureId, store: StoreDep) -> ExplanationPu
     response_model=WhyNotPublic,
     dependencies=[TokenDep],
     summary="The contrastive answer for one element: the plan re-solved with it forced",
+    description=(
+        "Planned in a child process under one deadline (the base's `planner.timeout_s`, "
+        "capped by OPSYNTH_PLANNER_DEADLINE_S) and a memory limit "
+        "(OPSYNTH_PLANNER_MEMORY_MB); past either, a 413 names it."
+    ),
     responses=error_responses(401, 404, 409, 413, 422),
 )
 def why_not_element(
@@ -277,6 +294,7 @@ def why_not_element(
     store: StoreDep,
     dispatcher: DispatcherDep,
     knowledge_bases: KnowledgeBasesDep,
+    settings: SettingsDep,
 ) -> WhyNotPublic:
     row = store.get(procedure_id)
     result = stored_result(row)
@@ -302,10 +320,14 @@ def why_not_element(
                 raise ConflictError(str(exc)) from exc
             target = plant.reward_tag
         goals = [target]
+    # the server never grounds a base itself: the planner runs in a child, killed at the limits
+    planner = PlannerProcess(settings.planner_deadline_s, settings.planner_memory_mb)
     try:
-        answer = why_not(make_request(kb, seen.qualified, goals), body.element)
+        answer = planner.why_not(make_request(kb, seen.qualified, goals), body.element)
     except InvalidRequestError as exc:
         raise InvalidInputError(("body", "element"), str(exc)) from exc
+    except PlanningLimitError:
+        raise  # a 413 naming the limit (api/errors.py)
     except PlanningError as exc:
         raise ConflictError(str(exc)) from exc
     training = None
