@@ -20,12 +20,14 @@ It lives in ``planner`` rather than ``service``: it bounds planner calls and nee
 but the planner (the service passes its settings in as numbers), so the child imports only
 ``opsynth.planner`` and clingo, and ``opsynth plan`` could use it as well.
 
-Children come from multiprocessing's fork server, which imports the planner once and forks
-each child from it: a call costs a fork and the pickling of the request and the answer, not
-an interpreter start. In the API server the fork server is the job backend's (it has imported
-the whole pipeline; the memory limit counts from what the child starts with); in a job worker
-the first call starts one of its own (:meth:`PlannerProcess.warm`, before the deadline starts).
-A child ends itself if its parent goes away or is stopped well past the deadline.
+Children come from multiprocessing's fork server by default, which imports the planner once
+and forks each child from it: a call costs a fork and the pickling of the request and the
+answer, not an interpreter start. In the API server the fork server is the job backend's (it
+has imported the whole pipeline; the memory limit counts from what the child starts with);
+a process with none starts one that imports just the planner (:meth:`PlannerProcess.warm`,
+before any deadline starts). A caller whose other threads hold nothing the child needs may
+fork directly (``start_method="fork"``: the pipeline's worker does). A child ends itself if
+its parent goes away or is stopped well past the deadline.
 """
 
 from __future__ import annotations
@@ -97,6 +99,32 @@ def why_not(
     plan (when not given) and the forced plan share it."""
     with within(deadline or deadline_for(request)):
         return selection.why_not(request, element, baseline)
+
+
+def next_plans(
+    request: PlanRequest, best: Plan, k: int, *, deadline: Deadline | None = None
+) -> tuple[Plan, ...]:
+    """The next ``k`` plans after ``best`` by the planner's cost: each rejected element
+    forced in turn (``why_not``), the distinct ones, cheapest first. All share one deadline;
+    when it passes, the plans found by then."""
+    forced: list[Plan] = []
+    with within(deadline or deadline_for(request)):
+        for alt in best.alternatives:
+            try:
+                answer = selection.why_not(request, alt.element, best)
+            except PlanningTimeoutError as exc:
+                logger.warning("candidate plans: %s; going on with the %d found", exc, len(forced))
+                break
+            except PlanningError:
+                continue
+            if answer.forced_plan is not None and answer.forced_plan.elements != best.elements:
+                forced.append(answer.forced_plan)
+    forced.sort(key=lambda p: p.cost)
+    unique: list[Plan] = []
+    for p in forced:
+        if all(p.elements != q.elements for q in unique):
+            unique.append(p)
+    return tuple(unique[:k])
 
 
 # --- the child process -----------------------------------------------------------------------
@@ -300,6 +328,14 @@ class PlannerProcess:
         result: WhyNot = self.call(selection.why_not, (request, element, baseline), deadline)
         return result
 
+    def next_plans(
+        self, request: PlanRequest, best: Plan, k: int, *, deadline: Deadline | None = None
+    ) -> tuple[Plan, ...]:
+        """:func:`next_plans` in one child; ``deadline`` may be shared with other calls."""
+        deadline = deadline or self.deadline(request)
+        result: tuple[Plan, ...] = self.call(next_plans, (request, best, k), deadline)
+        return result
+
     def call(self, target: Callable[..., T], args: tuple[Any, ...], deadline: Deadline) -> T:
         """``target(*args)`` in a child under ``deadline``; ``target`` must be importable by
         name in the child (a module-level function of ``opsynth.planner``: the fork server
@@ -373,6 +409,7 @@ __all__ = [
     "MEMORY_SETTING",
     "PlannerProcess",
     "deadline_for",
+    "next_plans",
     "plan",
     "why_not",
 ]

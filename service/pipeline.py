@@ -30,7 +30,6 @@ from opsynth.agent.spec import Element, EnvSpec, Objective, ScenarioSpace
 from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
 from opsynth.knowledge import Direction, KnowledgeBase
 from opsynth.planner import (
-    Deadline,
     Plan,
     PlannerProcess,
     PlanningError,
@@ -40,7 +39,6 @@ from opsynth.planner import (
     qualify_readings,
 )
 from opsynth.planner.explanation import Manipulation
-from opsynth.planner.request import PlanRequest
 from opsynth.service.errors import NotFoundError, PipelineError
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
 from opsynth.service.models import (
@@ -229,9 +227,13 @@ def run_pipeline(
     # 4-5. for each candidate plan: env from the plan, PPO (or a stored policy), procedure
     plans = [the_plan]
     if req.training.candidates > 1 and not req.force_element:
-        plans += _runner_up_plans(
-            plan_request, the_plan, req.training.candidates - 1, planner, deadline
-        )
+        # the next plans by the planner's cost, within what is left of the stage's deadline
+        try:
+            plans += planner.next_plans(
+                plan_request, the_plan, req.training.candidates - 1, deadline=deadline
+            )
+        except PlanningLimitError as exc:
+            logger.warning("candidate plans: %s; going on with the best plan alone", exc)
     report.stage(Status.TRAINING)
     runs = []
     for rank, candidate in enumerate(plans, start=1):
@@ -260,37 +262,20 @@ def run_pipeline(
 
 def planner_process() -> PlannerProcess:
     """The planner's child process under the OPSYNTH_PLANNER_* settings (their defaults if
-    the environment's settings do not validate: the server refused to start with them)."""
+    the environment's settings do not validate: the server refused to start with them).
+
+    Forked from this process (not from a fork server: a job's worker would start one for
+    its one or two calls, an interpreter importing the planner, ~0.4 s of CPU a job). Forking
+    is safe here: the worker has not started training (no torch threads), its other threads
+    (heartbeat, parent watch) only sleep and write heartbeats, and the child touches neither
+    the database nor torch, and ends with ``os._exit``."""
     try:
         settings = get_settings()
     except ValueError:
         settings = Settings.model_construct()
-    return PlannerProcess(settings.planner_deadline_s, settings.planner_memory_mb)
-
-
-def _runner_up_plans(
-    plan_request: PlanRequest, best: Plan, k: int, planner: PlannerProcess, deadline: Deadline
-) -> list[Plan]:
-    """The next ``k`` plans by the planner's cost: each rejected element forced in turn,
-    within what is left of the planning stage's deadline (the plans found by then, if it
-    passes)."""
-    forced = []
-    for alt in best.alternatives:
-        try:
-            answer = planner.why_not(plan_request, alt.element, baseline=best, deadline=deadline)
-        except PlanningLimitError as exc:
-            logger.warning("candidate plans: %s; going on with those found", exc)
-            break
-        except PlanningError:
-            continue
-        if answer.forced_plan is not None and answer.forced_plan.elements != best.elements:
-            forced.append(answer.forced_plan)
-    forced.sort(key=lambda p: p.cost)
-    unique: list[Plan] = []
-    for p in forced:
-        if all(p.elements != q.elements for q in unique):
-            unique.append(p)
-    return unique[:k]
+    return PlannerProcess(
+        settings.planner_deadline_s, settings.planner_memory_mb, start_method="fork"
+    )
 
 
 def family_key(

@@ -23,6 +23,7 @@ from opsynth.planner import (
     plan,
     why_not,
 )
+from opsynth.planner.bounded import next_plans
 
 MAL03 = {"FI101.PV": "up", "PC130.PV": "up"}
 NO_PLAN = {  # the heat exchanger with its valve stuck and the process valve excluded
@@ -100,6 +101,17 @@ def test_the_child_answers_with_the_planner_objects(vam) -> None:
     assert child.last_pid is not None and child.last_pid != os.getpid()
     answer = child.why_not(request, "PC130.MV")
     assert answer.feasible and answer.forced_plan is not None
+
+
+def test_the_next_plans_come_from_one_forked_child_within_the_deadline(vam) -> None:
+    request = make_request(vam, MAL03, ["PC130.PV"])
+    best = plan(request)
+    child = PlannerProcess(deadline_s=30, start_method="fork")
+    runners = child.next_plans(request, best, 2)
+    assert runners and child.last_pid != os.getpid()
+    assert all(p.elements != best.elements and p.cost >= best.cost for p in runners)
+    # a spent deadline: the plans found by then (none), not an error
+    assert next_plans(request, best, 2, deadline=deadline_for(request, 1e-9)) == ()
 
 
 def test_the_childs_errors_are_raised_again_whole(vam, exchanger) -> None:
