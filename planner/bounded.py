@@ -294,8 +294,9 @@ class PlannerProcess:
             # running already: it keeps its preload (the job backend's has imported the whole
             # pipeline, the planner with it)
             return
-        # a new one imports the planner and, as multiprocessing's default does, the main
-        # module; one child waits for its imports to finish
+        # a new one imports the planner (and "__main__", multiprocessing's default, which
+        # Python 3.11 skips: each child runs the main module's top level, as spawned ones do);
+        # one child waits for its imports to finish
         self._ctx.set_forkserver_preload(["__main__", "opsynth.planner"])
         forkserver.ensure_running()
         proc = self._ctx.Process(target=os.getpid)  # type: ignore[attr-defined]
