@@ -27,7 +27,7 @@ has imported the whole pipeline; the memory limit counts from what the child sta
 a process with none starts one that imports just the planner (:meth:`PlannerProcess.warm`,
 before any deadline starts). A caller whose other threads hold nothing the child needs may
 fork directly (``start_method="fork"``: the pipeline's worker does). A child ends itself if
-its parent goes away or is stopped well past the deadline.
+its caller ends, or is stopped well past the deadline.
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ MEMORY_SETTING = "OPSYNTH_PLANNER_MEMORY_MB"
 # the child reports its own timeout at the deadline when it is solving; the parent waits this
 # much longer for that report before it kills the child (which it does at once when grounding)
 KILL_GRACE_S = 0.2
-# a child whose parent is stopped (SIGSTOP) ends itself this long after the deadline
+# a child whose caller is stopped (SIGSTOP) ends itself this long after the deadline
 ORPHAN_GRACE_S = 2.0
 WATCH_INTERVAL_S = 0.05
 
@@ -163,11 +163,26 @@ def _limit_memory(memory_mb: int) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
-def _watch(parent: int, hard_deadline: float, used: Any, origin: list[int]) -> None:
-    """End the child when its parent is gone (re-parented) or long past the deadline; keep
-    the most address space it has added (since ``origin[0]``, once set) in ``used``."""
+def _identity(pid: int) -> str | None:
+    """Process ``pid``'s start time (from /proc: a pid reused later has another), None if it
+    has ended (gone, or a zombie)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rpartition(")")[2].split()
+    except OSError:
+        return None
+    return None if fields[0] in ("Z", "X") else fields[19]
+
+
+def _watch(
+    caller: tuple[int, str | None], hard_deadline: float, used: Any, origin: list[int]
+) -> None:
+    """End the child when its caller has ended or long past the deadline; keep the most
+    address space it has added (since ``origin[0]``, once set) in ``used``. (The caller, not
+    the parent: a fork server's child is the fork server's, which lives as long as any.)"""
+    pid, started = caller
     while True:
-        if os.getppid() != parent or time.monotonic() > hard_deadline:
+        if _identity(pid) != started or time.monotonic() > hard_deadline:
             os._exit(4)
         if origin[0]:
             used.value = max(used.value, _address_space() - origin[0])
@@ -200,6 +215,7 @@ def _child(
     memory_mb: int | None,
     level: int,
     used: Any,
+    caller: tuple[int, str | None],
 ) -> None:
     seconds, name, remaining = limit
     deadline = Deadline(
@@ -212,7 +228,7 @@ def _child(
     origin = [0]
     watch = threading.Thread(
         target=_watch,
-        args=(os.getppid(), hard_deadline, used, origin),
+        args=(caller, hard_deadline, used, origin),
         name="opsynth-planner-watch",
         daemon=True,
     )
@@ -347,9 +363,10 @@ class PlannerProcess:
         level = logging.getLogger("opsynth").getEffectiveLevel()
         limit = (deadline.seconds, deadline.limit, deadline.remaining())
         used = self._ctx.Value("q", 0, lock=False)  # bytes the child added (shared memory)
+        caller = (os.getpid(), _identity(os.getpid()))
         proc = self._ctx.Process(  # type: ignore[attr-defined]
             target=_child,
-            args=(child_conn, target, args, limit, self.memory_mb, level, used),
+            args=(child_conn, target, args, limit, self.memory_mb, level, used, caller),
             name="opsynth-planner",
             daemon=False,
         )
