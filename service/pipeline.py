@@ -18,7 +18,7 @@ import json
 import logging
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 from opsynth.agent.baselines import OracleCache, OracleResult, oracle
 from opsynth.agent.config import dump
@@ -31,15 +31,15 @@ from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
 from opsynth.knowledge import Direction, KnowledgeBase
 from opsynth.planner import (
     Plan,
+    PlannerProcess,
     PlanningError,
+    PlanningLimitError,
     Unsatisfiable,
     make_request,
-    plan,
     qualify_readings,
-    why_not,
 )
 from opsynth.planner.explanation import Manipulation
-from opsynth.planner.request import PlanRequest
+from opsynth.service.context import JobContext
 from opsynth.service.errors import NotFoundError, PipelineError
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
 from opsynth.service.models import (
@@ -63,12 +63,10 @@ from opsynth.service.results import (
     StepEvidence,
     SynthesisResult,
 )
-from opsynth.service.storage import Status
+from opsynth.service.settings import Settings, get_settings
+from opsynth.service.storage import Status, Store
 from opsynth.simulator.plants import DEFAULT_PLANT, PlantDefinition, PlantError, get_plant
 from opsynth.simulator.run import SEED_SCALE, prepare
-
-if TYPE_CHECKING:  # the jobs module runs this pipeline: imported for the annotation only
-    from opsynth.service.jobs import JobContext
 
 logger = logging.getLogger(__name__)
 
@@ -180,7 +178,9 @@ def run_pipeline(
     # 1-2. the plant as the planner sees it, qualified against the knowledge base
     seen = observe(name, values, kb, objective.target, plant)
 
-    # 3. plan (or, for a why-not training, the plan re-solved with the element forced)
+    # 3. plan (or, for a why-not training, the plan re-solved with the element forced), in a
+    # child process, under one deadline for the whole stage (the candidates' plans included)
+    planner = planner_process()
     try:
         operator = [(o.tag, o.reading) for o in req.observations]
         given = {tag for tag, _ in operator}
@@ -188,15 +188,16 @@ def run_pipeline(
         plan_request = make_request(
             kb, [*simulated, *operator], [objective.target], equipment=req.equipment
         )
+        deadline = planner.deadline(plan_request)
         if req.force_element:
-            forced = why_not(plan_request, req.force_element)
+            forced = planner.why_not(plan_request, req.force_element, deadline=deadline)
             if forced.forced_plan is None:
                 raise PipelineError(
                     f"no plan uses {req.force_element}: {forced.summary}", Partial(seen)
                 )
             the_plan = forced.forced_plan
         else:
-            the_plan = plan(plan_request)
+            the_plan = planner.plan(plan_request, deadline=deadline)
     except Unsatisfiable as exc:
         failure = PlanningFailure(
             exc.stage,
@@ -224,7 +225,13 @@ def run_pipeline(
     # 4-5. for each candidate plan: env from the plan, PPO (or a stored policy), procedure
     plans = [the_plan]
     if req.training.candidates > 1 and not req.force_element:
-        plans += _runner_up_plans(plan_request, the_plan, req.training.candidates - 1)
+        # the next plans by the planner's cost, within what is left of the stage's deadline
+        try:
+            plans += planner.next_plans(
+                plan_request, the_plan, req.training.candidates - 1, deadline=deadline
+            )
+        except PlanningLimitError as exc:
+            logger.warning("candidate plans: %s; going on with the best plan alone", exc)
     report.stage(Status.TRAINING)
     subdirs = [ctx.workdir / f"candidate-{r}" for r in range(1, len(plans) + 1)]
     if len(plans) == 1:
@@ -300,8 +307,6 @@ class _Quiet:
 def train_candidate(job: CandidateJob) -> tuple[Procedure, TrainingResult | None, Reused | None]:
     """Train one candidate plan from scratch in this process (a Ray task's body): the base,
     plant, scenario and objective are resolved again from the request, as the job did."""
-    from opsynth.service.jobs import JobContext
-    from opsynth.service.storage import Store
 
     c = job.context
     req = SynthesizeCreate.model_validate(job.request)
@@ -318,22 +323,22 @@ def train_candidate(job: CandidateJob) -> tuple[Procedure, TrainingResult | None
     return _procedure_for(job.plan, req, plant, name, values, objective, kb, ctx, workdir, _Quiet())
 
 
-def _runner_up_plans(plan_request: PlanRequest, best: Plan, k: int) -> list[Plan]:
-    """The next ``k`` plans by the planner's cost: each rejected element forced in turn."""
-    forced = []
-    for alt in best.alternatives:
-        try:
-            answer = why_not(plan_request, alt.element, baseline=best)
-        except PlanningError:
-            continue
-        if answer.forced_plan is not None and answer.forced_plan.elements != best.elements:
-            forced.append(answer.forced_plan)
-    forced.sort(key=lambda p: p.cost)
-    unique: list[Plan] = []
-    for p in forced:
-        if all(p.elements != q.elements for q in unique):
-            unique.append(p)
-    return unique[:k]
+def planner_process() -> PlannerProcess:
+    """The planner's child process under the OPSYNTH_PLANNER_* settings (their defaults if
+    the environment's settings do not validate: the server refused to start with them).
+
+    Forked from this process (not from a fork server: a job's worker would start one for
+    its one or two calls, an interpreter importing the planner, ~0.4 s of CPU a job). Forking
+    is safe here: the worker has not started training (no torch threads), its other threads
+    (heartbeat, parent watch) only sleep and write heartbeats, and the child touches neither
+    the database nor torch, and ends with ``os._exit``."""
+    try:
+        settings = get_settings()
+    except ValueError:
+        settings = Settings.model_construct()
+    return PlannerProcess(
+        settings.planner_deadline_s, settings.planner_memory_mb, start_method="fork"
+    )
 
 
 def family_key(

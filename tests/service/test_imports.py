@@ -44,7 +44,7 @@ def test_nothing_outside_api_imports_the_api() -> None:
     assert len(list(SERVICE.rglob("*.py"))) > 10  # the walk saw the package
 
 
-def test_the_pipeline_imports_jobs_only_for_annotations() -> None:
+def test_the_pipeline_never_imports_jobs_at_run_time() -> None:
     tree = parse(SERVICE / "pipeline.py")
     guarded = {
         id(n)
@@ -53,7 +53,11 @@ def test_the_pipeline_imports_jobs_only_for_annotations() -> None:
         for n in ast.walk(node)
     }
     uses = [n for m, n in imports(tree) if m == "opsynth.service.jobs"]
-    assert uses and all(id(n) in guarded for n in uses)
+    assert all(id(n) in guarded for n in uses)
+    # what a job runs with comes from the context module, which imports neither
+    assert "opsynth.service.context" in {m for m, _ in imports(tree)}
+    context = {m for m, _ in imports(parse(SERVICE / "context.py"))}
+    assert not context & {"opsynth.service.jobs", "opsynth.service.pipeline"}
 
 
 def test_the_default_pipeline_is_imported_not_named() -> None:

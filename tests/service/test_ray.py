@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from opsynth.service.jobs import Dispatcher, Liveness, RayBackend, side_by_side
+from opsynth.service.context import side_by_side
+from opsynth.service.jobs import Dispatcher, Liveness, RayBackend
 from opsynth.service.storage import Status, Store
 
 ray = pytest.importorskip("ray")
