@@ -15,6 +15,7 @@ BENCHMARKS = {
     "vec": "opsynth.benchmarks.bench_vec",
     "jobs": "opsynth.benchmarks.bench_jobs",
     "candidates": "opsynth.benchmarks.bench_candidates",
+    "reuse": "opsynth.benchmarks.bench_reuse",
 }
 
 
