@@ -85,6 +85,12 @@ def test_close_wakes_a_waiting_stream_from_another_thread() -> None:
         # without the wake-up this would sleep an hour (wait_for fails it after 60 s)
         return await asyncio.wait_for(streams.wait(3600.0), 60.0)
 
-    assert asyncio.run(follow()) is True
+    # in a thread of its own: an event loop may already run in this one (Playwright's, when
+    # the browser tests ran first in this process)
+    answer: list[bool] = []
+    runner = threading.Thread(target=lambda: answer.append(asyncio.run(follow())))
+    runner.start()
+    runner.join(90)
+    assert answer == [True]
     with pytest.raises(UnavailableError), streams.slot():
         pass
