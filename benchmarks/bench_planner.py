@@ -33,7 +33,9 @@ from opsynth.planner import (
     qualify_observations,
 )
 
-TARGETS_S = {"vam-feed": 0.2, "generated-1000": 5.0}
+TARGETS_S = {"vam-feed": 0.2, "generated-1000": 5.0, "generated-10000": 5.0}
+GENERATED_AT_SCALE = 10_000
+"""The generated base ``opsynth bench planner --kb vam-plant`` also plans (issue 11: <= 5 s)."""
 MAL03_OBSERVATIONS = {
     "FI101.PV": "up",
     "PC130.PV": "up",
@@ -81,7 +83,7 @@ def _measure(request: PlanRequest, repeats: int) -> dict[str, Any]:
     }
 
 
-def run(sizes: tuple[int, ...] = (100, 1000, 5000), repeats: int = 5) -> dict[str, Any]:
+def run(sizes: tuple[int, ...] = (100, 1000, 5000, 10_000), repeats: int = 5) -> dict[str, Any]:
     """Median planning time per case, in seconds, with the targets."""
     cases: dict[str, Any] = {}
     vam = load_knowledge_base("vam-feed")
@@ -89,7 +91,7 @@ def run(sizes: tuple[int, ...] = (100, 1000, 5000), repeats: int = 5) -> dict[st
     for size in sizes:
         kb = generate_knowledge_base(size)
         cases[f"generated-{size}"] = _measure(
-            _generated_request(kb), repeats if size <= 1000 else 3
+            _generated_request(kb), repeats if size <= 1000 else (3 if size <= 5000 else 1)
         )
     for name, target in TARGETS_S.items():
         if name in cases:
@@ -184,24 +186,54 @@ def diagnose_scenario(
         "plan": steps,
         "elements": elements,
     }
-    if rank != 1 and discriminators:
-        out["cannot_separate"] = "check " + ", ".join(d.tag for d in discriminators)
-    elif rank != 1 and len(ranked) > 1:
-        tied = ", ".join(" + ".join(m) for m in ranked[: (rank or 1)])
-        out["cannot_separate"] = (
-            f"the readings fit {tied} as well; no tag of the base separates them "
-            "(the base's malfunction notes name the field check)"
-        )
+    if rank != 1:
+        out["cannot_separate"] = _cannot_separate(kb, name, diagnoses, discriminators)
     return out
 
 
+CHECK_WORDS = ("check", "compare")
+"""A malfunction's cited sentence that contains one of these words names the field check (or
+the measurement) that tells it from what it looks like."""
+
+
+def _cannot_separate(
+    kb: KnowledgeBase, name: str, diagnoses: tuple[Any, ...], discriminators: tuple[Any, ...]
+) -> str:
+    """The explicit answer when the true cause is not first: which diagnoses the readings fit
+    as well, and the tag or the base's cited field check that would tell them apart."""
+    ranked = [d.malfunctions for d in diagnoses]
+    rank = next((i for i, m in enumerate(ranked) if name in m), None)
+    if rank is None:
+        first = " + ".join(ranked[0]) if ranked else "-"
+        return f"the readings do not point at {name}; first: {first}"
+    same = [d for d in diagnoses[:rank] if d.cost == diagnoses[rank].cost]
+    ahead = ", ".join(" + ".join(d.malfunctions) for d in same) or "-"
+    how = "the same cost, the priors rank" if same else "a lower cost for"
+    text = f"cannot separate {name} from {ahead} with these readings ({how} {ahead} first)"
+    if discriminators:
+        return text + "; check " + ", ".join(d.tag for d in discriminators)
+    involved = {name} | {m for d in same for m in d.malfunctions}
+    checks = [
+        c.excerpt
+        for m in sorted(involved)
+        for c in kb.malfunctions_by_id[m].citations
+        if any(w in c.excerpt.lower() for w in CHECK_WORDS)
+    ]
+    if checks:
+        return text + "; check: " + " ".join(dict.fromkeys(checks))
+    return text + "; no tag of the base separates them"
+
+
 def run_whole_plant(
-    readings: dict[str, tuple[int | None, dict[str, float]]] | None = None, repeats: int = 3
+    readings: dict[str, tuple[int | None, dict[str, float]]] | None = None,
+    repeats: int = 3,
+    generated_size: int | None = GENERATED_AT_SCALE,
 ) -> dict[str, Any]:
     """Diagnosis and planning per whole-plant scenario with the ``vam-plant`` base.
 
     ``readings`` maps scenario -> (look minute, readings) (e.g. the tests' cache); by default
-    every scenario is simulated (about 1 s each)."""
+    every scenario is simulated (about 1 s each). ``generated_size``: also plan a generated
+    base of that many elements once (``generated``, with its target; None skips it)."""
     from opsynth.simulator.plants import resolve_plant
     from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
 
@@ -214,6 +246,8 @@ def run_whole_plant(
     ranks = [c["rank"] for c in cases.values()]
     times = [c["planning_s"] for c in cases.values() if "planning_s" in c]
     rank1 = sum(1 for r in ranks if r == 1) / len(ranks)
+    showing = [c["rank"] for c in cases.values() if not c["silent"]]
+    rank1_showing = sum(1 for r in showing if r == 1) / len(showing) if showing else 0.0
     top3_or_explicit = all(
         (c["rank"] is not None and c["rank"] <= 3) or "cannot_separate" in c for c in cases.values()
     )
@@ -225,6 +259,7 @@ def run_whole_plant(
         "unit": "s",
         "scenarios": len(cases),
         "rank1_fraction": round(rank1, 3),
+        "rank1_fraction_with_symptoms": round(rank1_showing, 3),
         "top3_or_cannot_separate": top3_or_explicit,
         "silent": sorted(n for n, c in cases.items() if c["silent"]),
         "median_planning_s": round(median, 4),
@@ -236,7 +271,16 @@ def run_whole_plant(
             "top3_or_cannot_separate": top3_or_explicit,
         },
         "cases": cases,
-    }
+    } | ({"generated": _at_scale(generated_size)} if generated_size else {})
+
+
+def _at_scale(size: int) -> dict[str, Any]:
+    """One plan of a generated base of ``size`` elements, against its target."""
+    case = _measure(_generated_request(generate_knowledge_base(size)), 1)
+    target = TARGETS_S.get(f"generated-{size}")
+    return case | (
+        {"target_s": target, "within_target": case["median_s"] <= target} if target else {}
+    )
 
 
 if __name__ == "__main__":

@@ -37,6 +37,7 @@ def graph_facts(kb: KnowledgeBase) -> list[Symbol]:
     for c in kb.controllers:
         out.append(atom("controller", c.id))
         out.append(atom("pv", c.id, kb.tag(c.pv).quantity))
+        out.append(atom("mv", c.id, kb.tag(c.mv).quantity))
         out.append(atom("control_mode", c.id, c.normal_mode))
         for mode in c.modes:
             out.append(atom("mode_opt", c.id, mode))
@@ -49,9 +50,18 @@ def diagnosis_facts(
     modes: Mapping[str, str],
     horizon: int,
     max_causes: int,
+    evident_depth: int = 3,
 ) -> list[Symbol]:
-    """Candidate malfunctions, observations (by quantity) and current modes."""
-    out = [atom("horizon", horizon), atom("max_causes", max_causes)]
+    """Candidate malfunctions, observations (by quantity) and current modes.
+
+    ``evident_depth``: an immediate or fast effect within this many rules of a cause's root is
+    expected to show; if it reads normal (and no controller's output shows it being held), it
+    counts against the cause."""
+    out = [
+        atom("horizon", horizon),
+        atom("max_causes", max_causes),
+        atom("evident_depth", evident_depth),
+    ]
     for m in kb.malfunctions:
         for direction in m.directions():
             out.append(atom("malfunction", m.id, m.root.quantity, direction.sign))

@@ -11,6 +11,7 @@ import logging
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 
 import clingo
@@ -33,9 +34,16 @@ class Model:
 
     def atoms(self, name: str, arity: int) -> list[tuple[Symbol, ...]]:
         """Arguments of the shown atoms ``name/arity``."""
-        return [
-            tuple(s.arguments) for s in self.symbols if s.name == name and len(s.arguments) == arity
-        ]
+        return self._by_signature.get((name, arity), [])
+
+    @cached_property
+    def _by_signature(self) -> dict[tuple[str, int], list[tuple[Symbol, ...]]]:
+        # one pass over the shown atoms instead of one per predicate asked for
+        out: dict[tuple[str, int], list[tuple[Symbol, ...]]] = {}
+        for s in self.symbols:
+            arguments = tuple(s.arguments)
+            out.setdefault((s.name, len(arguments)), []).append(arguments)
+        return out
 
 
 @dataclass(frozen=True)

@@ -48,11 +48,27 @@ explained(Q) :- weak(_,_,Q).
 
 % A controller in its control mode holds its PV at the set point: a predicted deviation of the
 % PV may show only in the controller's output (compensatory response).
+% The compensation shows in the output: a PV held normal while its controller's output is
+% observed normal too was not held, it did not move (absent/3 below).
 maskable(Q) :- pv(C,Q), control_mode(C,Mo), mode(C,Mo).
-masked(M,D,Q) :- cause(M,D), obs_on(Q,0), pred(M,D,Q,P), P != 0, maskable(Q).
+unmoved_output(Q) :- pv(C,Q), mv(C,QM), obs_on(QM,0).
+masked(M,D,Q) :- cause(M,D), obs_on(Q,0), pred(M,D,Q,P), P != 0, maskable(Q), not absent(M,D,Q).
+% A strong prediction (an immediate or fast effect within evident_depth rules of the root) that
+% did not show: the tag is not held by a controller, or it is, but that controller's output
+% did not move either.
+% Effects carried through a PV its controller holds normal are not expected to show (the
+% controller absorbs them there); held/3 follows the chosen chain (via/7).
+held(c(M,D),Q,Sg) :- candidate(M,D), via(c(M,D),Q,Sg,_,X,_,_), maskable(X), obs_on(X,0),
+                     not unmoved_output(X).
+held(S,Q,Sg) :- via(S,Q,Sg,_,X,SgX,_), held(S,X,SgX).
+strong(M,D,Q,D*Sg) :- candidate(M,D), eff(c(M,D),Q,Sg,N), evident_depth(E), N <= E,
+                      not amb(c(M,D),Q), cls(c(M,D),Q,Sg,K), K <= 1, not held(c(M,D),Q,Sg).
+absent(M,D,Q) :- cause(M,D), obs_on(Q,0), strong(M,D,Q,P), P != 0, not maskable(Q).
+absent(M,D,Q) :- cause(M,D), obs_on(Q,0), strong(M,D,Q,P), P != 0, maskable(Q), unmoved_output(Q).
 % Contradictions: an immediate effect that did not show, or an effect of the opposite sign
 % that should have shown by now (immediate or fast).
 contra(M,D,Q) :- cause(M,D), obs_on(Q,0), pred_class(M,D,Q,P,0), P != 0, not maskable(Q).
+contra(M,D,Q) :- absent(M,D,Q).
 contra(M,D,Q) :- cause(M,D), obs_on(Q,O), O != 0, pred_class(M,D,Q,P,K), K <= 1, P = -O.
 
 #minimize { 1@3,M,D : cause(M,D) }.
@@ -74,5 +90,6 @@ predicts(M,D,Q,P) :- cause(M,D), pred(M,D,Q,P), tagged(Q).
 #show weak/3.
 #show masked/3.
 #show contra/3.
+#show absent/3.
 #show chain/8.
 #show predicts/4.

@@ -15,15 +15,10 @@ from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
 
 CACHE = json.loads(Path(__file__).with_name("data").joinpath("vam_plant_readings.json").read_text())
 SILENT = {"analyser_bottoms_hold", "analyser_gas_hold", "tc140_freeze"}
-# Ties on every reading of the base (each is a single-cause explanation of the same signs);
-# the prior ranks the other cause first. Measured, kept visible.
-TIED = {
-    "pcv101_stuck": 2,  # with mal03: only the valve stem position would tell
-    "lcv160_stuck": 2,  # with column_feed_loss
-    "steam_drum_cooling_loss": 2,  # with separator_cw_loss
-    "catalyst_decay": 2,  # with compressor_degradation
-    "pc130_bias": 3,  # with separator_cw_loss and steam_drum_cooling_loss
-}
+# A tie on every reading of the base (each a single-cause explanation of the same signs; the
+# prior ranks the header pressure first): only the valve's stem position, a field check, tells
+# a stuck PCV101 from a header pressure rise. Measured, kept visible.
+TIED = {"pcv101_stuck": 2}
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +26,8 @@ def kb():
     return load_knowledge_base("vam-plant", known_tags=SIGNALS_BY_TAG)
 
 
-# The tied scenarios and one of each section; the benchmark diagnoses all 19.
-CHECKED = sorted(
-    set(TIED) | {"mal03", "column_feed_loss", "o2_feed_loss", "hac_feed_loss", "c2h6_feed_step"}
-)
+# Every scenario that shows a symptom (the three silent ones are checked below).
+CHECKED = sorted(set(CACHE) - SILENT)
 
 
 @pytest.mark.parametrize("name", CHECKED)
