@@ -7,7 +7,9 @@ signs as integers (+1 up, -1 down, 0 normal), delay classes as 0/1/2.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Iterable, Mapping
+from functools import lru_cache
 
 from clingo import Function, Number, String, Symbol
 
@@ -17,13 +19,41 @@ from opsynth.planner.restrictions import Restriction
 Term = str | int
 
 
+@lru_cache(maxsize=1 << 16)
+def _term(value: Term) -> Symbol:
+    # identifiers recur in many facts; a clingo symbol is immutable, so one per value serves all
+    return String(value) if isinstance(value, str) else Number(value)
+
+
 def atom(name: str, *args: Term) -> Symbol:
     """``name(args...)`` with strings as clingo strings and ints as numbers."""
-    return Function(name, [String(a) if isinstance(a, str) else Number(a) for a in args])
+    return Function(name, [_term(a) for a in args])
+
+
+class _PerBase:
+    """Facts that depend on the knowledge base alone, built once per loaded base object and
+    dropped with it (a base is frozen, so its facts cannot go stale)."""
+
+    def __init__(self) -> None:
+        self._facts: dict[int, tuple[Symbol, ...]] = {}
+
+    def get(self, kb: KnowledgeBase) -> tuple[Symbol, ...]:
+        key = id(kb)
+        if key not in self._facts:
+            self._facts[key] = tuple(_graph_facts(kb))
+            weakref.finalize(kb, self._facts.pop, key, None)
+        return self._facts[key]
+
+
+_GRAPH = _PerBase()
 
 
 def graph_facts(kb: KnowledgeBase) -> list[Symbol]:
-    """The causal graph: arc/4, delay/2, cond/3 and the controllers."""
+    """The causal graph: arc/4, delay/2, cond/3 and the controllers (built once per base)."""
+    return list(_GRAPH.get(kb))
+
+
+def _graph_facts(kb: KnowledgeBase) -> list[Symbol]:
     out: list[Symbol] = []
     for q in kb.quantities:
         out.append(atom("quantity", q.id))
