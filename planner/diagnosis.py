@@ -91,6 +91,12 @@ def _cause(
                 int(value(n)),
             )
 
+    absent = {
+        str(value(q))
+        for m, d, q in model.atoms("absent", 3)
+        if value(m) == malfunction and value(d) == direction
+    }
+
     def explanations(name: str, use_observed: bool) -> tuple[Explanation, ...]:
         out = []
         predicted = {
@@ -110,6 +116,11 @@ def _cause(
                 note = f"predicted {Direction.from_sign(sign).value}, observed " + (
                     Direction.from_sign(observed[quantity]).value
                 )
+                if quantity in absent:
+                    note += (
+                        " (a strong effect, close to the root, that did not show; "
+                        "no controller output shows it being held)"
+                    )
             elif name == "weak":
                 note = "both directions reach this tag; the explanation is undetermined"
             chain = fold_chain(kb, links, quantity, sign)

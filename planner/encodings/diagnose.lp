@@ -9,6 +9,8 @@
 %         pv(C,Q)             C's measured variable is quantity Q
 %         cond(R,C,Mo)        rule R holds only while C is in mode Mo
 %         tagged(Q)           Q is read by a tag
+%         mv(C,Q)             C's output is quantity Q
+%         evident_depth(E)    an immediate or fast effect within E rules of a root must show
 %         max_causes(N), horizon(H), arc/4, delay/3
 % Assumptions (externals, set by the driver; unsat cores are taken over them)
 %         obs_on(Q,D)         the observation obs(Q,D) is asserted
@@ -17,8 +19,12 @@
 %         weak(M,D,Q)         Q's deviation is explained only by an undetermined effect of M
 %         masked(M,D,Q)       M moves Q, but Q's controller holds it at its set point (normal)
 %         contra(M,D,Q)       M predicts for Q something that was not observed
+%         absent(M,D,Q)       ... a strong prediction of M that reads normal (also a contra)
 %         chain(M,D,Q,P,R,X,PX,N)  rule R carries X (direction PX) to Q (direction P), depth N
 %         predicts(M,D,Q,P)   M's primary effect on the tagged quantity Q is P
+
+#defined mv/2.
+#defined evident_depth/1.
 
 % Only malfunctions whose root lies within the horizon upstream of a deviation are candidates.
 near(Q,0) :- obs(Q,D), D != 0.

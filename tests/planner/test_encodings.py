@@ -123,6 +123,43 @@ def test_diagnose_shows_the_chain() -> None:
     assert 'explains("feed",1,"p")' in model
 
 
+# A pump stopping empties one vessel's outlet at once (lvl rises) and another's (alvl, held by
+# controller AC through its output amv; dn lies downstream of alvl).
+EVIDENT = (
+    'arc("r1","pump","sepout",1). arc("r2","sepout","lvl",-1). arc("r3","pump","absout",1). '
+    'arc("r4","absout","alvl",-1). arc("r5","alvl","amv",1). arc("r6","alvl","dn",1). '
+    'delay("r1",0). delay("r2",1). delay("r3",0). delay("r4",1). delay("r5",1). delay("r6",1). '
+    'cond("r5","AC","AUTO"). pv("AC","alvl"). mv("AC","amv"). control_mode("AC","AUTO"). '
+    'mode("AC","AUTO"). tagged("lvl"). tagged("alvl"). tagged("amv"). tagged("dn"). '
+    'horizon(6). max_causes(1). evident_depth(3). malfunction("pump","pump",-1). '
+    'obs("lvl",1). obs("alvl",0). obs("dn",0). '
+)
+
+
+def test_a_held_pv_is_masked_only_while_its_output_shows_the_holding() -> None:
+    """alvl normal with amv up: AC holds it (masked), and dn behind it is not expected to
+    move; alvl normal with amv normal too: the strong prediction did not show (absent, a
+    contradiction), and neither did dn's."""
+    (held,) = solve(DIAGNOSE, EVIDENT + 'obs("amv",1).', "--opt-mode=optN", "0")
+    assert 'masked("pump",-1,"alvl")' in held
+    assert not any(a.startswith(("absent(", "contra(")) for a in held), held
+    (unmoved,) = solve(DIAGNOSE, EVIDENT + 'obs("amv",0).', "--opt-mode=optN", "0")
+    assert {'absent("pump",-1,"alvl")', 'absent("pump",-1,"dn")'} <= unmoved
+    assert {'contra("pump",-1,"alvl")', 'contra("pump",-1,"dn")'} <= unmoved
+    assert 'masked("pump",-1,"alvl")' not in unmoved
+
+
+def test_a_deep_prediction_that_reads_normal_is_not_held_against_a_cause() -> None:
+    """Beyond evident_depth rules a fast effect may still be too small to read."""
+    (model,) = solve(
+        DIAGNOSE,
+        EVIDENT.replace("evident_depth(3)", "evident_depth(1)") + 'obs("amv",0).',
+        "--opt-mode=optN",
+        "0",
+    )
+    assert not any(a.startswith("absent(") for a in model), model
+
+
 def test_diagnose_unsat_when_nothing_explains() -> None:
     assert solve(DIAGNOSE, GRAPH + 'obs("mv",1). obs("p",0). mode("PC","MAN").') == []
 

@@ -71,3 +71,12 @@ def test_hand_operation_switches_the_mode_first(kb):
     assert result.manipulations[1].direction.value == "down"
     assert all(m.because for m in result.manipulations)
     assert {a.element for a in result.alternatives} >= set(excluded)
+
+
+def test_a_tie_names_the_field_check_that_would_separate_it(kb):
+    """A stuck PCV101 moves every DCS tag of the base as a header pressure rise does; the answer
+    says so and names the base's cited field check instead of a rank alone."""
+    out = diagnose_scenario("pcv101_stuck", CACHE["pcv101_stuck"]["readings"], kb, repeats=1)
+    assert out["rank"] == 2 and out["diagnoses"][0] == ["mal03"]
+    assert out["cannot_separate"].startswith("cannot separate pcv101_stuck from mal03")
+    assert "field check of the valve position" in out["cannot_separate"]
