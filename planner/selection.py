@@ -244,13 +244,14 @@ Links = dict[tuple[str, int], ChainMap]  # (element, direction moved) -> its cha
 
 def _chains(model: Model) -> Links:
     links: Links = {}
+    # chain/8's terms are typed by plan.lp (ids strings, signs and depths numbers): read them
+    # directly, the most numerous shown atom (about a thousand on the whole plant)
     for e, dr, q, sg, r, x, sgx, n in model.atoms("chain", 8):
-        key = (str(value(e)), int(value(dr)))
-        links.setdefault(key, {})[(str(value(q)), int(value(sg)))] = (
-            str(value(r)),
-            str(value(x)),
-            int(value(sgx)),
-            int(value(n)),
+        links.setdefault((e.string, dr.number), {})[(q.string, sg.number)] = (
+            r.string,
+            x.string,
+            sgx.number,
+            n.number,
         )
     return links
 
