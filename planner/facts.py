@@ -119,11 +119,13 @@ def plan_facts(
     max_steps: int,
     restrictions: Iterable[Restriction] = (),
     one_sided: Mapping[str, int] | None = None,
+    moved: Mapping[str, int] | None = None,
 ) -> list[Symbol]:
     """Manipulables, goals and protected quantities (by quantity), restrictions, bounds.
 
     ``restrictions``: actuator limits and equipment states (``planner.restrictions``);
-    ``one_sided``: quantity -> the direction (+1/-1) it must not move.
+    ``one_sided``: quantity -> the direction (+1/-1) it must not move; ``moved``: set-point
+    manipulable -> the direction (+1/-1) its own tag reads off normal.
     """
     out = [atom("horizon", horizon), atom("max_steps", max_steps)]
     for m in kb.manipulables:
@@ -154,4 +156,5 @@ def plan_facts(
             out.extend(atom("blocks", r.id, q, d.sign) for d in r.blocked)
         out.extend(atom("unavailable", r.id, e) for e in r.manipulables)
     out.extend(atom("one_sided", q, d) for q, d in (one_sided or {}).items())
+    out.extend(atom("moved", e, d) for e, d in (moved or {}).items())
     return out

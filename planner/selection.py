@@ -212,10 +212,24 @@ def _program(context: _Context) -> GroundProgram:
         max_steps=request.steps,
         restrictions=context.restrictions.values(),
         one_sided=context.one_sided,
+        moved=_moved_setpoints(request),
     )
     return GroundProgram(
         PLAN_ENCODINGS, facts, options=["--opt-mode=opt"], stage="selection", levels=(5, 4, 3, 2)
     )
+
+
+def _moved_setpoints(request: PlanRequest) -> dict[str, int]:
+    """Set-point manipulables whose own tag is observed off normal (someone or something moved
+    them: putting one back undoes the move), with the direction it reads."""
+    observed = request.observed()
+    return {
+        m.id: observed[m.tag].sign
+        for m in request.kb.manipulables
+        if m.kind is ManipulableKind.SETPOINT
+        and m.tag is not None
+        and observed.get(m.tag, Direction.NORMAL).sign != 0
+    }
 
 
 # --- selection -----------------------------------------------------------------------------
@@ -384,7 +398,13 @@ def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Pl
         discriminators=context.diagnosis.discriminators,
         manipulations=manipulations,
         alternatives=alternatives,
-        reasoning=_reasoning(context, manipulations, alternatives, routed),
+        reasoning=_reasoning(
+            context,
+            manipulations,
+            alternatives,
+            routed,
+            tuple(sorted(str(value(e)) for (e,) in model.atoms("reverting", 1))),
+        ),
         cost=PlanCost.of(model.cost),
         timings_s=timings,
         restrictions=routed,
@@ -607,6 +627,7 @@ def _reasoning(
     manipulations: tuple[Manipulation, ...],
     alternatives: tuple[Alternative, ...],
     routed: tuple[RoutedAround, ...] = (),
+    reverting: tuple[str, ...] = (),
 ) -> tuple[ReasoningStep, ...]:
     diagnoses = context.diagnosis.diagnoses
     if diagnoses:
@@ -627,6 +648,13 @@ def _reasoning(
         )
     else:
         selected = "every goal is already normal; no manipulation is needed"
+    observed = context.request.observed()
+    for element in reverting:
+        tag = context.request.kb.manipulables_by_id[element].tag or element
+        selected += (
+            f"; {element} reads {observed[tag].value}: it was moved, and putting it back "
+            "undoes the move (its side effects are not adverse, its cost is not counted)"
+        )
     selected += f" ({len(alternatives)} alternatives rejected)"
     for r in routed:
         selected += f"; {r.text}"

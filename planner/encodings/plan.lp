@@ -15,6 +15,7 @@
 %         unavailable(L,E)    ... under which E cannot be moved at all (its equipment is out)
 %         state(L)            L is an equipment state (else an actuator at a limit)
 %         disabled(R)         rule R is broken by the diagnosed malfunction
+%         moved(E,D)          set point E reads off its normal value in direction D (it was moved)
 %         excluded(E), hold(C), forced(E)   operator restrictions (assumptions below)
 %         max_steps(K), horizon(H), arc/4, delay/2
 % Assumptions (externals, set by the driver; unsat cores are taken over them)
@@ -26,6 +27,8 @@
 %         serves(E,G,N)       E counteracts goal G's deviation through a chain of N rules
 %         side(E,Q,P,K)       E moves watched quantity Q in direction P (delay class K)
 %         adverse(E,Q)        ... and that disturbs Q
+%         reverting(E)        E is a moved set point put back towards normal (its side effects
+%                             undo what moving it did: none is adverse, and it costs nothing)
 %         routed(L,E)         restriction L is why E is left out (the plan routes around it)
 %         rejected(E,Why)     why the candidate E is not part of the plan
 %         why_blocked(R,Why)  why rule R does not hold
@@ -107,15 +110,18 @@ worsens(E,G) :- act(E,Dr,_), deviating(G,D), cls(m(E,Dr),G,Sg,K), K <= 1, not am
 :- forced_on(E), not chosen(E).
 
 side(E,Q,Dr*Sg,K) :- act(E,Dr,_), watch(Q), cls(m(E,Dr),Q,Sg,K), not amb(m(E,Dr),Q).
-adverse(E,Q) :- side(E,Q,P,K), K <= 1, two_sided(Q), cur(Q,C), P != -C.
-adverse(E,Q) :- side(E,Q,P,K), K <= 1, one_sided(Q,P).
+reverting(E) :- act(E,Dr,_), moved(E,D), Dr = -D.
+adverse(E,Q) :- side(E,Q,P,K), K <= 1, two_sided(Q), cur(Q,C), P != -C, not reverting(E).
+adverse(E,Q) :- side(E,Q,P,K), K <= 1, one_sided(Q,P), not reverting(E).
 
 #minimize { 1@5,E,Q : adverse(E,Q) }.
 #minimize { 1@4,E : chosen(E) }.
-#minimize { X@3,E : chosen(E), cost(E,X) ; X@3,C,T : switch(C,_,T), switch_cost(C,X) }.
+#minimize { X@3,E : chosen(E), cost(E,X), not reverting(E) ;
+            X@3,C,T : switch(C,_,T), switch_cost(C,X) }.
 #minimize { N@2,E,G : serves(E,G,N) }.
 
 #defined unavailable/2.
+#defined moved/2.
 #defined state/1.
 #defined one_sided/2.
 
@@ -185,6 +191,7 @@ chain(E,Dr,Q,Sg,R,X,SgX,N) :- need(m(E,Dr),Q,Sg), via(m(E,Dr),Q,Sg,R,X,SgX,N).
 #show serves/3.
 #show side/4.
 #show adverse/2.
+#show reverting/1.
 #show rejected/2.
 #show routed/2.
 #show stops_at/5.

@@ -80,3 +80,15 @@ def test_a_tie_names_the_field_check_that_would_separate_it(kb):
     assert out["rank"] == 2 and out["diagnoses"][0] == ["mal03"]
     assert out["cannot_separate"].startswith("cannot separate pcv101_stuck from mal03")
     assert "field check of the valve position" in out["cannot_separate"]
+
+
+def test_a_moved_set_point_is_put_back(kb):
+    """The production-rate change moves TC140.SV down; the plan puts it back up (moving it back
+    undoes the move, so its side effects are not adverse) instead of compensating through
+    the loop pressure with PC130.SV."""
+    observations = qualify_observations(CACHE["production_rate_change"]["readings"], kb)
+    assert observations["TC140.SV"].value == "down"
+    result = plan(make_request(kb, observations, []))
+    assert [(m.element, m.direction.value) for m in result.manipulations] == [("TC140.SV", "up")]
+    selection = next(r.summary for r in result.reasoning if r.step == "selection")
+    assert "TC140.SV reads down: it was moved" in selection
