@@ -60,12 +60,13 @@ def _generated_request(kb: KnowledgeBase) -> PlanRequest:
 
 
 def _measure(request: PlanRequest, repeats: int) -> dict[str, Any]:
-    times = []
+    times, cpu = [], []
     last = None
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         last = plan(request)
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
     assert last is not None
     kb = request.kb
     return {
@@ -76,6 +77,7 @@ def _measure(request: PlanRequest, repeats: int) -> dict[str, Any]:
         "observations": len(request.observations),
         "repeats": repeats,
         "median_s": round(statistics.median(times), 4),
+        "median_cpu_s": round(statistics.median(cpu), 4),
         "min_s": round(min(times), 4),
         "stages_s": {k: round(v, 4) for k, v in last.timings_s.items()},
         "diagnosis": [list(d.malfunctions) for d in last.diagnosis],

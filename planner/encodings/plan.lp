@@ -91,14 +91,16 @@ enables(C,Mo,T,E) :- switch(C,Mo,T), act(E,_,T2), T < T2, requires(E,C,Mo).
 
 % --- effects under the final modes ---------------------------------------------------------
 fails(R) :- cond(R,C,Mo), not final(C,Mo).
-% The rules a push may use: those leaving a quantity downstream of the element's own (down/2,
-% computed from the graph alone, not from reach/5, so that the choice of modes does not make
-% the reach recursive through use/2; the horizon still bounds reach/5 itself).
-down(Q,Q) :- manip(_,Q).
-down(Q,Y) :- down(Q,X), arc(_,X,Y,_).
-use(m(E,Dr),R) :- relevant(E), dir(Dr), manip(E,Q), down(Q,X), arc(R,X,_,_), not fails(R),
+% The rules a push may use: those leaving a quantity within the horizon downstream of the
+% element's own (down/3, computed from the graph alone, not from reach/5, so that the choice
+% of modes does not make the reach recursive through use/2).
+down(Q,Q,0) :- relevant(E), manip(E,Q).
+down(Q,Y,N+1) :- down(Q,X,N), arc(_,X,Y,_), horizon(H), N < H.
+downstream(Q,X) :- down(Q,X,_).
+use(m(E,Dr),R) :- relevant(E), dir(Dr), manip(E,Q), downstream(Q,X), arc(R,X,_,_), not fails(R),
                   not broken(R).
-use(free(E),R) :- touches(E), manip(E,Q), down(Q,X), arc(R,X,_,_), not fails(R), not broken(R).
+use(free(E),R) :- touches(E), manip(E,Q), downstream(Q,X), arc(R,X,_,_), not fails(R),
+                  not broken(R).
 
 chosen(E) :- act(E,_,_).
 serves(E,G,N) :- act(E,Dr,_), deviating(G,D), eff(m(E,Dr),G,Sg,N), not amb(m(E,Dr),G), Dr*Sg = -D.
