@@ -120,12 +120,14 @@ def plan_facts(
     restrictions: Iterable[Restriction] = (),
     one_sided: Mapping[str, int] | None = None,
     moved: Mapping[str, int] | None = None,
+    modes_given: bool = False,
 ) -> list[Symbol]:
     """Manipulables, goals and protected quantities (by quantity), restrictions, bounds.
 
     ``restrictions``: actuator limits and equipment states (``planner.restrictions``);
     ``one_sided``: quantity -> the direction (+1/-1) it must not move; ``moved``: set-point
-    manipulable -> the direction (+1/-1) its own tag reads off normal.
+    manipulable -> the direction (+1/-1) its own tag reads off normal; ``modes_given``: the
+    current modes are facts, not assumptions (cheaper; an unsat core cannot name them then).
     """
     out = [atom("horizon", horizon), atom("max_steps", max_steps)]
     for m in kb.manipulables:
@@ -157,4 +159,6 @@ def plan_facts(
         out.extend(atom("unavailable", r.id, e) for e in r.manipulables)
     out.extend(atom("one_sided", q, d) for q, d in (one_sided or {}).items())
     out.extend(atom("moved", e, d) for e, d in (moved or {}).items())
+    if modes_given:
+        out.append(atom("modes_given"))
     return out

@@ -17,6 +17,7 @@
 %         disabled(R)         rule R is broken by the diagnosed malfunction
 %         moved(E,D)          set point E reads off its normal value in direction D (it was moved)
 %         excluded(E), hold(C), forced(E)   operator restrictions (assumptions below)
+%         modes_given        the current modes mode_init/2 hold as facts (else mode_at/2 below)
 %         max_steps(K), horizon(H), arc/4, delay/2
 % Assumptions (externals, set by the driver; unsat cores are taken over them)
 %         goal_on(G)  broken(R)  excluded_on(E)  hold_on(C)  forced_on(E)
@@ -44,7 +45,10 @@ step(1..K) :- max_steps(K).
 #external hold_on(C) : hold(C). [free]
 #external forced_on(E) : forced(E). [free]
 #external limit_on(L) : restriction(L). [free]
-#external mode_at(C,Mo) : mode_init(C,Mo). [free]
+% modes_given: the current modes are facts (a plan is looked for; fewer choices to ground and
+% search); without it they are assumptions, so that an unsat core can name them
+#external mode_at(C,Mo) : mode_init(C,Mo), not modes_given. [free]
+mode_at(C,Mo) :- mode_init(C,Mo), modes_given.
 
 stuck(Q,D) :- blocks(L,Q,D), limit_on(L).
 
@@ -124,6 +128,7 @@ adverse(E,Q) :- side(E,Q,P,K), K <= 1, one_sided(Q,P), not reverting(E).
 
 #defined unavailable/2.
 #defined moved/2.
+#defined modes_given/0.
 #defined state/1.
 #defined one_sided/2.
 
