@@ -59,9 +59,6 @@ explained(Q) :- weak(_,_,Q).
 maskable(Q) :- pv(C,Q), control_mode(C,Mo), mode(C,Mo).
 unmoved_output(Q) :- pv(C,Q), mv(C,QM), obs_on(QM,0).
 masked(M,D,Q) :- cause(M,D), obs_on(Q,0), pred(M,D,Q,P), P != 0, maskable(Q), not absent(M,D,Q).
-% A strong prediction (an immediate or fast effect within evident_depth rules of the root) that
-% did not show: the tag is not held by a controller, or it is, but that controller's output
-% did not move either.
 % Effects carried through a PV its controller holds normal are not expected to show (the
 % controller absorbs them there); held/3 follows the chosen chain (via/7).
 held(c(M,D),Q,Sg) :- candidate(M,D), via(c(M,D),Q,Sg,_,X,_,_), maskable(X), obs_on(X,0),
@@ -69,6 +66,9 @@ held(c(M,D),Q,Sg) :- candidate(M,D), via(c(M,D),Q,Sg,_,X,_,_), maskable(X), obs_
 held(S,Q,Sg) :- via(S,Q,Sg,_,X,SgX,_), held(S,X,SgX).
 strong(M,D,Q,D*Sg) :- candidate(M,D), eff(c(M,D),Q,Sg,N), evident_depth(E), N <= E,
                       not amb(c(M,D),Q), cls(c(M,D),Q,Sg,K), K <= 1, not held(c(M,D),Q,Sg).
+% A strong prediction (an immediate or fast effect within evident_depth rules of the root, not
+% held on the way) that did not show: the tag is not held by a controller, or it is, but that
+% controller's output did not move either.
 absent(M,D,Q) :- cause(M,D), obs_on(Q,0), strong(M,D,Q,P), P != 0, not maskable(Q).
 absent(M,D,Q) :- cause(M,D), obs_on(Q,0), strong(M,D,Q,P), P != 0, maskable(Q), unmoved_output(Q).
 % Contradictions: an immediate effect that did not show, or an effect of the opposite sign
