@@ -211,3 +211,16 @@ def test_plan_shows_rejections() -> None:
     assert 'rejected("PC.MV",needs_mode("PC","MAN"))' in model
     assert 'rejected("HV",adverse("t",1))' in model
     assert 'serves("PC.SV","p",3)' in model
+
+
+def test_a_moved_set_point_put_back_is_preferred() -> None:
+    """Moving PC.SV also moves the protected t2 (adverse, as the hand valve moves t), so the
+    override without side effects wins (switch to MAN, then PC.MV) until PC.SV reads up
+    (moved): lowering it then undoes the move, which is neither adverse nor costed."""
+    facts = PLANT + 'mode_init("PC","AUTO"). arc("w","sv","t2",1). delay("w",0). '
+    facts += 'protect("t2"). cur("t2",0). '
+    plain = steps(solve(PLAN, facts, "--opt-mode=opt"))
+    assert plain == [{'switch("PC","MAN",1)', 'act("PC.MV",-1,2)'}]
+    (model,) = solve(PLAN, facts + 'moved("PC.SV",1).', "--opt-mode=opt")
+    assert steps([model]) == [{'act("PC.SV",-1,1)'}]
+    assert 'reverting("PC.SV")' in model and not any(a.startswith("adverse(") for a in model)
