@@ -34,7 +34,7 @@ class Model:
 
     def atoms(self, name: str, arity: int) -> list[tuple[Symbol, ...]]:
         """Arguments of the shown atoms ``name/arity``."""
-        return self._by_signature.get((name, arity), [])
+        return list(self._by_signature.get((name, arity), ()))
 
     @cached_property
     def _by_signature(self) -> dict[tuple[str, int], list[tuple[Symbol, ...]]]:
