@@ -7,7 +7,9 @@ signs as integers (+1 up, -1 down, 0 normal), delay classes as 0/1/2.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Iterable, Mapping
+from functools import lru_cache
 
 from clingo import Function, Number, String, Symbol
 
@@ -17,13 +19,41 @@ from opsynth.planner.restrictions import Restriction
 Term = str | int
 
 
+@lru_cache(maxsize=1 << 16)
+def _term(value: Term) -> Symbol:
+    # identifiers recur in many facts; a clingo symbol is immutable, so one per value serves all
+    return String(value) if isinstance(value, str) else Number(value)
+
+
 def atom(name: str, *args: Term) -> Symbol:
     """``name(args...)`` with strings as clingo strings and ints as numbers."""
-    return Function(name, [String(a) if isinstance(a, str) else Number(a) for a in args])
+    return Function(name, [_term(a) for a in args])
+
+
+class _PerBase:
+    """Facts that depend on the knowledge base alone, built once per loaded base object and
+    dropped with it (a base is frozen, so its facts cannot go stale)."""
+
+    def __init__(self) -> None:
+        self._facts: dict[int, tuple[Symbol, ...]] = {}
+
+    def get(self, kb: KnowledgeBase) -> tuple[Symbol, ...]:
+        key = id(kb)
+        if key not in self._facts:
+            self._facts[key] = tuple(_graph_facts(kb))
+            weakref.finalize(kb, self._facts.pop, key, None)
+        return self._facts[key]
+
+
+_GRAPH = _PerBase()
 
 
 def graph_facts(kb: KnowledgeBase) -> list[Symbol]:
-    """The causal graph: arc/4, delay/2, cond/3 and the controllers."""
+    """The causal graph: arc/4, delay/2, cond/3 and the controllers (built once per base)."""
+    return list(_GRAPH.get(kb))
+
+
+def _graph_facts(kb: KnowledgeBase) -> list[Symbol]:
     out: list[Symbol] = []
     for q in kb.quantities:
         out.append(atom("quantity", q.id))
@@ -37,6 +67,7 @@ def graph_facts(kb: KnowledgeBase) -> list[Symbol]:
     for c in kb.controllers:
         out.append(atom("controller", c.id))
         out.append(atom("pv", c.id, kb.tag(c.pv).quantity))
+        out.append(atom("mv", c.id, kb.tag(c.mv).quantity))
         out.append(atom("control_mode", c.id, c.normal_mode))
         for mode in c.modes:
             out.append(atom("mode_opt", c.id, mode))
@@ -49,9 +80,18 @@ def diagnosis_facts(
     modes: Mapping[str, str],
     horizon: int,
     max_causes: int,
+    evident_depth: int = 3,
 ) -> list[Symbol]:
-    """Candidate malfunctions, observations (by quantity) and current modes."""
-    out = [atom("horizon", horizon), atom("max_causes", max_causes)]
+    """Candidate malfunctions, observations (by quantity) and current modes.
+
+    ``evident_depth``: an immediate or fast effect within this many rules of a cause's root is
+    expected to show; if it reads normal (and no controller's output shows it being held), it
+    counts against the cause."""
+    out = [
+        atom("horizon", horizon),
+        atom("max_causes", max_causes),
+        atom("evident_depth", evident_depth),
+    ]
     for m in kb.malfunctions:
         for direction in m.directions():
             out.append(atom("malfunction", m.id, m.root.quantity, direction.sign))
@@ -79,11 +119,15 @@ def plan_facts(
     max_steps: int,
     restrictions: Iterable[Restriction] = (),
     one_sided: Mapping[str, int] | None = None,
+    moved: Mapping[str, int] | None = None,
+    modes_given: bool = False,
 ) -> list[Symbol]:
     """Manipulables, goals and protected quantities (by quantity), restrictions, bounds.
 
     ``restrictions``: actuator limits and equipment states (``planner.restrictions``);
-    ``one_sided``: quantity -> the direction (+1/-1) it must not move.
+    ``one_sided``: quantity -> the direction (+1/-1) it must not move; ``moved``: set-point
+    manipulable -> the direction (+1/-1) its own tag reads off normal; ``modes_given``: the
+    current modes are facts, not assumptions (cheaper; an unsat core cannot name them then).
     """
     out = [atom("horizon", horizon), atom("max_steps", max_steps)]
     for m in kb.manipulables:
@@ -114,4 +158,7 @@ def plan_facts(
             out.extend(atom("blocks", r.id, q, d.sign) for d in r.blocked)
         out.extend(atom("unavailable", r.id, e) for e in r.manipulables)
     out.extend(atom("one_sided", q, d) for q, d in (one_sided or {}).items())
+    out.extend(atom("moved", e, d) for e, d in (moved or {}).items())
+    if modes_given:
+        out.append(atom("modes_given"))
     return out

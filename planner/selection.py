@@ -195,7 +195,9 @@ def _assumptions(context: _Context) -> list[tuple[Symbol, bool]]:
     return out
 
 
-def _program(context: _Context) -> GroundProgram:
+def _program(context: _Context, modes_given: bool = False) -> GroundProgram:
+    """The selection program; ``modes_given``: the current modes as facts (looking for a plan),
+    else as assumptions (explaining why there is none)."""
     request = context.request
     kb = request.kb
     facts = graph_facts(kb) + plan_facts(
@@ -212,10 +214,25 @@ def _program(context: _Context) -> GroundProgram:
         max_steps=request.steps,
         restrictions=context.restrictions.values(),
         one_sided=context.one_sided,
+        moved=_moved_setpoints(request),
+        modes_given=modes_given,
     )
     return GroundProgram(
         PLAN_ENCODINGS, facts, options=["--opt-mode=opt"], stage="selection", levels=(5, 4, 3, 2)
     )
+
+
+def _moved_setpoints(request: PlanRequest) -> dict[str, int]:
+    """Set-point manipulables whose own tag is observed off normal (someone or something moved
+    them: putting one back undoes the move), with the direction it reads."""
+    observed = request.observed()
+    return {
+        m.id: observed[m.tag].sign
+        for m in request.kb.manipulables
+        if m.kind is ManipulableKind.SETPOINT
+        and m.tag is not None
+        and observed.get(m.tag, Direction.NORMAL).sign != 0
+    }
 
 
 # --- selection -----------------------------------------------------------------------------
@@ -223,11 +240,14 @@ def _program(context: _Context) -> GroundProgram:
 
 def _select(context: _Context, start: float) -> Plan:
     request = context.request
-    program = _program(context)
+    # the current modes as facts first: the grounder then fixes every controller's mode that
+    # no plan can switch (a third less selection time on the whole plant); only a "no plan"
+    # answer needs them as assumptions, to name a mode in the unsat core
+    program = _program(context, modes_given=True)
     assumptions = _assumptions(context)
     outcome = program.solve(assumptions, request.timeout)
     if not outcome.satisfiable:
-        raise _no_plan(context, program, assumptions)
+        raise _no_plan(context, _program(context), assumptions)
     model = outcome.models[-1]
     timings = {
         "diagnosis_ground": context.diagnosis.ground_s,
@@ -244,13 +264,14 @@ Links = dict[tuple[str, int], ChainMap]  # (element, direction moved) -> its cha
 
 def _chains(model: Model) -> Links:
     links: Links = {}
+    # chain/8's terms are typed by plan.lp (ids strings, signs and depths numbers): read them
+    # directly, the most numerous shown atom (about a thousand on the whole plant)
     for e, dr, q, sg, r, x, sgx, n in model.atoms("chain", 8):
-        key = (str(value(e)), int(value(dr)))
-        links.setdefault(key, {})[(str(value(q)), int(value(sg)))] = (
-            str(value(r)),
-            str(value(x)),
-            int(value(sgx)),
-            int(value(n)),
+        links.setdefault((e.string, dr.number), {})[(q.string, sg.number)] = (
+            r.string,
+            x.string,
+            sgx.number,
+            n.number,
         )
     return links
 
@@ -383,7 +404,13 @@ def _fold_plan(context: _Context, model: Model, timings: dict[str, float]) -> Pl
         discriminators=context.diagnosis.discriminators,
         manipulations=manipulations,
         alternatives=alternatives,
-        reasoning=_reasoning(context, manipulations, alternatives, routed),
+        reasoning=_reasoning(
+            context,
+            manipulations,
+            alternatives,
+            routed,
+            tuple(sorted(str(value(e)) for (e,) in model.atoms("reverting", 1))),
+        ),
         cost=PlanCost.of(model.cost),
         timings_s=timings,
         restrictions=routed,
@@ -606,6 +633,7 @@ def _reasoning(
     manipulations: tuple[Manipulation, ...],
     alternatives: tuple[Alternative, ...],
     routed: tuple[RoutedAround, ...] = (),
+    reverting: tuple[str, ...] = (),
 ) -> tuple[ReasoningStep, ...]:
     diagnoses = context.diagnosis.diagnoses
     if diagnoses:
@@ -626,6 +654,13 @@ def _reasoning(
         )
     else:
         selected = "every goal is already normal; no manipulation is needed"
+    observed = context.request.observed()
+    for element in reverting:
+        tag = context.request.kb.manipulables_by_id[element].tag or element
+        selected += (
+            f"; {element} reads {observed[tag].value}: it was moved, and putting it back "
+            "undoes the move (its side effects are not adverse, its cost is not counted)"
+        )
     selected += f" ({len(alternatives)} alternatives rejected)"
     for r in routed:
         selected += f"; {r.text}"

@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 
 import clingo
@@ -41,9 +42,16 @@ class Model:
 
     def atoms(self, name: str, arity: int) -> list[tuple[Symbol, ...]]:
         """Arguments of the shown atoms ``name/arity``."""
-        return [
-            tuple(s.arguments) for s in self.symbols if s.name == name and len(s.arguments) == arity
-        ]
+        return list(self._by_signature.get((name, arity), ()))
+
+    @cached_property
+    def _by_signature(self) -> dict[tuple[str, int], list[tuple[Symbol, ...]]]:
+        # one pass over the shown atoms instead of one per predicate asked for
+        out: dict[tuple[str, int], list[tuple[Symbol, ...]]] = {}
+        for s in self.symbols:
+            arguments = tuple(s.arguments)
+            out.setdefault((s.name, len(arguments)), []).append(arguments)
+        return out
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,9 @@
 %         unavailable(L,E)    ... under which E cannot be moved at all (its equipment is out)
 %         state(L)            L is an equipment state (else an actuator at a limit)
 %         disabled(R)         rule R is broken by the diagnosed malfunction
+%         moved(E,D)          set point E reads off its normal value in direction D (it was moved)
 %         excluded(E), hold(C), forced(E)   operator restrictions (assumptions below)
+%         modes_given        the current modes mode_init/2 hold as facts (else mode_at/2 below)
 %         max_steps(K), horizon(H), arc/4, delay/2
 % Assumptions (externals, set by the driver; unsat cores are taken over them)
 %         goal_on(G)  broken(R)  excluded_on(E)  hold_on(C)  forced_on(E)
@@ -26,6 +28,8 @@
 %         serves(E,G,N)       E counteracts goal G's deviation through a chain of N rules
 %         side(E,Q,P,K)       E moves watched quantity Q in direction P (delay class K)
 %         adverse(E,Q)        ... and that disturbs Q
+%         reverting(E)        E is a moved set point put back towards normal (its side effects
+%                             undo what moving it did: none is adverse, and it costs nothing)
 %         routed(L,E)         restriction L is why E is left out (the plan routes around it)
 %         rejected(E,Why)     why the candidate E is not part of the plan
 %         why_blocked(R,Why)  why rule R does not hold
@@ -41,7 +45,10 @@ step(1..K) :- max_steps(K).
 #external hold_on(C) : hold(C). [free]
 #external forced_on(E) : forced(E). [free]
 #external limit_on(L) : restriction(L). [free]
-#external mode_at(C,Mo) : mode_init(C,Mo). [free]
+% modes_given: the current modes are facts (a plan is looked for; fewer choices to ground and
+% search); without it they are assumptions, so that an unsat core can name them
+#external mode_at(C,Mo) : mode_init(C,Mo), not modes_given. [free]
+mode_at(C,Mo) :- mode_init(C,Mo), modes_given.
 
 stuck(Q,D) :- blocks(L,Q,D), limit_on(L).
 
@@ -88,8 +95,16 @@ enables(C,Mo,T,E) :- switch(C,Mo,T), act(E,_,T2), T < T2, requires(E,C,Mo).
 
 % --- effects under the final modes ---------------------------------------------------------
 fails(R) :- cond(R,C,Mo), not final(C,Mo).
-use(m(E,Dr),R) :- relevant(E), dir(Dr), reached(m(E,Dr),X), arc(R,X,_,_), not fails(R), not broken(R).
-use(free(E),R) :- touches(E), reached(free(E),X), arc(R,X,_,_), not fails(R), not broken(R).
+% The rules a push may use: those leaving a quantity within the horizon downstream of the
+% element's own (down/3, computed from the graph alone, not from reach/5, so that the choice
+% of modes does not make the reach recursive through use/2).
+down(Q,Q,0) :- relevant(E), manip(E,Q).
+down(Q,Y,N+1) :- down(Q,X,N), arc(_,X,Y,_), horizon(H), N < H.
+downstream(Q,X) :- down(Q,X,_).
+use(m(E,Dr),R) :- relevant(E), dir(Dr), manip(E,Q), downstream(Q,X), arc(R,X,_,_), not fails(R),
+                  not broken(R).
+use(free(E),R) :- touches(E), manip(E,Q), downstream(Q,X), arc(R,X,_,_), not fails(R),
+                  not broken(R).
 
 chosen(E) :- act(E,_,_).
 serves(E,G,N) :- act(E,Dr,_), deviating(G,D), eff(m(E,Dr),G,Sg,N), not amb(m(E,Dr),G), Dr*Sg = -D.
@@ -101,15 +116,19 @@ worsens(E,G) :- act(E,Dr,_), deviating(G,D), cls(m(E,Dr),G,Sg,K), K <= 1, not am
 :- forced_on(E), not chosen(E).
 
 side(E,Q,Dr*Sg,K) :- act(E,Dr,_), watch(Q), cls(m(E,Dr),Q,Sg,K), not amb(m(E,Dr),Q).
-adverse(E,Q) :- side(E,Q,P,K), K <= 1, two_sided(Q), cur(Q,C), P != -C.
-adverse(E,Q) :- side(E,Q,P,K), K <= 1, one_sided(Q,P).
+reverting(E) :- act(E,Dr,_), moved(E,D), Dr = -D.
+adverse(E,Q) :- side(E,Q,P,K), K <= 1, two_sided(Q), cur(Q,C), P != -C, not reverting(E).
+adverse(E,Q) :- side(E,Q,P,K), K <= 1, one_sided(Q,P), not reverting(E).
 
 #minimize { 1@5,E,Q : adverse(E,Q) }.
 #minimize { 1@4,E : chosen(E) }.
-#minimize { X@3,E : chosen(E), cost(E,X) ; X@3,C,T : switch(C,_,T), switch_cost(C,X) }.
+#minimize { X@3,E : chosen(E), cost(E,X), not reverting(E) ;
+            X@3,C,T : switch(C,_,T), switch_cost(C,X) }.
 #minimize { N@2,E,G : serves(E,G,N) }.
 
 #defined unavailable/2.
+#defined moved/2.
+#defined modes_given/0.
 #defined state/1.
 #defined one_sided/2.
 
@@ -179,6 +198,7 @@ chain(E,Dr,Q,Sg,R,X,SgX,N) :- need(m(E,Dr),Q,Sg), via(m(E,Dr),Q,Sg,R,X,SgX,N).
 #show serves/3.
 #show side/4.
 #show adverse/2.
+#show reverting/1.
 #show rejected/2.
 #show routed/2.
 #show stops_at/5.

@@ -15,15 +15,10 @@ from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
 
 CACHE = json.loads(Path(__file__).with_name("data").joinpath("vam_plant_readings.json").read_text())
 SILENT = {"analyser_bottoms_hold", "analyser_gas_hold", "tc140_freeze"}
-# Ties on every reading of the base (each is a single-cause explanation of the same signs);
-# the prior ranks the other cause first. Measured, kept visible.
-TIED = {
-    "pcv101_stuck": 2,  # with mal03: only the valve stem position would tell
-    "lcv160_stuck": 2,  # with column_feed_loss
-    "steam_drum_cooling_loss": 2,  # with separator_cw_loss
-    "catalyst_decay": 2,  # with compressor_degradation
-    "pc130_bias": 3,  # with separator_cw_loss and steam_drum_cooling_loss
-}
+# A tie on every reading of the base (each a single-cause explanation of the same signs; the
+# prior ranks the header pressure first): only the valve's stem position, a field check, tells
+# a stuck PCV101 from a header pressure rise. Measured, kept visible.
+TIED = {"pcv101_stuck": 2}
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +26,8 @@ def kb():
     return load_knowledge_base("vam-plant", known_tags=SIGNALS_BY_TAG)
 
 
-# The tied scenarios and one of each section; the benchmark diagnoses all 19.
-CHECKED = sorted(
-    set(TIED) | {"mal03", "column_feed_loss", "o2_feed_loss", "hac_feed_loss", "c2h6_feed_step"}
-)
+# Every scenario that shows a symptom (the three silent ones are checked below).
+CHECKED = sorted(set(CACHE) - SILENT)
 
 
 @pytest.mark.parametrize("name", CHECKED)
@@ -78,3 +71,24 @@ def test_hand_operation_switches_the_mode_first(kb):
     assert result.manipulations[1].direction.value == "down"
     assert all(m.because for m in result.manipulations)
     assert {a.element for a in result.alternatives} >= set(excluded)
+
+
+def test_a_tie_names_the_field_check_that_would_separate_it(kb):
+    """A stuck PCV101 moves every DCS tag of the base as a header pressure rise does; the answer
+    says so and names the base's cited field check instead of a rank alone."""
+    out = diagnose_scenario("pcv101_stuck", CACHE["pcv101_stuck"]["readings"], kb, repeats=1)
+    assert out["rank"] == 2 and out["diagnoses"][0] == ["mal03"]
+    assert out["cannot_separate"].startswith("cannot separate pcv101_stuck from mal03")
+    assert "field check of the valve position" in out["cannot_separate"]
+
+
+def test_a_moved_set_point_is_put_back(kb):
+    """The production-rate change moves TC140.SV down; the plan puts it back up (moving it back
+    undoes the move, so its side effects are not adverse) instead of compensating through
+    the loop pressure with PC130.SV."""
+    observations = qualify_observations(CACHE["production_rate_change"]["readings"], kb)
+    assert observations["TC140.SV"].value == "down"
+    result = plan(make_request(kb, observations, []))
+    assert [(m.element, m.direction.value) for m in result.manipulations] == [("TC140.SV", "up")]
+    selection = next(r.summary for r in result.reasoning if r.step == "selection")
+    assert "TC140.SV reads down: it was moved" in selection
