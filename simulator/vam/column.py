@@ -390,6 +390,7 @@ def column(
     bottoms: FloatArray,
     T_guess: FloatArray,
     newton_steps: int = NEWTON_STEPS,
+    bubble_from: NDArray[np.intp] | None = None,
 ) -> ColumnResult:
     """Right-hand side of the column, reboiler, condenser and decanter (W3 ``Column.c``).
 
@@ -407,6 +408,12 @@ def column(
         T_guess: (n, 21) warm start of the bubble temperatures (trays bottom to top, base);
             the previous call's ``T_column``.
         newton_steps: fixed number of bubble-point Newton steps.
+        bubble_from: (n,) optional: row j takes its 21 bubble points from row
+            ``bubble_from[j]``, which the caller guarantees has the same liquid compositions
+            (trays and base) and ``T_guess`` (so the same bits); only the rows with
+            ``bubble_from[j] == j`` are solved. The plant's finite-difference Jacobian uses it
+            for the stacked copies whose perturbation leaves the column's compositions alone
+            (95 of 106 colours) [ours, for speed].
 
     Returns:
         ColumnResult; pure function of its inputs (no mutation, fixed work).
@@ -441,9 +448,19 @@ def column(
     # --- bubble points: 20 trays and the reboiler in one (n, 21) solve
     xt = np.ascontiguousarray(np.moveaxis(x_all, -1, 0)).reshape(3, -1)
     P_all = np.broadcast_to(BUBBLE_PRESSURES, (n, nt + 1)).reshape(-1)
-    T_flat, pp = _bubble_point3(
-        xt, P_all, np.asarray(T_guess, dtype=np.float64).reshape(-1), newton_steps
-    )
+    T0_flat = np.asarray(T_guess, dtype=np.float64).reshape(-1)
+    if bubble_from is None:
+        T_flat, pp = _bubble_point3(xt, P_all, T0_flat, newton_steps)
+    else:
+        src = np.asarray(bubble_from, dtype=np.intp)
+        own = np.flatnonzero(src == np.arange(n))
+        trays = np.arange(nt + 1)
+        solve = (own[:, None] * (nt + 1) + trays).reshape(-1)
+        T_own, pp_own = _bubble_point3(xt[:, solve], P_all[solve], T0_flat[solve], newton_steps)
+        where = np.empty(n, dtype=np.intp)
+        where[own] = np.arange(own.size)
+        gather = (where[src][:, None] * (nt + 1) + trays).reshape(-1)
+        T_flat, pp = T_own[gather], pp_own[:, gather]
     T_all = T_flat.reshape(n, nt + 1)
     pp_all = np.moveaxis(pp.reshape(3, n, nt + 1), 0, -1)
     p_sum = pp_all.sum(axis=-1)

@@ -368,6 +368,7 @@ def rhs(
     aux: Aux,
     time: FloatArray | float = 0.0,
     w3_exact: bool = False,
+    column_bubble_from: NDArray[np.intp] | None = None,
 ) -> ModelResult:
     """Right-hand side of n whole plants (W3 ``VAModel.c``).
 
@@ -383,6 +384,8 @@ def rhs(
             (N = V P/(R T_V) changes only by F_V - V), and the liquid levels carrying the
             change of the molar density (W3 holds c constant in dlevel/dt; see
             :func:`conserve_holdups`).
+        column_bubble_from: (n,) optional, rows that share the column's bubble points
+            (``column.column``'s ``bubble_from``: same column compositions and warm start).
     """
     n = x.shape[0]
     dx = np.empty_like(x)
@@ -515,6 +518,7 @@ def rhs(
         u[:, 23],
         u[:, 24],
         aux.T_column,
+        bubble_from=column_bubble_from,
     )
     fresh_hac = Stream(u[:, 2] * d.hac_feed, np.tile(c.FRESH_HAC_X, (n, 1)), _full(n, c.FEED_T))
     tank = hac_tank(tank_s, fresh_hac, col.bottoms, u[:, 14], u[:, 25])

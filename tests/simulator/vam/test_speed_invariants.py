@@ -95,3 +95,40 @@ def test_wrong_shapes_are_rejected():
         ig.stage_matrix(np.zeros((1, M, M)), 1.0, "sparse", np.ones((3, 3), dtype=bool))
     with pytest.raises(ValueError, match="values must be"):
         ig.sparse_stage_matrix(np.zeros((1, 3)), PATTERN, 1.0)
+
+
+def test_plant_jacobian_with_shared_bubble_points_is_bit_for_bit_the_full_one(monkeypatch):
+    """The whole plant's stacked FD Jacobian solves the column's bubble points once for the
+    colours that leave the column's compositions alone: the same bits as solving them for
+    every colour (two perturbed plants, so the rows differ)."""
+    from opsynth.simulator.vam import model
+    from opsynth.simulator.vam import plant as vp
+
+    n = 2
+    X, cs, aux = vp._initial(n)
+    X = X * (1.0 + 1e-4 * np.random.default_rng(3).standard_normal(X.shape))
+    f = vp._make_rhs(cs, model.Disturbances.none(n), aux, np.zeros(n), np.zeros(n, dtype=bool))
+    pattern = vp.jacobian_pattern()
+    f0 = f(X)
+    shared = ig.fd_jacobian_values(f, X, pattern, f0, scale=vp._SCALE, stack=True)
+    src = vp._bubble_sources(np.concatenate([X, X, X + 1e-3]), n)
+    assert src is not None and src.tolist() == [0, 1, 0, 1, 4, 5]  # copies 0, 1 share
+    monkeypatch.setattr(vp, "_bubble_sources", lambda X, n: None)
+    full = ig.fd_jacobian_values(f, X, pattern, f0, scale=vp._SCALE, stack=True)
+    assert np.array_equal(shared, full)
+
+
+def test_column_bubble_from_gives_the_rows_own_answer():
+    from opsynth.simulator.vam import layout as lay
+    from opsynth.simulator.vam import model, steady
+
+    x = steady.states(3)
+    x[2, lay.COLUMN.start + 5] += 1e-3  # row 2 differs in a tray composition
+    u = steady.mvs(3)
+    aux = model.initial_aux(x, u)
+    plain = model.rhs(x, u, model.Disturbances.none(3), aux)
+    shared = model.rhs(
+        x, u, model.Disturbances.none(3), aux, column_bubble_from=np.array([0, 0, 2])
+    )
+    for a, b in ((plain.dx, shared.dx), (plain.aux_next.T_column, shared.aux_next.T_column)):
+        assert np.array_equal(a, b)
