@@ -36,6 +36,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--scenario", required=True, help="scenario name (see `opsynth scenarios`)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE", help="scenario parameter")
     p.add_argument("--kb", default="vam-feed", help="knowledge base id (default vam-feed)")
+    p.add_argument(
+        "--plant",
+        default=None,
+        metavar="ID",
+        help="plant model id (see `opsynth plants`; default the knowledge base's paired plant)",
+    )
     p.add_argument("--target", default=None, help="objective: tag to hold normal (PC130.PV)")
     p.add_argument("--timesteps", type=int, default=200_000, help="training budget in env steps")
     p.add_argument("--seed", type=int, default=0, help="training seed")
@@ -120,12 +126,18 @@ class BarReport:
 
 
 def _request(args: argparse.Namespace) -> dict[str, Any]:
-    from opsynth.service.models import SynthesizeCreate
+    from opsynth.service.models import (
+        RequestPlantError,
+        SynthesizeCreate,
+        _bundled_pairing,
+        check_pairing,
+    )
 
     params = parse_key_values(args.param, "--param")
     body: dict[str, Any] = {
         "scenario": {"name": args.scenario, "params": params},
         "knowledge_base": args.kb,
+        **({"plant": args.plant} if args.plant is not None else {}),
         "training": {
             "candidates": args.candidates,
             "timesteps": args.timesteps,
@@ -144,6 +156,7 @@ def _request(args: argparse.Namespace) -> dict[str, Any]:
     option = {
         "scenario": "--scenario/--param",
         "knowledge_base": "--kb",
+        "plant": "--plant",
         "timesteps": "--timesteps",
         "seed": "--seed",
         "wall_time_s": "--wall-time",
@@ -154,7 +167,13 @@ def _request(args: argparse.Namespace) -> dict[str, Any]:
         "candidates": "--candidates",
     }
     try:
-        return SynthesizeCreate.model_validate(body).model_dump(mode="json")
+        request = SynthesizeCreate.model_validate(body)
+        # a bundled base's pairing is known now: a --plant it is not for fails before any
+        # run folder is made (the pipeline checks uploaded bases)
+        check_pairing(request.plant, request.knowledge_base, _bundled_pairing(args.kb))
+        return request.model_dump(mode="json")
+    except RequestPlantError as exc:
+        raise CliError(f"{option.get(exc.loc[0], exc.loc[0])}: {exc.message}") from None
     except ValidationError as exc:
         msgs = []
         for e in exc.errors():

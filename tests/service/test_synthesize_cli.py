@@ -81,3 +81,32 @@ def test_range_option_trains_a_family_policy(tmp_path, capsys, monkeypatch):
 def test_bad_family_options_name_the_option(capsys, argv, message):
     assert main(["synthesize", "--scenario", "mal03", *argv]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_plant_option_reaches_the_request():
+    """``--plant`` becomes the request's ``plant`` (no training: the request object only);
+    without it the request leaves the plant to the knowledge base's pairing."""
+    from opsynth.service.cli import build_parser
+    from opsynth.service.cli.synthesize import _request
+
+    def request(*argv):
+        return _request(build_parser(["synthesize"]).parse_args(["synthesize", *argv]))
+
+    req = request("--scenario", "mal03", "--kb", "vam-plant", "--plant", "vam-plant")
+    assert req["plant"] == "vam-plant" and req["knowledge_base"] == "vam-plant"
+    assert request("--scenario", "mal03")["plant"] is None
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--plant", "nope"], "--plant: unknown plant 'nope'; known plants: vam-feed-section"),
+        (["--plant", "vam-plant"], "--plant: knowledge base 'vam-feed' is for plant"),
+    ],
+)
+def test_a_bad_plant_is_one_line_naming_the_option(tmp_path, capsys, monkeypatch, argv, message):
+    monkeypatch.setenv("OPSYNTH_DATA_DIR", str(tmp_path))
+    assert main(["synthesize", "--scenario", "mal03", *argv, "--json"]) == 2
+    captured = capsys.readouterr()
+    assert message in captured.err and "Traceback" not in captured.err
+    assert captured.out == "" and not (tmp_path / "runs").exists()  # failed before any run
