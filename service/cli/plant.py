@@ -16,6 +16,11 @@ relative error says little: App. 3 prints the bottoms VAc fraction 1e-5 with one
 it is the error in % of the span. Span: the instrument span of the signal table, for the VAM
 measurements the CV span of the loop that reads it (W2 App. 2), else 1 for fractions. A
 measurement passes at ``--tolerance`` (0.5 %); the exit code is 1 if any fails.
+
+``--hours H`` (``vam-plant``): also run the plant closed loop for H simulated hours without a
+malfunction and check that no controller leaves its band (``opsynth.simulator.vam.drift``:
+PI loops 0.2 % of their CV span, P-only and analyser loops 1 %, levels 10-90 %, no alarm, no
+trip), reported under ``closed_loop``; 24 h take tens of CPU seconds.
 """
 
 from __future__ import annotations
@@ -79,6 +84,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=0.5,
         metavar="PCT",
         help="pass limit, %% of the value (or of the span near zero); default 0.5",
+    )
+    c.add_argument(
+        "--hours",
+        type=float,
+        default=None,
+        metavar="H",
+        help="vam-plant: also run H simulated hours closed loop and check the controllers' bands",
     )
     c.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     c.set_defaults(handler=run)
@@ -247,10 +259,20 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--settle {args.settle}: must be a finite number of minutes >= 0")
     if args.tolerance <= 0 or not math.isfinite(args.tolerance):
         raise CliError(f"--tolerance {args.tolerance}: must be a positive number (%)")
+    if args.hours is not None:
+        if args.id != VAM_PLANT:
+            raise CliError(f"--hours: only {VAM_PLANT} has a closed-loop drift check")
+        if not (math.isfinite(args.hours) and 0 < args.hours <= 24 * 30):
+            raise CliError(f"--hours {args.hours}: must be a number of hours in (0, 720]")
     if args.id == VAM_PLANT:
         report = check_vam_plant(args.settle, args.tolerance)
     else:
         report = check_signal_normals(args.id, args.settle, args.tolerance)
+    if args.hours is not None:
+        from opsynth.simulator.vam.drift import drift_check
+
+        report["closed_loop"] = asdict(drift_check(args.hours))
+        report["passed"] = report["passed"] and report["closed_loop"]["passed"]
     if args.json:
         print_json(report)
     else:
@@ -274,4 +296,24 @@ def run(args: argparse.Namespace) -> int:
             f"{report['n_measurements']} measurements, max error {report['max_error_pct']:.3f} % "
             f"({report['max_error_tag']}), tolerance {report['tolerance_pct']:g} %: {verdict}"
         )
+        loop = report.get("closed_loop")
+        if loop is not None:
+            _print_drift(loop)
     return 0 if report["passed"] else 1
+
+
+def _print_drift(loop: dict[str, Any]) -> None:
+    rows = [
+        [r["controller"], r["kind"], f"{r['max_error_pct']:.3f}", f"{r['band_pct']:g}",
+         f"{r['at_min']:g}", "ok" if r["passed"] else "FAIL"]
+        for r in loop["loops"]
+    ]  # fmt: skip
+    print()
+    print(f"closed loop, {loop['hours']:g} h without malfunction ({loop['cpu_s']:.1f} s CPU):")
+    print(format_table(["loop", "kind", "max |PV-SV| % span", "band %", "at min", ""], rows))
+    print(
+        f"levels {loop['level_min_pct']:.1f}-{loop['level_max_pct']:.1f} %, alarms "
+        f"{', '.join(loop['alarms']) or 'none'}, trips {', '.join(loop['trips']) or 'none'}; "
+        f"moved > 0.5 % of span from the start: {', '.join(loop['drifting']) or 'none'}: "
+        + ("all loops in their bands" if loop["passed"] else "FAIL")
+    )

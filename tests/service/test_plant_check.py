@@ -59,6 +59,8 @@ def test_feed_section_against_its_signal_normals(capsys):
         (["plant", "check", "no-such-plant"], "unknown plant"),
         (["plant", "check", "vam-plant", "--settle", "-1"], "--settle"),
         (["plant", "check", "vam-plant", "--tolerance", "0"], "--tolerance"),
+        (["plant", "check", "vam-plant", "--hours", "0"], "--hours 0.0: must be"),
+        (["plant", "check", "vam-feed-section", "--hours", "1"], "--hours: only vam-plant"),
     ],
 )
 def test_bad_input_is_a_one_line_error(capsys, argv, message):
@@ -74,3 +76,16 @@ def test_vam_plant_after_settling_closed_loop(capsys):
     rows = {m["tag"]: m for m in out["measurements"]}
     assert rows["PC131.PV"]["ours"] == pytest.approx(128.0, rel=2e-3)  # psia, not MPaG
     assert rows["AI140.O2"]["ours"] == pytest.approx(0.075, rel=5e-3)  # fraction, not mol%
+
+
+def test_hours_add_the_closed_loop_drift_check(capsys):
+    """``--hours``: the run without malfunction (6 min here; 24 h is the benchmark) under
+    ``closed_loop``, each loop against its band; the text output says so too."""
+    code, out, _ = _json(capsys, ["plant", "check", "vam-plant", "--json", "--hours", "0.1"])
+    assert code == 0 and out["passed"] is True
+    loop = out["closed_loop"]
+    assert loop["hours"] == 0.1 and loop["samples"] == 2 and loop["passed"] is True
+    assert {r["kind"] for r in loop["loops"]} == {"PI", "P", "PI sampled"}
+    assert all(r["max_error_pct"] <= r["band_pct"] for r in loop["loops"])
+    assert main(["plant", "check", "vam-plant", "--hours", "0.1"]) == 0
+    assert "closed loop, 0.1 h without malfunction" in capsys.readouterr().out

@@ -7,46 +7,9 @@ import pytest
 from opsynth.simulator.errors import IntegrationError, SetpointError
 from opsynth.simulator.plants import PlantDefinition, RunningPlant, SnapshotLike, get_plant
 from opsynth.simulator.vam import layout as lay
-from opsynth.simulator.vam.control import KIND_FIXED, KIND_PI, default_loop_table
 from opsynth.simulator.vam.definition import VAM_PLANT
 from opsynth.simulator.vam.plant import N_STATES, STATE_NAMES, VamPlant
 from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
-
-TABLE = default_loop_table()
-
-
-def _band_errors(plant: VamPlant) -> dict[str, float]:
-    """|PV - SV| as a fraction of the CV span, per non-fixed loop (row 0)."""
-    r = plant.read()
-    out = {}
-    for i, tag in enumerate(TABLE.tag):
-        if TABLE.kind[i] == KIND_FIXED:
-            continue
-        pv = SIGNALS_BY_TAG[TABLE.pv_tag[i]]
-        span = pv.hi - pv.lo
-        out[tag] = abs(r[TABLE.pv_tag[i]][0] - r[f"{tag}.SV"][0]) / span
-    return out
-
-
-def test_two_hours_closed_loop_hold_every_cv_in_its_band():
-    """120 simulated minutes (1-min steps, ~2 s): every loop's PV within 1 % of its CV span of
-    its set value (the P-only loops' offsets at W3's steady state are < 0.1 % of span), every
-    level inside 10-90 %, no alarm, no trip."""
-    plant = VamPlant(1)
-    start = plant.read()
-    plant.advance(120.0)
-    assert plant.t == pytest.approx(120.0)
-    errors = _band_errors(plant)
-    assert max(errors.values()) < 0.01, sorted(errors.items(), key=lambda kv: -kv[1])[:3]
-    r = plant.read()
-    for tag in ("LC130.PV", "LC160.PV", "LC180.PV", "LC200.PV", "LC211.PV", "LC212.PV"):
-        assert 10.0 < r[tag][0] < 90.0
-    # the PI loops hold their CVs at the set values closely
-    pi = [TABLE.tag[i] for i in range(26) if TABLE.kind[i] == KIND_PI]
-    assert max(errors[t] for t in pi) < 2e-3
-    # the gas-loop pressure stays where it started (the seed's PC130)
-    assert abs(r["PC130.PV"][0] - start["PC130.PV"][0]) < 0.002
-    assert plant.alarms() == () and plant.trips() == ()
 
 
 def test_a_set_point_change_of_a_pi_loop_reaches_the_new_set_value():
