@@ -84,7 +84,7 @@ unchanged) [all ours]:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -290,6 +290,9 @@ def _fraction_groups() -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     return np.array(six, dtype=np.intp), np.array(two, dtype=np.intp)
 
 
+_BUBBLE_STATES = np.r_[0 : 2 * lay.N_COLUMN_TRAYS, 60, 61]
+"""The column states (of ``lay.COLUMN``) its bubble points read: the trays' and the base's
+x_VAc and x_HAc."""
 _FRACTIONS_6, _FRACTIONS_2 = _fraction_groups()
 """Mole-fraction states of each vessel or stage (the last component by difference)."""
 _NON_NEGATIVE = np.concatenate(
@@ -361,6 +364,40 @@ def vapour_exit_limit(
     return out
 
 
+def first_equal_rows(*parts: FloatArray) -> NDArray[np.intp]:
+    """(N,) for each row of the inputs (each (N, ...), N rows), the first row whose inputs are
+    the same bytes: a unit evaluated on those first rows only and gathered back gives every
+    row its own answer bit for bit (a unit is a row-wise function of its inputs)."""
+    n = parts[0].shape[0]
+    flat = np.ascontiguousarray(
+        np.concatenate([np.asarray(p, dtype=np.float64).reshape(n, -1) for p in parts], axis=1)
+    )
+    keys = flat.view(np.dtype((np.void, flat.dtype.itemsize * flat.shape[1]))).reshape(n)
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    out: NDArray[np.intp] = first[inverse.reshape(n)].astype(np.intp)
+    return out
+
+
+def _take_rows(obj: Any, idx: NDArray[np.intp]) -> Any:
+    """Rows ``idx`` of every array of a unit's result (NamedTuples and Streams nested)."""
+    if isinstance(obj, tuple):
+        return type(obj)(*(_take_rows(v, idx) for v in obj))
+    return obj[idx]
+
+
+def _unique_rows(src: NDArray[np.intp]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """(rows to evaluate, for each row the position of its source among them)."""
+    n = src.shape[0]
+    own = np.flatnonzero(src == np.arange(n))
+    where = np.empty(n, dtype=np.intp)
+    where[own] = np.arange(own.size)
+    if own.size == 1 and n > 1:
+        # one row alone takes numpy's size-1 paths, which round 1 ulp apart from a batch's
+        # (see the plant's single-row evaluation): evaluate it with a copy of itself
+        own = np.array([own[0], (own[0] + 1) % n], dtype=np.intp)
+    return own, where[src]
+
+
 def rhs(
     x: FloatArray,
     u: FloatArray,
@@ -368,7 +405,7 @@ def rhs(
     aux: Aux,
     time: FloatArray | float = 0.0,
     w3_exact: bool = False,
-    column_bubble_from: NDArray[np.intp] | None = None,
+    dedupe: bool = False,
 ) -> ModelResult:
     """Right-hand side of n whole plants (W3 ``VAModel.c``).
 
@@ -384,8 +421,11 @@ def rhs(
             (N = V P/(R T_V) changes only by F_V - V), and the liquid levels carrying the
             change of the molar density (W3 holds c constant in dlevel/dt; see
             :func:`conserve_holdups`).
-        column_bubble_from: (n,) optional, rows that share the column's bubble points
-            (``column.column``'s ``bubble_from``: same column compositions and warm start).
+        dedupe: rows whose inputs to the reactor, the column or the column's bubble points
+            are the same bytes share one evaluation of that unit (the same bits as evaluating
+            each). For the plant's stacked finite-difference Jacobian, whose copies of a plant
+            differ in one colour's states only: 78 of 106 colours leave the reactor's inputs
+            alone, 71 the column's, 95 its compositions [ours, for speed].
     """
     n = x.shape[0]
     dx = np.empty_like(x)
@@ -487,7 +527,25 @@ def rhs(
         T_shell = np.where(
             d.reactor_cooling == 1.0, T_shell, T_mean - d.reactor_cooling * (T_mean - T_shell)
         )
-    rct = reactor(x[:, lay.REACTOR], rct_feed, vap.P, T_shell, time)
+    if dedupe:
+        time_rows = np.broadcast_to(np.asarray(time, dtype=np.float64), (n,))
+        own, back = _unique_rows(
+            first_equal_rows(
+                x[:, lay.REACTOR], rct_feed.F, rct_feed.x, rct_feed.T, vap.P, T_shell, time_rows
+            )
+        )
+        rct = _take_rows(
+            reactor(
+                x[own][:, lay.REACTOR],
+                _take_rows(rct_feed, own),
+                vap.P[own],
+                T_shell[own],
+                time_rows[own],
+            ),
+            back,
+        )
+    else:
+        rct = reactor(x[:, lay.REACTOR], rct_feed, vap.P, T_shell, time)
     fh = fehe(x[:, lay.T_FEHE_COLD_OUT : lay.T_FEHE_HOT_OUT + 1], co.to_fehe, rct.outlet)
 
     # --- separator (states 78-93), warm-started flash
@@ -507,19 +565,43 @@ def rhs(
     )
 
     # --- column + decanter (states 166-234, lag 243), then the HAc tank (235-238)
-    col = column(
-        x[:, lay.COLUMN],
-        x[:, lay.T_DECANTER],
-        gr.liquid,
-        u[:, 19],
-        u[:, 20],
-        u[:, 21],
-        u[:, 22],
-        u[:, 23],
-        u[:, 24],
-        aux.T_column,
-        bubble_from=column_bubble_from,
-    )
+    if dedupe:
+        own, back = _unique_rows(
+            first_equal_rows(
+                x[:, lay.COLUMN], x[:, lay.T_DECANTER], *gr.liquid, u[:, 19:25], aux.T_column
+            )
+        )
+        s_own = x[own][:, lay.COLUMN]
+        bubble = first_equal_rows(s_own[:, _BUBBLE_STATES], aux.T_column[own])
+        col = _take_rows(
+            column(
+                s_own,
+                x[own, lay.T_DECANTER],
+                _take_rows(gr.liquid, own),
+                u[own, 19],
+                u[own, 20],
+                u[own, 21],
+                u[own, 22],
+                u[own, 23],
+                u[own, 24],
+                aux.T_column[own],
+                bubble_from=bubble,
+            ),
+            back,
+        )
+    else:
+        col = column(
+            x[:, lay.COLUMN],
+            x[:, lay.T_DECANTER],
+            gr.liquid,
+            u[:, 19],
+            u[:, 20],
+            u[:, 21],
+            u[:, 22],
+            u[:, 23],
+            u[:, 24],
+            aux.T_column,
+        )
     fresh_hac = Stream(u[:, 2] * d.hac_feed, np.tile(c.FRESH_HAC_X, (n, 1)), _full(n, c.FEED_T))
     tank = hac_tank(tank_s, fresh_hac, col.bottoms, u[:, 14], u[:, 25])
 

@@ -250,36 +250,6 @@ def jacobian_pattern() -> ig.JacobianPattern:
     return pattern
 
 
-_C0 = lay.COLUMN.start
-_BUBBLE_STATES = np.r_[_C0 : _C0 + 2 * lay.N_COLUMN_TRAYS, _C0 + 60, _C0 + 61]
-"""The column states its bubble points depend on: the trays' x_VAc and x_HAc, the base's."""
-
-
-def _bubble_sources(X: FloatArray, n: int) -> NDArray[np.intp] | None:
-    """For X holding r stacked copies of n plants (row k n + i: copy k of plant i), the row
-    each row may take the column's bubble points from (``model.rhs``'s
-    ``column_bubble_from``), or None for r = 1.
-
-    The copies of a plant share its warm starts; those whose column compositions are equal
-    bit for bit (in a stacked FD Jacobian: every colour that perturbs none of them, 95 of
-    106) take them from the first such copy, so the 21 bubble points per row are solved
-    once for those instead of once per colour. Copies whose compositions are unique solve
-    their own. The answer is the same bits as solving every row [ours, for speed]."""
-    r = X.shape[0] // n
-    if r < 2:
-        return None
-    xc = X[:, _BUBBLE_STATES].reshape(r, n, -1)
-    eq = (xc[:, None] == xc[None, :]).all(axis=-1)  # (r, r, n): copy k equals copy k'
-    eq &= ~np.eye(r, dtype=bool)[:, :, None]
-    twin = eq.any(axis=1)  # (r, n): copy k equals another copy
-    first = np.argmax(twin, axis=0)  # (n,) the first copy with a twin
-    plants = np.arange(n)
-    same = (xc == xc[first, plants][None]).all(axis=-1) & twin.any(axis=0)[None]
-    copy = np.where(same, first[None, :], np.arange(r)[:, None])
-    out: NDArray[np.intp] = (copy * n + plants[None, :]).reshape(-1).astype(np.intp)
-    return out
-
-
 def _make_rhs(
     cs: ctl.ControllerState,
     d: model.Disturbances,
@@ -313,7 +283,7 @@ def _make_rhs(
                 _dist_tile(d, r),
                 model.Aux(*(_tile_rows(a, r) for a in aux)),
                 _tile_rows(time, r),
-                column_bubble_from=_bubble_sources(X, n),
+                dedupe=r > 1,
             )
         )
         dz = ctl.continuous_rhs(z, res.measurements, cs_r, _TABLE)

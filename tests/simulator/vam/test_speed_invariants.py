@@ -97,10 +97,10 @@ def test_wrong_shapes_are_rejected():
         ig.sparse_stage_matrix(np.zeros((1, 3)), PATTERN, 1.0)
 
 
-def test_plant_jacobian_with_shared_bubble_points_is_bit_for_bit_the_full_one(monkeypatch):
-    """The whole plant's stacked FD Jacobian solves the column's bubble points once for the
-    colours that leave the column's compositions alone: the same bits as solving them for
-    every colour (two perturbed plants, so the rows differ)."""
+def test_plant_jacobian_with_shared_unit_evaluations_is_bit_for_bit_the_full_one(monkeypatch):
+    """The whole plant's stacked FD Jacobian evaluates the reactor, the column and its bubble
+    points once for the copies (colours) whose inputs to them are the same: the same bits as
+    evaluating them for every colour (two perturbed plants, so the rows differ)."""
     from opsynth.simulator.vam import model
     from opsynth.simulator.vam import plant as vp
 
@@ -110,25 +110,35 @@ def test_plant_jacobian_with_shared_bubble_points_is_bit_for_bit_the_full_one(mo
     f = vp._make_rhs(cs, model.Disturbances.none(n), aux, np.zeros(n), np.zeros(n, dtype=bool))
     pattern = vp.jacobian_pattern()
     f0 = f(X)
+    calls = []
+    rhs = model.rhs
+
+    def spy(*args, dedupe=False, **kwargs):
+        calls.append(dedupe)
+        return rhs(*args, dedupe=dedupe, **kwargs)
+
+    monkeypatch.setattr(model, "rhs", spy)
     shared = ig.fd_jacobian_values(f, X, pattern, f0, scale=vp._SCALE, stack=True)
-    src = vp._bubble_sources(np.concatenate([X, X, X + 1e-3]), n)
-    assert src is not None and src.tolist() == [0, 1, 0, 1, 4, 5]  # copies 0, 1 share
-    monkeypatch.setattr(vp, "_bubble_sources", lambda X, n: None)
+    assert calls == [True]  # one stacked call of 106 colours x 2 plants
+    monkeypatch.setattr(model, "rhs", lambda *a, dedupe=False, **k: rhs(*a, **k))
     full = ig.fd_jacobian_values(f, X, pattern, f0, scale=vp._SCALE, stack=True)
     assert np.array_equal(shared, full)
 
 
-def test_column_bubble_from_gives_the_rows_own_answer():
+def test_deduplicated_units_give_each_row_its_own_answer():
+    """Rows 0, 1 and 3 are copies, row 2 differs in one tray composition: with ``dedupe`` the
+    reactor and column are evaluated for rows 0 and 2 only, and every output is unchanged."""
     from opsynth.simulator.vam import layout as lay
     from opsynth.simulator.vam import model, steady
 
-    x = steady.states(3)
-    x[2, lay.COLUMN.start + 5] += 1e-3  # row 2 differs in a tray composition
-    u = steady.mvs(3)
+    x = steady.states(4)
+    x[2, lay.COLUMN.start + 5] += 1e-3
+    assert model.first_equal_rows(x).tolist() == [0, 0, 2, 0]
+    u = steady.mvs(4)
     aux = model.initial_aux(x, u)
-    plain = model.rhs(x, u, model.Disturbances.none(3), aux)
-    shared = model.rhs(
-        x, u, model.Disturbances.none(3), aux, column_bubble_from=np.array([0, 0, 2])
-    )
-    for a, b in ((plain.dx, shared.dx), (plain.aux_next.T_column, shared.aux_next.T_column)):
-        assert np.array_equal(a, b)
+    plain = model.rhs(x, u, model.Disturbances.none(4), aux, np.zeros(4))
+    shared = model.rhs(x, u, model.Disturbances.none(4), aux, np.zeros(4), dedupe=True)
+    for a, b in zip(plain, shared, strict=True):
+        parts = zip(a, b, strict=True) if isinstance(a, tuple) else [(a, b)]
+        for p, q in parts:
+            assert np.array_equal(p, q)
