@@ -353,19 +353,26 @@ AGENT_TAG = "TC131.SV"
 
 
 def _agent_minutes_per_second(
-    definition: PlantDefinition, n: int, minutes: int, repeats: int
+    definition: PlantDefinition,
+    n: int,
+    minutes: int,
+    repeats: int,
+    clock: Any = time.perf_counter,
+    agent: bool = True,
 ) -> float:
     """As ``_plant_minutes_per_second``, with a set value written to every row before each
-    minute, as the agent's ``EpisodeBatch.set_values`` does."""
+    minute, as the agent's ``EpisodeBatch.set_values`` does (``agent=False``: without), timed
+    by ``clock`` (``time.process_time``: CPU seconds, less disturbed by other jobs)."""
     rates = []
     malfunctions = definition.scenario(definition.default_scenario).malfunctions()
     for _ in range(repeats):
         plant = definition.plant(n, malfunctions)
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(minutes):
-            plant.set(AGENT_TAG, plant.read([AGENT_TAG])[AGENT_TAG])
+            if agent:
+                plant.set(AGENT_TAG, plant.read([AGENT_TAG])[AGENT_TAG])
             plant.advance(1.0)
-        rates.append(n * minutes / (time.perf_counter() - t0))
+        rates.append(n * minutes / (clock() - t0))
     return statistics.median(rates)
 
 
@@ -379,11 +386,19 @@ def _vam_running_plant(repeats: int) -> dict[str, Any]:
         f"n={n}": _plant_minutes_per_second(definition, n, mins, repeats) for n, mins in sizes
     }  # (its advance(1.0) per simulated minute: whatever scheme the plant uses)
     agent = {f"n={n}": _agent_minutes_per_second(definition, n, mins, repeats) for n, mins in sizes}
+    cpu = time.process_time
     return {
         "available": True,
         "dt": definition.plant(1).dt,
         "plant_minutes_per_second": rates,
         "plant_minutes_per_second_set_value_written_every_minute": agent,
+        "plant_minutes_per_cpu_second": {
+            f"n={n}": _agent_minutes_per_second(definition, n, m, repeats, cpu, agent=False)
+            for n, m in sizes
+        },
+        "plant_minutes_per_cpu_second_set_value_written_every_minute": {
+            f"n={n}": _agent_minutes_per_second(definition, n, m, repeats, cpu) for n, m in sizes
+        },
     }
 
 
@@ -392,5 +407,13 @@ if __name__ == "__main__":
 
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--plant", default=None, help="plant id (default the feed section)")
+    parser.add_argument(
+        "--running-plant-only",
+        action="store_true",
+        help="vam-plant: only the running plant's figures (minutes, not the scheme table)",
+    )
     args = parser.parse_args()
-    print(json.dumps(run(plant=args.plant), indent=2))
+    if args.running_plant_only:
+        print(json.dumps(_vam_running_plant(3), indent=2))
+    else:
+        print(json.dumps(run(plant=args.plant), indent=2))

@@ -16,11 +16,13 @@ One step of size ``dt`` (1 min by default) from time t (research note §5; contr
    coloured by a sparsity pattern found once numerically) factorised as a block-diagonal
    sparse LU of the refreshed rows (``_Stages``) and REUSED while the row's state stays within
    ``jacobian_drift`` (0.1) of the state it was taken at (the largest change of a state in
-   units of its normal magnitude ``_SCALE``), at most ``jacobian_every`` (30) steps [ours:
+   units of its normal magnitude ``_SCALE``), at most ``jacobian_every`` (120) steps [ours:
    on MAL03 at 1.2, 4 refreshes in 60 min and 1.7e-3 of an MV range off a 15-s fresh-Jacobian
-   run, against 6 and 3.1e-3 refreshing every 10 steps; a plant at rest refreshes every 30
-   steps]. It is refreshed early, per row, after a mode change, a malfunction's
-   schedule event, a trip or a restore from a snapshot without Jacobians. A set value or a
+   run, against 6 and 3.1e-3 refreshing every 10 steps; a plant at rest refreshes every 120
+   steps: at 30, 60 or 120 the errors of MAL03, a set-point step and the base case over 60 min
+   are the same to 3 digits, and 24 h at rest stay in every band (docs/simulator.md)]. It is
+   refreshed early, per row, after a mode change, a malfunction's schedule event, a trip or a
+   restore from a snapshot without Jacobians. A set value or a
    manual output written (the agent writes its elements every minute) keeps the Jacobian:
    they shift the PI laws and the held MVs, not dF/dX's structure, the W-method keeps its
    order for any J, and a set-point step with a Jacobian 0-9 steps old follows the reference
@@ -498,7 +500,7 @@ class VamPlant(Trips):
         malfunctions: Sequence[VamMalfunction] | Sequence[Sequence[VamMalfunction]] = (),
         *,
         dt: float = 1.0,
-        jacobian_every: int = 30,
+        jacobian_every: int = 120,
         jacobian_drift: float = 0.1,
     ) -> None:
         if n < 1:
