@@ -296,6 +296,11 @@ def _make_rhs(
     return f
 
 
+_FD_ROWS = 4096
+"""Rows per stacked RHS call of the FD Jacobian: the more colours of a plant share a call, the
+more copies ``model.rhs(dedupe=True)`` evaluates its reactor and column for once. Measured on
+a loaded 2-core machine (CPU s per Jacobian): n = 1,024: 6.7 at 1,024 rows, 5.1 at 4,096 and
+8,192; n = 64: 0.30, 0.27, 0.28."""
 _REJECT = 1e-2
 """A step is rejected where a mole fraction leaves [0, 1] (or a holdup or concentration
 falls below 0) by more than this ..."""
@@ -630,7 +635,13 @@ class VamPlant(Trips):
         stacked calls) and stage-matrix factors for ``rows``."""
         sub = _make_rhs(*_rows_args(args, rows))
         values = ig.fd_jacobian_values(
-            sub, self.X[rows], jacobian_pattern(), f0[rows], scale=_SCALE, stack=True
+            sub,
+            self.X[rows],
+            jacobian_pattern(),
+            f0[rows],
+            scale=_SCALE,
+            stack=True,
+            max_rows=_FD_ROWS,
         )
         self._stages.set(rows, values, f"at t = {self.t:g} min, rows {rows.tolist()}")
         self.jac_age[rows] = 0
@@ -710,7 +721,9 @@ class VamPlant(Trips):
         for _ in range(_SUBSTEPS):
             f0 = f(X)
             self._check(f0, "derivative (sub-step)")
-            values = ig.fd_jacobian_values(f, X, jacobian_pattern(), f0, scale=_SCALE, stack=True)
+            values = ig.fd_jacobian_values(
+                f, X, jacobian_pattern(), f0, scale=_SCALE, stack=True, max_rows=_FD_ROWS
+            )
             stage = _factorise(values, hs, f"at t = {self.t:g} min, plants {plants.tolist()}")
             X_next, error = _ros2(f, X, f0, functools.partial(_lu_solve, stage), hs)
             if depth <= 1:  # the shortest sub-step: accepted if physical, whatever its error
