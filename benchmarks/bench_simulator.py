@@ -12,7 +12,11 @@ h = 1 min with a finite-difference Jacobian (106 colours) refreshed every 10 ste
 batch's stage matrices as one block-diagonal sparse LU; and against ``solve_ivp`` (BDF with
 the Jacobian's sparsity) on one plant, with the discrete loops updated every minute. When the
 running plant ``vam-plant`` loads (``opsynth plants``), its ``advance`` is measured too, alone
-and with a set value written to every row every minute (as the agent does).
+and with a set value written to every row every minute (as the agent does), per second of wall
+time and per second of CPU time (``time.process_time``: on a machine shared with other jobs
+the wall-time figures can be several times lower). ``python -m benchmarks.bench_simulator
+--plant vam-plant --running-plant-only`` gives those figures alone (minutes instead of the
+scheme table's quarter of an hour).
 """
 
 from __future__ import annotations
