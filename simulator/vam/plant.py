@@ -285,7 +285,7 @@ def _make_rhs(
                 _dist_tile(d, r),
                 model.Aux(*(_tile_rows(a, r) for a in aux)),
                 _tile_rows(time, r),
-                dedupe=r > 1,
+                dedupe=r > 2,  # the FD colours; not the two copies of a single row
             )
         )
         dz = ctl.continuous_rhs(z, res.measurements, cs_r, _TABLE)
