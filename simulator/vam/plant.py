@@ -16,11 +16,13 @@ One step of size ``dt`` (1 min by default) from time t (research note §5; contr
    coloured by a sparsity pattern found once numerically) factorised as a block-diagonal
    sparse LU of the refreshed rows (``_Stages``) and REUSED while the row's state stays within
    ``jacobian_drift`` (0.1) of the state it was taken at (the largest change of a state in
-   units of its normal magnitude ``_SCALE``), at most ``jacobian_every`` (30) steps [ours:
+   units of its normal magnitude ``_SCALE``), at most ``jacobian_every`` (120) steps [ours:
    on MAL03 at 1.2, 4 refreshes in 60 min and 1.7e-3 of an MV range off a 15-s fresh-Jacobian
-   run, against 6 and 3.1e-3 refreshing every 10 steps; a plant at rest refreshes every 30
-   steps]. It is refreshed early, per row, after a mode change, a malfunction's
-   schedule event, a trip or a restore from a snapshot without Jacobians. A set value or a
+   run, against 6 and 3.1e-3 refreshing every 10 steps; a plant at rest refreshes every 120
+   steps: at 30, 60 or 120 the errors of MAL03, a set-point step and the base case over 60 min
+   are the same to 3 digits, and 24 h at rest stay in every band (docs/simulator.md)]. It is
+   refreshed early, per row, after a mode change, a malfunction's schedule event, a trip or a
+   restore from a snapshot without Jacobians. A set value or a
    manual output written (the agent writes its elements every minute) keeps the Jacobian:
    they shift the PI laws and the held MVs, not dF/dX's structure, the W-method keeps its
    order for any J, and a set-point step with a Jacobian 0-9 steps old follows the reference
@@ -283,6 +285,7 @@ def _make_rhs(
                 _dist_tile(d, r),
                 model.Aux(*(_tile_rows(a, r) for a in aux)),
                 _tile_rows(time, r),
+                dedupe=r > 2,  # the FD colours; not the two copies of a single row
             )
         )
         dz = ctl.continuous_rhs(z, res.measurements, cs_r, _TABLE)
@@ -293,6 +296,11 @@ def _make_rhs(
     return f
 
 
+_FD_ROWS = 4096
+"""Rows per stacked RHS call of the FD Jacobian: the more colours of a plant share a call, the
+more copies ``model.rhs(dedupe=True)`` evaluates its reactor and column for once. Measured on
+a loaded 2-core machine (CPU s per Jacobian): n = 1,024: 6.7 at 1,024 rows, 5.1 at 4,096 and
+8,192; n = 64: 0.30, 0.27, 0.28."""
 _REJECT = 1e-2
 """A step is rejected where a mole fraction leaves [0, 1] (or a holdup or concentration
 falls below 0) by more than this ..."""
@@ -497,7 +505,7 @@ class VamPlant(Trips):
         malfunctions: Sequence[VamMalfunction] | Sequence[Sequence[VamMalfunction]] = (),
         *,
         dt: float = 1.0,
-        jacobian_every: int = 30,
+        jacobian_every: int = 120,
         jacobian_drift: float = 0.1,
     ) -> None:
         if n < 1:
@@ -627,7 +635,13 @@ class VamPlant(Trips):
         stacked calls) and stage-matrix factors for ``rows``."""
         sub = _make_rhs(*_rows_args(args, rows))
         values = ig.fd_jacobian_values(
-            sub, self.X[rows], jacobian_pattern(), f0[rows], scale=_SCALE, stack=True
+            sub,
+            self.X[rows],
+            jacobian_pattern(),
+            f0[rows],
+            scale=_SCALE,
+            stack=True,
+            max_rows=_FD_ROWS,
         )
         self._stages.set(rows, values, f"at t = {self.t:g} min, rows {rows.tolist()}")
         self.jac_age[rows] = 0
@@ -707,7 +721,9 @@ class VamPlant(Trips):
         for _ in range(_SUBSTEPS):
             f0 = f(X)
             self._check(f0, "derivative (sub-step)")
-            values = ig.fd_jacobian_values(f, X, jacobian_pattern(), f0, scale=_SCALE, stack=True)
+            values = ig.fd_jacobian_values(
+                f, X, jacobian_pattern(), f0, scale=_SCALE, stack=True, max_rows=_FD_ROWS
+            )
             stage = _factorise(values, hs, f"at t = {self.t:g} min, plants {plants.tolist()}")
             X_next, error = _ros2(f, X, f0, functools.partial(_lu_solve, stage), hs)
             if depth <= 1:  # the shortest sub-step: accepted if physical, whatever its error

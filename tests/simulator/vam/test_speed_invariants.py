@@ -95,3 +95,50 @@ def test_wrong_shapes_are_rejected():
         ig.stage_matrix(np.zeros((1, M, M)), 1.0, "sparse", np.ones((3, 3), dtype=bool))
     with pytest.raises(ValueError, match="values must be"):
         ig.sparse_stage_matrix(np.zeros((1, 3)), PATTERN, 1.0)
+
+
+def test_plant_jacobian_with_shared_unit_evaluations_is_bit_for_bit_the_full_one(monkeypatch):
+    """The whole plant's stacked FD Jacobian evaluates the reactor, the column and its bubble
+    points once for the copies (colours) whose inputs to them are the same: the same bits as
+    evaluating them for every colour (two perturbed plants, so the rows differ)."""
+    from opsynth.simulator.vam import model
+    from opsynth.simulator.vam import plant as vp
+
+    n = 2
+    X, cs, aux = vp._initial(n)
+    X = X * (1.0 + 1e-4 * np.random.default_rng(3).standard_normal(X.shape))
+    f = vp._make_rhs(cs, model.Disturbances.none(n), aux, np.zeros(n), np.zeros(n, dtype=bool))
+    pattern = vp.jacobian_pattern()
+    f0 = f(X)
+    calls = []
+    rhs = model.rhs
+
+    def spy(*args, dedupe=False, **kwargs):
+        calls.append(dedupe)
+        return rhs(*args, dedupe=dedupe, **kwargs)
+
+    monkeypatch.setattr(model, "rhs", spy)
+    shared = ig.fd_jacobian_values(f, X, pattern, f0, scale=vp._SCALE, stack=True)
+    assert calls == [True]  # one stacked call of 106 colours x 2 plants
+    monkeypatch.setattr(model, "rhs", lambda *a, dedupe=False, **k: rhs(*a, **k))
+    full = ig.fd_jacobian_values(f, X, pattern, f0, scale=vp._SCALE, stack=True)
+    assert np.array_equal(shared, full)
+
+
+def test_deduplicated_units_give_each_row_its_own_answer():
+    """Rows 0, 1 and 3 are copies, row 2 differs in one tray composition: with ``dedupe`` the
+    reactor and column are evaluated for rows 0 and 2 only, and every output is unchanged."""
+    from opsynth.simulator.vam import layout as lay
+    from opsynth.simulator.vam import model, steady
+
+    x = steady.states(4)
+    x[2, lay.COLUMN.start + 5] += 1e-3
+    assert model.first_equal_rows(x).tolist() == [0, 0, 2, 0]
+    u = steady.mvs(4)
+    aux = model.initial_aux(x, u)
+    plain = model.rhs(x, u, model.Disturbances.none(4), aux, np.zeros(4))
+    shared = model.rhs(x, u, model.Disturbances.none(4), aux, np.zeros(4), dedupe=True)
+    for a, b in zip(plain, shared, strict=True):
+        parts = zip(a, b, strict=True) if isinstance(a, tuple) else [(a, b)]
+        for p, q in parts:
+            assert np.array_equal(p, q)
