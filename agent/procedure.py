@@ -1,16 +1,21 @@
-"""From a trained policy to a Procedure: timed steps, trajectories, KPIs and a limit check.
+"""From a trained policy to a Procedure: complete timed steps, variants, trajectories, KPIs and
+a limit check.
 
 The policy is rolled out deterministically on the requested scenario; its per-minute values
-become timed steps (a change smaller than the element's tolerance is merged into the next
-step, measured from the last value actually emitted). The steps are then replayed open loop,
-so the "proposed" trajectory is exactly what an operator following the steps would see. PID
-alone and the oracle run beside it on the same start state.
+become timed moves (a change smaller than the element's tolerance is merged into the next
+step, measured from the last value actually emitted). Each list of moves is completed with
+what an operator does around it (:mod:`opsynth.agent.steps`: the switch to MAN of every
+controller whose output is moved, the end state with the set values back to normal and the
+hand-back to AUTO at the earliest minute the target has settled) and replayed open loop, end
+state included, so the "proposed" trajectory is exactly what an operator following the steps
+would see. Shorter lists (:mod:`opsynth.agent.variants`) give the variants: the fewest
+actions within 95 % of the best reward, a middle one, the full one. PID alone and the oracle
+run beside it on the same start state.
 
 The objects are frozen dataclasses whose fields are their JSON form: the service serialises
 them once, at its edge. :func:`synthesize_procedure` is the one way from a policy to the
-procedure an operator gets (the coarsest merge of small changes that keeps
-``keep_reward`` of the policy's reward); :func:`hold_procedure` is the procedure "change
-nothing", in the same shape.
+procedure an operator gets; :func:`hold_procedure` is the procedure "change nothing", in the
+same shape.
 """
 
 from __future__ import annotations
@@ -25,8 +30,17 @@ from numpy.typing import NDArray
 
 from opsynth.agent.baselines import OracleResult, oracle
 from opsynth.agent.episodes import StartStates, warm_up
-from opsynth.agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy, run_values
+from opsynth.agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy
 from opsynth.agent.spec import Element, EnvSpec, Objective, plant_definition
+from opsynth.agent.steps import ProcedureStep, complete
+from opsynth.agent.variants import (
+    LABELS,
+    VARIANT_NAMES,
+    Scored,
+    pick,
+    polish,
+    shorter_moves,
+)
 from opsynth.simulator.plants import DEFAULT_PLANT
 from opsynth.simulator.run import RewardSeries, ScenarioValues
 from opsynth.simulator.signals import Signal
@@ -39,26 +53,19 @@ DEFAULT_TOLERANCE_FRACTION = 0.005  # of an element's range
 # Coarsest first: the fraction of each element's range below which a change is merged into
 # the step before. An operator reads a few deliberate moves better than a drizzle of tiny ones.
 MERGE_FRACTIONS = (0.05, 0.02, 0.01, 0.005)
-# A coarser procedure is taken while it keeps this much of the policy's own reward.
-KEEP_REWARD = 0.99
 HOLD_NOTE = "no manipulation needed: the goal already holds"
+DEFAULT_VARIANT = "full"  # the variant whose steps are the procedure's (short, middle, full)
+# The search for shorter procedures starts from the coarsest merge with at least this many
+# moves, thinned to CHAIN_MAX_MOVES; lists of up to POLISH_MAX_MOVES moves are polished.
+CHAIN_FROM_MOVES = 8
+CHAIN_MAX_MOVES = 16
+POLISH_MAX_MOVES = 6
+POLISH_ROUNDS = 8
 
 
 def _f(x: float) -> float | None:
     """A JSON-safe float (None for NaN / inf)."""
     return float(x) if np.isfinite(x) else None
-
-
-@dataclass(frozen=True)
-class ProcedureStep:
-    """At ``t_min`` after the procedure start set ``element`` to ``value`` (a change of
-    ``change`` from the value in force before), in ``unit`` (values rounded to 1e-6)."""
-
-    t_min: int
-    element: str
-    value: float
-    change: float
-    unit: str
 
 
 @dataclass(frozen=True)
@@ -247,12 +254,40 @@ def extract_steps(
 
 
 @dataclass(frozen=True)
+class Variant:
+    """One procedure of the Pareto set (:mod:`opsynth.agent.variants`): ``name`` (short,
+    middle, full) and its ``label``, its complete ``steps`` and their number ``actions`` (every
+    step counts: switches, moves, end state), the KPIs and trajectory of the steps replayed
+    alone, the minute of its end state (``end_min``, None if it has none inside the horizon)
+    and whether the target had settled then, its reward as a fraction of the best variant's
+    (``of_best``) and of the oracle's (``of_oracle``), whether it is the one shown first
+    (``default``) and its limit check."""
+
+    name: str
+    label: str
+    steps: tuple[ProcedureStep, ...]
+    actions: int
+    kpis: Kpis
+    trajectory: Trajectory
+    end_min: int | None
+    settled: bool
+    of_best: float
+    of_oracle: float | None
+    default: bool = False
+    limit_check: LimitCheck = field(default_factory=lambda: LimitCheck(True, ()))
+
+
+@dataclass(frozen=True)
 class Procedure:
     """The synthesized procedure for one scenario, with its evidence.
 
-    ``kpis`` has the runs "proposed" (the steps replayed open loop), "pid" and "oracle";
-    ``policy_reward`` is the closed-loop policy's reward before small changes were merged
-    (None for :func:`hold_procedure`); ``note`` says why there are no steps, if there are none;
+    ``steps`` are complete (switches to MAN, moves, end state with the hand-back to AUTO) and
+    are the steps of the variant ``default_variant`` of ``variants`` (the Pareto set of
+    operator actions against reward; empty for :func:`hold_procedure`); ``kpis`` has the runs
+    "proposed" (those steps replayed open loop, end state included), "pid" and "oracle";
+    ``end_min`` is the minute of the end state (None if none); ``policy_reward`` is the
+    closed-loop policy's reward before small changes were merged (None for
+    :func:`hold_procedure`); ``note`` says why there are no steps, if there are none;
     ``plant`` is the id of the plant it is for.
     """
 
@@ -267,6 +302,9 @@ class Procedure:
     policy_reward: float | None = None
     note: str = ""
     plant: str = DEFAULT_PLANT
+    variants: tuple[Variant, ...] = ()
+    default_variant: str | None = None
+    end_min: int | None = None
 
 
 def default_tolerance(elements: Sequence[Element]) -> dict[str, float]:
@@ -282,6 +320,9 @@ def _procedure(
     trajectories: dict[str, Trajectory],
     policy_reward: float | None,
     note: str = "",
+    variants: tuple[Variant, ...] = (),
+    default_variant: str | None = None,
+    end_min: int | None = None,
 ) -> Procedure:
     kpis = {k: compute_kpis(spec.objective, t) for k, t in trajectories.items()}
     return Procedure(
@@ -296,7 +337,21 @@ def _procedure(
         policy_reward=policy_reward,
         note=note,
         plant=spec.plant,
+        variants=variants,
+        default_variant=default_variant,
+        end_min=end_min,
     )
+
+
+def _chain_start(lists: Sequence[tuple[ProcedureStep, ...]]) -> tuple[ProcedureStep, ...]:
+    """Where the search for shorter lists starts: the coarsest merge with at least
+    ``CHAIN_FROM_MOVES`` moves (else the finest), thinned to its ``CHAIN_MAX_MOVES`` largest
+    changes if it has more."""
+    start = next((m for m in lists if len(m) >= CHAIN_FROM_MOVES), lists[-1])
+    if len(start) > CHAIN_MAX_MOVES:
+        keep = sorted(start, key=lambda s: -abs(s.change or 0.0))[:CHAIN_MAX_MOVES]
+        start = tuple(s for s in start if s in keep)
+    return start
 
 
 def synthesize_procedure(
@@ -307,23 +362,31 @@ def synthesize_procedure(
     tolerance: Mapping[str, float] | None = None,
     oracle_iterations: int = 40,
     merge_fractions: Sequence[float] = MERGE_FRACTIONS,
-    keep_reward: float = KEEP_REWARD,
+    variant: str = DEFAULT_VARIANT,
+    search_variants: bool = True,
 ) -> Procedure:
     """Roll ``policy`` out on scenario ``params`` and build the operator's :class:`Procedure`.
 
     The policy, PID alone and the oracle (``oracle_result`` if given, computed for the same
-    spec and parameters) run once. Then, coarsest first, each of ``merge_fractions`` (of each
-    element's range) merges smaller changes into the step before; the steps are replayed open
-    loop, and the first whose reward keeps ``keep_reward`` of the policy's is taken (else the
-    finest). ``tolerance`` (per tag, in the element's unit) replaces the search with one
-    fixed tolerance.
+    spec and parameters) run once. Each of ``merge_fractions`` (of each element's range)
+    merges smaller changes into the step before (``tolerance``, per tag in the element's
+    unit, replaces them with one fixed tolerance). Every merge, and with ``search_variants``
+    the shorter lists of :mod:`opsynth.agent.variants`, is completed with its switches and
+    end state (:func:`opsynth.agent.steps.complete`) and replayed, all in one batch. The
+    full variant is the merge with the most reward (``tolerance`` of the procedure is its
+    tolerance); short and middle come from the Pareto set of actions against reward. The
+    procedure's steps, "proposed" run and KPIs are those of ``variant`` (full if that one is
+    not in the set).
     """
+    if variant not in VARIANT_NAMES:
+        raise ValueError(f"variant must be one of {', '.join(VARIANT_NAMES)}, got {variant!r}")
     values = spec.scenario.definition().resolve(params)
     starts: StartStates = warm_up(spec.scenario.name, [values], spec.plant)
     closed = run_policy(spec, starts, policy)
     assert closed.values is not None
     policy_reward = float(closed.total_reward[0])
     initial = np.array([closed.signals[e.tag][0, 0] for e in spec.elements])
+    at_start = {e.tag: float(initial[j]) for j, e in enumerate(spec.elements)}
     orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations)
     fixed = {
         "pid": Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements),
@@ -335,23 +398,61 @@ def synthesize_procedure(
         tolerances = [
             {e.tag: frac * (e.hi - e.lo) for e in spec.elements} for frac in merge_fractions
         ]
-    best: tuple[tuple[ProcedureStep, ...], dict[str, float], Trajectory] | None = None
-    for tol in tolerances:
-        steps, in_force = extract_steps(closed.values[0], initial, spec.elements, tol)
-        proposed = run_values(spec, starts, in_force[None])
-        best = (steps, tol, Trajectory.from_rollout("proposed", proposed, spec.elements))
-        if best[2].total_reward >= keep_reward * policy_reward:
-            break
-    assert best is not None, "merge_fractions must not be empty"
-    steps, tol, proposed_traj = best
+    if not tolerances:
+        raise ValueError("merge_fractions must not be empty")
+    lists = [extract_steps(closed.values[0], initial, spec.elements, t)[0] for t in tolerances]
+    candidates = list(lists)
+    if search_variants and any(lists):
+        chain = shorter_moves(spec, starts, _chain_start(lists), at_start)
+        short = [c for c in chain if len(c) <= POLISH_MAX_MOVES]
+        candidates += chain + polish(spec, starts, short, at_start, rounds=POLISH_ROUNDS)
+    unique = list(dict.fromkeys(candidates))
+    completed, rollout = complete(spec, starts, unique)
+    rewards = rollout.total_reward
+    scored = [Scored(i, len(c.steps), float(rewards[i])) for i, c in enumerate(completed)]
+    merged = [unique.index(m) for m in lists]
+    full = max(merged, key=lambda i: (float(rewards[i]), -len(completed[i].steps)))
+    picked = pick(scored, full) if search_variants else {"full": scored[full]}
+    shown = variant if variant in picked else "full"
+    best = max(float(r) for r in rewards)
+    oracle_reward = float(orc.total_reward[0])
+    variants = []
+    for name, sc in picked.items():
+        traj = Trajectory.from_rollout("proposed", rollout, spec.elements, row=sc.index)
+        variants.append(
+            Variant(
+                name=name,
+                label=LABELS[name],
+                steps=completed[sc.index].steps,
+                actions=sc.actions,
+                kpis=compute_kpis(spec.objective, traj),
+                trajectory=traj,
+                end_min=completed[sc.index].end_min,
+                settled=completed[sc.index].settled,
+                of_best=sc.reward / best if best > 0 else 1.0,
+                of_oracle=sc.reward / oracle_reward if oracle_reward > 0 else None,
+                default=name == shown,
+                limit_check=check_limits({"proposed": traj}, spec.plant),
+            )
+        )
+    chosen = next(v for v in variants if v.default)
     procedure = _procedure(
-        spec, values, steps, tol, {"proposed": proposed_traj, **fixed}, policy_reward
+        spec,
+        values,
+        chosen.steps,
+        tolerances[lists.index(unique[full])],
+        {"proposed": chosen.trajectory, **fixed},
+        policy_reward,
+        variants=tuple(variants),
+        default_variant=shown,
+        end_min=chosen.end_min,
     )
     logger.info(
-        "procedure for %s %s: %d steps, reward %.3f (policy %.3f, PID %.3f, oracle %.3f)",
+        "procedure for %s %s: %s (%s), reward %.3f (policy %.3f, PID %.3f, oracle %.3f)",
         spec.scenario.name,
         values,
-        len(steps),
+        ", ".join(f"{v.name} {v.actions} actions {v.kpis.reward:.3f}" for v in variants),
+        shown,
         procedure.kpis["proposed"].reward,
         policy_reward,
         procedure.kpis["pid"].reward,

@@ -11,7 +11,7 @@ import logging
 from collections.abc import Mapping
 from datetime import datetime
 from functools import lru_cache
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import (
     BaseModel,
@@ -305,6 +305,12 @@ class SynthesizeCreate(BaseModel):
         "limit), over the simulator's qualified readings; a tag given twice with different "
         "readings is a 422 naming it",
         examples=[[{"tag": "PCV101.POS", "reading": "at-high-limit"}]],
+    )
+    variant: Literal["short", "middle", "full"] | None = Field(
+        None,
+        description="the variant whose steps are the procedure's (procedure.steps, "
+        "kpis.proposed): short (fewest operator actions within 95 % of the best reward), "
+        "middle (within 99 %) or full; default the setting OPSYNTH_DEFAULT_VARIANT (full)",
     )
     equipment: dict[Annotated[str, Field(max_length=MAX_NAME_CHARS)], EquipmentState] = Field(
         default_factory=dict,

@@ -20,6 +20,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
+from pydantic import ValidationError
+
 from opsynth.agent.baselines import OracleResult, oracle
 from opsynth.agent.config import dump
 from opsynth.agent.episodes import warm_up
@@ -63,6 +65,7 @@ from opsynth.service.results import (
     StepEvidence,
     SynthesisResult,
 )
+from opsynth.service.settings import get_settings
 from opsynth.service.storage import Status
 from opsynth.simulator.plants import DEFAULT_PLANT, PlantDefinition, PlantError, get_plant
 from opsynth.simulator.run import SEED_SCALE, prepare
@@ -305,10 +308,11 @@ def _procedure_for(
     t = req.training
     family = family_key(kb, name, elements, objective, plant.id)
     stored = ctx.store.find_policy(family, values) if (ctx.store and t.reuse) else None
+    variant = variant_for(req)
     if stored is not None:
         report.progress(StageProgress("extracting", reused=stored.id), force=True)
         policy = load_run(stored.run_dir)
-        procedure = synthesize_procedure(policy.spec, values, policy.act)
+        procedure = synthesize_procedure(policy.spec, values, policy.act, variant=variant)
         logger.info("procedure for %s %s from stored policy %s", name, values, stored.id)
         reused = Reused(stored.id, dict(stored.ranges), stored.trained_by)
         return procedure, None, reused
@@ -352,7 +356,9 @@ def _procedure_for(
         report.progress(trained.curve[-1], force=True)
     report.progress(StageProgress("extracting"), force=True)
     policy = load_run(trained.run_dir)
-    procedure = synthesize_procedure(env, values, policy.act, oracle_result=ceiling)
+    procedure = synthesize_procedure(
+        env, values, policy.act, oracle_result=ceiling, variant=variant
+    )
     if space.randomized and ctx.store is not None:
         ctx.store.add_policy(
             family,
@@ -364,6 +370,19 @@ def _procedure_for(
             {"best_eval_reward": trained.best_eval_reward, "timesteps": trained.timesteps},
         )
     return procedure, trained, None
+
+
+def variant_for(req: SynthesizeCreate) -> str:
+    """The variant whose steps are the procedure's: the request's, else the setting
+    ``OPSYNTH_DEFAULT_VARIANT``."""
+    if req.variant is not None:
+        return req.variant
+    try:
+        return get_settings().default_variant
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = "OPSYNTH_" + "_".join(str(p) for p in first["loc"]).upper()
+        raise PipelineError(f"settings: {where}: {first['msg']}") from None
 
 
 def element_for(m: Manipulation, plant: str = DEFAULT_PLANT) -> Element:
@@ -403,6 +422,8 @@ def explanation(
             at(proposed, s.t_min + 5),
             at(pid, s.t_min),
             at(pid, s.t_min + 5),
+            s.action,
+            s.mode,
         )
         for s in procedure.steps
     )

@@ -78,15 +78,18 @@ class Candidate:
 @dataclass(frozen=True)
 class StepEvidence:
     """The simulated target around one step: at the step and five minutes later, under the
-    procedure and under PID alone (None past the end of a run)."""
+    procedure and under PID alone (None past the end of a run); ``action`` and ``mode`` as the
+    step has them (``value`` None for a mode switch)."""
 
     t_min: int
     element: str
-    value: float
+    value: float | None
     proposed_at_step: float | None
     proposed_5_min_later: float | None
     pid_at_step: float | None
     pid_5_min_later: float | None
+    action: str = "move"
+    mode: str | None = None
 
 
 @dataclass(frozen=True)

@@ -156,6 +156,11 @@ class Settings(BaseSettings):
     gc_interval_s: float = Field(
         3600.0, gt=0, le=86400 * 7, description="seconds between the server's garbage collections"
     )
+    default_variant: Literal["short", "middle", "full"] = Field(
+        "full",
+        description="the procedure variant whose steps a result shows first, when a request "
+        "names none (short: fewest actions within 95 % of the best reward)",
+    )
 
     @model_validator(mode="after")
     def _heartbeat_within_lease(self) -> Settings:

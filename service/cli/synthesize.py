@@ -234,11 +234,19 @@ def run(args: argparse.Namespace) -> int:
     if not proc["steps"]:
         print(proc.get("note", "no steps"))
     rows = [
-        [f"t+{s['t_min']}", s["element"], f"{s['value']:.4g} {s['unit']}", f"{s['change']:+.4g}"]
+        [f"t+{s['t_min']}", s["element"], f"mode {s['mode']}", "", s.get("note", "")]
+        if s.get("action") == "mode"
+        else [
+            f"t+{s['t_min']}",
+            s["element"],
+            f"{s['value']:.4g} {s['unit']}",
+            f"{s['change']:+.4g}",
+            s.get("note", ""),
+        ]
         for s in proc["steps"]
     ]
     if rows:
-        print(format_table(["when", "element", "set to", "change"], rows))
+        print(format_table(["when", "element", "set to", "change", "note"], rows))
     print()
     headers = ["run", "reward", "iae", "peak dev", "settle min", "limit margin"]
     table = [

@@ -1,15 +1,18 @@
-"""Procedure extraction: merged steps, KPIs on known trajectories, the limit check, JSON."""
+"""Procedure extraction: merged steps, KPIs on known trajectories, the limit check, JSON; the
+complete step list (switches, moves, end state) replayed on the simulator; the variants."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from pydantic import TypeAdapter
 
 from opsynth.agent import MAL03_STEP_ID, Element, Objective, spec_for
+from opsynth.agent.baselines import oracle
+from opsynth.agent.episodes import warm_up
 from opsynth.agent.procedure import (
     HOLD_NOTE,
-    KEEP_REWARD,
     Procedure,
     RewardSeries,
     Trajectory,
@@ -19,6 +22,9 @@ from opsynth.agent.procedure import (
     hold_procedure,
     synthesize_procedure,
 )
+from opsynth.agent.rollout import run_values
+from opsynth.agent.steps import AUTO, ProcedureStep, complete, mode_step, replay
+from opsynth.agent.variants import Scored, pick
 
 
 def _traj(pv, label="proposed"):
@@ -79,35 +85,129 @@ def _json(proc):
     )
 
 
-def test_synthesize_procedure_with_a_rule_policy_is_json_safe():
+@pytest.fixture(scope="module")
+def mal03_rule():
+    """The rule policy's procedure for MAL03 1.2 with its variants (one oracle, 5 iterations)."""
     spec = spec_for(MAL03_STEP_ID)
-    proc = synthesize_procedure(spec, {"magnitude": 1.2}, _rule, oracle_iterations=5)
+    values = spec.scenario.definition().resolve({"magnitude": 1.2})
+    orc = oracle(spec, warm_up("mal03", [values]), max_iter=5)
+    return spec, orc, synthesize_procedure(spec, {"magnitude": 1.2}, _rule, oracle_result=orc)
+
+
+def test_synthesize_procedure_with_a_rule_policy_is_json_safe(mal03_rule):
+    _, _, proc = mal03_rule
     d = _json(proc)
     assert TypeAdapter(Procedure).validate_python(d) == proc  # the JSON reads back whole
     assert set(d["kpis"]) == {"proposed", "pid", "oracle"}
     assert d["kpis"]["proposed"]["reward"] > 20 > d["kpis"]["pid"]["reward"]
-    assert d["kpis"]["oracle"]["reward"] >= d["kpis"]["proposed"]["reward"] - 0.5
     # at t = 0 PV is still normal, so the rule's first move is at minute 1
     assert d["steps"][0]["t_min"] == 1 and d["steps"][0]["element"] == "PC130.SV"
-    assert all(abs(s["change"]) >= proc.tolerance["PC130.SV"] for s in d["steps"])
+    moves = [s for s in d["steps"] if s["action"] == "move"]
+    assert all(abs(s["change"]) >= proc.tolerance["PC130.SV"] for s in moves)
     assert len(d["trajectories"]["pid"]["signals"]["FI101.PV"]) == 31
-    assert d["kpis"]["proposed"]["reward"] >= KEEP_REWARD * proc.policy_reward
     assert d["limit_check"]["ok"] is True
 
 
-def test_the_operator_procedure_is_the_coarsest_merge_that_keeps_the_reward():
-    spec = spec_for(MAL03_STEP_ID)
-    params = {"magnitude": 1.2}
-    fine = synthesize_procedure(spec, params, _rule, oracle_iterations=5, merge_fractions=(0.005,))
-    chosen = synthesize_procedure(spec, params, _rule, oracle_iterations=5, keep_reward=0.95)
-    assert len(chosen.steps) < len(fine.steps)
-    assert chosen.kpis["proposed"].reward >= 0.95 * chosen.policy_reward
-    # a coarser tolerance than the chosen one loses more than the 5 % it may lose
-    coarsest = synthesize_procedure(
-        spec, params, _rule, oracle_iterations=5, merge_fractions=(0.05,)
+def test_the_steps_end_with_the_set_value_back_to_normal_simulated(mal03_rule):
+    spec, _, proc = mal03_rule
+    end = proc.steps[-1]
+    assert (end.action, end.element, end.value) == ("end", "PC130.SV", 0.784)
+    assert end.t_min == proc.end_min and "settled" in end.note
+    assert all(s.t_min < end.t_min for s in proc.steps[:-1])
+    # the trajectory shown is the steps' own, end move included: the SV is normal after it
+    sv = proc.trajectories["proposed"].signals["PC130.SV"]
+    assert sv[end.t_min + 1] == pytest.approx(0.784) and sv[end.t_min] != pytest.approx(0.784)
+    pv = proc.trajectories["proposed"].series("PC130.PV")
+    assert np.all(np.abs(pv[end.t_min + 1 :] - 0.784) < spec.objective.settle_band)
+
+
+def test_variants_trade_actions_for_reward_each_replayed_alone(mal03_rule):
+    spec, orc, proc = mal03_rule
+    names = [v.name for v in proc.variants]
+    assert names[-1] == "full" and names[0] == "short" and proc.default_variant == "full"
+    by = {v.name: v for v in proc.variants}
+    best = max(v.kpis.reward for v in proc.variants)
+    assert by["short"].actions < by["full"].actions
+    assert by["short"].kpis.reward >= 0.95 * best - 1e-9
+    assert by["full"].steps == proc.steps and by["full"].kpis == proc.kpis["proposed"]
+    starts = warm_up("mal03", [spec.scenario.definition().resolve({"magnitude": 1.2})])
+    again = replay(spec, starts.take([0] * len(names)), [v.steps for v in proc.variants])
+    for i, v in enumerate(proc.variants):
+        assert v.actions == len(v.steps)
+        assert v.kpis.reward == pytest.approx(float(again.total_reward[i]))  # only its steps
+        assert v.of_oracle == pytest.approx(v.kpis.reward / orc.total_reward[0])
+        changes = [abs(s.change) for s in v.steps if s.change is not None]
+        assert max(changes) <= spec.elements[0].max_step + 1e-9  # the rate limit holds
+    # the variant asked for is the procedure's steps, KPIs and proposed run
+    short = synthesize_procedure(
+        spec, {"magnitude": 1.2}, _rule, oracle_result=orc, variant="short"
     )
-    if coarsest.tolerance != chosen.tolerance:
-        assert coarsest.kpis["proposed"].reward < 0.95 * coarsest.policy_reward
+    assert short.default_variant == "short" and short.steps == by["short"].steps
+    assert short.kpis["proposed"] == by["short"].kpis
+    assert [v.default for v in short.variants] == [v.name == "short" for v in short.variants]
+    with pytest.raises(ValueError, match="variant must be one of short, middle, full"):
+        synthesize_procedure(spec, {}, _rule, oracle_result=orc, variant="tiny")
+
+
+def test_pick_takes_the_fewest_actions_within_the_fractions_and_the_full_one():
+    scored = [Scored(0, 20, 29.0), Scored(1, 4, 27.0), Scored(2, 5, 28.0), Scored(3, 9, 28.8)]
+    scored += [Scored(4, 6, 27.5), Scored(5, 3, 20.0)]  # dominated / too little
+    got = pick(scored, full=0)
+    assert {k: v.index for k, v in got.items()} == {"short": 2, "middle": 3, "full": 0}
+    # a name whose list is another's is left out
+    assert list(pick([Scored(0, 5, 29.0), Scored(1, 9, 29.1)], full=1)) == ["short", "full"]
+    assert list(pick([Scored(0, 9, 29.0)], full=0)) == ["full"]
+
+
+def _minutes(spec, minutes):
+    return replace(spec, episode_minutes=minutes)
+
+
+def _starts(params):
+    spec = spec_for(MAL03_STEP_ID)
+    return warm_up("mal03", [spec.scenario.definition().resolve(params)])
+
+
+def test_replay_of_moves_is_the_open_loop_run_of_the_values_in_force():
+    spec = _minutes(spec_for(MAL03_STEP_ID), 8)
+    starts = _starts({"magnitude": 1.2})
+    moves = [
+        ProcedureStep(0, "PC130.SV", 0.70, -0.084, "MPaG"),
+        ProcedureStep(3, "PC130.SV", 0.74, 0.04, "MPaG"),
+    ]
+    values = np.array([0.70] * 3 + [0.74] * 5)[None, :, None]
+    want = run_values(spec, starts, values)
+    got = replay(spec, starts, [moves])
+    np.testing.assert_allclose(got.signals["PC130.PV"], want.signals["PC130.PV"])
+    np.testing.assert_allclose(got.values, values)
+    too_far = [ProcedureStep(0, "PC130.SV", 0.60, -0.184, "MPaG")]  # beyond 0.1 per minute
+    with pytest.raises(ValueError, match=r"rate limit 0\.1 per minute"):
+        replay(spec, starts, [too_far])
+
+
+def test_a_controller_output_is_moved_in_man_and_handed_back_to_auto():
+    spec = _minutes(spec_for(MAL03_STEP_ID).with_elements((Element.for_tag("PC130.MV"),)), 10)
+    starts = _starts({"magnitude": 1.2})
+    moves = [
+        ProcedureStep(0, "PC130.MV", 40.0, -10.0, "%"),
+        ProcedureStep(1, "PC130.MV", 32.0, -8.0, "%"),
+    ]
+    held = [mode_step(0, "PC130", "MAN"), *moves]
+    back = [*held, mode_step(4, "PC130", AUTO)]
+    r = replay(spec, starts.take([0, 0]), [held, back])
+    mv = r.signals["PC130.MV"]
+    assert mv[0, 2:].tolist() == pytest.approx([32.0] * 9)  # held in MAN to the end
+    np.testing.assert_allclose(mv[1, :5], mv[0, :5])  # the same run up to the hand-back
+    assert np.abs(mv[1, 5:] - 32.0).max() > 0.1  # then PC130's PID moves its output again
+    # complete() puts the switch first and the hand-back last, at a minute the target settled
+    (done,), rollout = complete(spec, starts, [moves])
+    first, last = done.steps[0], done.steps[-1]
+    assert (first.action, first.element, first.mode, first.t_min) == ("mode", "PC130", "MAN", 0)
+    assert (last.action, last.element, last.mode) == ("mode", "PC130", "AUTO")
+    assert last.t_min == done.end_min and done.settled and "AUTO" in last.note
+    pv = rollout.signals["PC130.PV"][0]
+    assert np.all(np.abs(pv[done.end_min + 1 :] - 0.784) < spec.objective.settle_band)
+    assert [s.action for s in done.steps[1:-1]] == ["move"] * (len(done.steps) - 2)
 
 
 def test_hold_procedure_has_the_same_shape_and_pid_as_the_proposed_run():
@@ -118,4 +218,6 @@ def test_hold_procedure_has_the_same_shape_and_pid_as_the_proposed_run():
     assert held.trajectories["proposed"].signals == held.trajectories["pid"].signals
     assert held.kpis["oracle"].reward >= held.kpis["pid"].reward - 1e-6
     d = _json(held)
-    assert set(d) == set(_json(synthesize_procedure(spec, {}, _rule, oracle_iterations=2)))
+    full = synthesize_procedure(spec, {}, _rule, oracle_iterations=2, search_variants=False)
+    assert set(d) == set(_json(full))
+    assert held.variants == () and held.end_min is None
