@@ -30,12 +30,19 @@ def test_mal03_gives_a_procedure_on_pc130_sv_better_than_pid(mal03):
     assert steps[0]["t_min"] == 0 and steps[0]["value"] < 0.784  # lower the SV against the rise
     k = body["kpis"]
     assert k["proposed"]["reward"] > k["pid"]["reward"] + 5
-    # the coarsest merge of small changes that keeps 99 % of the policy's own reward
+    # the full variant by default: the merge of small changes with the most reward, complete
     proc = body["procedure"]
     frac = proc["tolerance"]["PC130.SV"] / (0.86 - 0.50)
     assert any(abs(frac - f) < 1e-9 for f in (0.05, 0.02, 0.01, 0.005))
-    assert k["proposed"]["reward"] >= 0.99 * proc["policy_reward"] or abs(frac - 0.005) < 1e-9
-    assert k["oracle"]["reward"] >= k["proposed"]["reward"] - 1e-6
+    variants = {v["name"]: v for v in proc["variants"]}
+    assert proc["default_variant"] == "full" and variants["full"]["steps"] == steps
+    assert variants["full"]["kpis"] == k["proposed"]
+    assert all(v["actions"] <= variants["full"]["actions"] for v in variants.values())
+    # ending with the set value back to normal, at the minute the end state is safe
+    assert steps[-1]["action"] == "end" and steps[-1]["value"] == 0.784
+    end = [s for s in steps if s["action"] == "end"]
+    assert end[0]["t_min"] == proc["end_min"] and "settled" in steps[-1]["note"]
+    assert all(s["action"] == "move" and s["t_min"] < proc["end_min"] for s in steps[: -len(end)])
     for run in ("proposed", "pid", "oracle"):
         assert {"reward", "iae", "peak_deviation", "settle_min", "limit_margin"} <= set(k[run])
 
@@ -71,7 +78,20 @@ def test_why_not_with_training_runs_the_forced_plan(client, mal03, finished):
     forced = r.json()["training"]["procedure_id"]
     body = finished(client, forced)
     assert body["status"] == "done", body["error"]
-    assert {s["element"] for s in body["procedure"]["steps"]} <= {"PC130.MV"}
+    steps = body["procedure"]["steps"]
+    assert {s["element"] for s in steps if s["action"] != "mode"} <= {"PC130.MV"}
+    # the plan's switch to MAN first, the hand-back to AUTO last, in the JSON and in each variant
+    first, last = steps[0], steps[-1]
+    assert (first["action"], first["element"], first["mode"], first["t_min"]) == (
+        "mode",
+        "PC130",
+        "MAN",
+        0,
+    )
+    assert (last["action"], last["element"], last["mode"]) == ("mode", "PC130", "AUTO")
+    assert last["t_min"] == body["procedure"]["end_min"]
+    for v in body["procedure"]["variants"]:
+        assert v["steps"][0]["mode"] == "MAN" and v["steps"][-1]["mode"] == "AUTO"
 
 
 def test_stuck_valve_has_no_plan_and_fails_with_the_reason(client, submit, finished):

@@ -862,11 +862,16 @@ function stepChangeText(s) {
   return action === "end" ? `end state${change ? ` (${change})` : ""}` : change;
 }
 
-// One step as an instruction: "set PC130.SV to 0.685 MPaG", "switch PC130 to MAN".
+// One step as an instruction: "set PC130.SV to 0.685 MPaG", "switch PC130 to MAN", "set
+// PC130.SV back to 0.784 MPaG (end state: PC130.PV ... settled)"; the step's reason, if any.
 function stepInstruction(s) {
   const action = s.action || "move";
-  if (action === "mode") return `switch ${controllerOf(s)} to ${s.mode ?? s.value}`;
-  if (action === "end") return s.text || s.note || `leave ${s.element} at ${stepValueText(s)} (end state)`;
+  const why = s.note ? ` (${s.note})` : "";
+  if (action === "mode") return `switch ${controllerOf(s)} to ${s.mode ?? s.value}${why}`;
+  if (action === "end") {
+    if (!isNumber(s.value)) return s.text || s.note || `leave ${s.element} as it is (end state)`;
+    return `set ${s.element} back to ${stepValueText(s)} (end state${s.note ? `: ${s.note}` : ""})`;
+  }
   return `set ${s.element} to ${stepValueText(s)}${isNumber(s.change) ? ` (${changeOf(s.element, s.change)})` : ""}`;
 }
 
@@ -1469,8 +1474,11 @@ function csvField(v) {
 
 // The steps on screen (the chosen variant's) as CSV, full precision.
 export function procedureCSV(p) {
-  const rows = [["t_min", "element", "value", "unit", "change"]];
-  for (const s of viewOf(p).steps) rows.push([s.t_min, s.element, (s.action || "move") === "mode" ? s.mode ?? s.value : s.value, s.unit || "", s.change]);
+  const rows = [["t_min", "action", "element", "value", "unit", "change", "mode", "note"]];
+  for (const s of viewOf(p).steps) {
+    const action = s.action || "move";
+    rows.push([s.t_min, action, s.element, action === "mode" ? s.mode ?? s.value : s.value, s.unit || "", s.change, s.mode ?? "", s.note || ""]);
+  }
   return `${rows.map((r) => r.map(csvField).join(",")).join("\r\n")}\r\n`;
 }
 
