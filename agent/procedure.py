@@ -37,6 +37,7 @@ from opsynth.agent.variants import (
     LABELS,
     VARIANT_NAMES,
     Scored,
+    on_grid,
     pick,
     polish,
     shorter_moves,
@@ -370,13 +371,14 @@ def synthesize_procedure(
     The policy, PID alone and the oracle (``oracle_result`` if given, computed for the same
     spec and parameters) run once. Each of ``merge_fractions`` (of each element's range)
     merges smaller changes into the step before (``tolerance``, per tag in the element's
-    unit, replaces them with one fixed tolerance). Every merge, and with ``search_variants``
-    the shorter lists of :mod:`opsynth.agent.variants`, is completed with its switches and
-    end state (:func:`opsynth.agent.steps.complete`) and replayed, all in one batch. The
-    full variant is the merge with the most reward (``tolerance`` of the procedure is its
-    tolerance); short and middle come from the Pareto set of actions against reward. The
-    procedure's steps, "proposed" run and KPIs are those of ``variant`` (full if that one is
-    not in the set).
+    unit, replaces them with one fixed tolerance); the values are put on what an operator
+    reads (:func:`opsynth.agent.variants.resolution`: 0.001 MPaG, 0.1 %). Every merge, and
+    with ``search_variants`` the shorter lists of :mod:`opsynth.agent.variants`, is completed
+    with its switches and end state (:func:`opsynth.agent.steps.complete`) and replayed, all
+    in one batch. The full variant is the merge with the most reward (``tolerance`` of the
+    procedure is its tolerance); short and middle come from the Pareto set of actions against
+    reward. The procedure's steps, "proposed" run and KPIs are those of ``variant`` (full if
+    that one is not in the set).
     """
     if variant not in VARIANT_NAMES:
         raise ValueError(f"variant must be one of {', '.join(VARIANT_NAMES)}, got {variant!r}")
@@ -400,7 +402,10 @@ def synthesize_procedure(
         ]
     if not tolerances:
         raise ValueError("merge_fractions must not be empty")
-    lists = [extract_steps(closed.values[0], initial, spec.elements, t)[0] for t in tolerances]
+    lists = [
+        on_grid(spec, extract_steps(closed.values[0], initial, spec.elements, t)[0], at_start)
+        for t in tolerances
+    ]
     candidates = list(lists)
     if search_variants and any(lists):
         chain = shorter_moves(spec, starts, _chain_start(lists), at_start)

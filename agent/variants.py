@@ -20,13 +20,14 @@ A variant identical to another (same steps) is left out.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from opsynth.agent.episodes import StartStates
-from opsynth.agent.spec import EnvSpec
+from opsynth.agent.spec import Element, EnvSpec
 from opsynth.agent.steps import ProcedureStep, moves_of, ordered, replay
 from opsynth.simulator.plants import PlantDefinition
 
@@ -101,18 +102,64 @@ def shorter_moves(
     return chain
 
 
+def resolution(e: Element) -> float:
+    """The finest value an operator reads off the element's faceplate: the power of ten that
+    resolves a thousandth of its signal's span (0.001 MPaG, 0.1 %), as the web client shows."""
+    sig = e.signal
+    return float(10.0 ** math.floor(math.log10((sig.hi - sig.lo) / 1000.0)))
+
+
+def _on_grid(e: Element, v: float) -> float:
+    res = resolution(e)
+    return round(float(np.clip(round(v / res) * res, e.lo, e.hi)), 6)
+
+
+def _rounded(spec: EnvSpec, moves: Sequence[ProcedureStep]) -> list[ProcedureStep]:
+    el = {e.tag: e for e in spec.elements}
+    return [
+        replace(s, value=_on_grid(el[s.element], s.value)) if s.value is not None else s
+        for s in moves
+    ]
+
+
+def on_grid(
+    spec: EnvSpec, moves: Sequence[ProcedureStep], initial: dict[str, float]
+) -> tuple[ProcedureStep, ...]:
+    """The moves with their values on the elements' :func:`resolution` (what is shown is what
+    is simulated), each change measured again; a move that no longer changes anything is left
+    out, and one that rounding would carry past the rate limit is rounded towards the value
+    before it."""
+    el = {e.tag: e for e in spec.elements}
+    last = dict(initial)
+    out = []
+    for s in ordered(moves_of(moves)):
+        assert s.value is not None
+        e = el[s.element]
+        v = _on_grid(e, s.value)
+        if abs(v - last[s.element]) > e.max_step * (1 + 1e-9):
+            res = resolution(e)
+            room = math.floor(e.max_step / res + 1e-9) * res
+            v = round(last[s.element] + math.copysign(room, v - last[s.element]), 6)
+        if abs(v - last[s.element]) < 1e-12:
+            continue
+        out.append(replace(s, value=v, change=round(v - last[s.element], 6)))
+        last[s.element] = v
+    return tuple(out)
+
+
 def _nudges(
     spec: EnvSpec, moves: tuple[ProcedureStep, ...], delta: dict[str, float]
 ) -> list[list[ProcedureStep]]:
     """Every list with one move's value up or down by ``delta`` of its element (inside its
-    range), or one move a minute earlier or later (not onto another move of its element)."""
+    range, on its :func:`resolution`), or one move a minute earlier or later (not onto another
+    move of its element)."""
     el = {e.tag: e for e in spec.elements}
     out = []
     for i, s in enumerate(moves):
         assert s.value is not None
         e = el[s.element]
         for d in (delta[s.element], -delta[s.element]):
-            v = round(float(np.clip(s.value + d, e.lo, e.hi)), 6)
+            v = _on_grid(e, s.value + d)
             if v != s.value:
                 moved = ProcedureStep(s.t_min, s.element, v, 0.0, s.unit)
                 out.append([moved if j == i else q for j, q in enumerate(moves)])
@@ -134,11 +181,13 @@ def polish(
     rounds: int = 12,
 ) -> list[tuple[ProcedureStep, ...]]:
     """Each list of moves with its values and minutes improved by a pattern search (on row 0
-    of ``starts``), the number of moves kept: per round every one-move nudge of every list
+    of ``starts``), the number of moves kept, its values on the elements' :func:`resolution`
+    (what an operator can read and type): per round every one-move nudge of every list
     (:func:`_nudges`, starting at a quarter of each element's rate limit) is replayed, all
     lists in one batch; a list takes its best nudge if it gains reward, else its step halves.
     Rate limits hold throughout (a nudge beyond one is not a candidate)."""
-    current = [_rechange(moves_of(c), initial) for c in lists]
+    current = [_rechange(_rounded(spec, moves_of(c)), initial) for c in lists]
+    current = [c for c in current if _within_rate(spec, c)]
     if not current:
         return []
     base = replay(spec, starts.take([0] * len(current)), current, plant).total_reward
