@@ -263,7 +263,14 @@ def complete(
     unit = spec.definition().signal(obj.target).unit
     band = f"±{obj.settle_band:g} {unit}".strip()
     begin = [
-        mode_step(0, c, MANUAL, f"{c} to MAN so that its output can be moved")
+        mode_step(
+            0,
+            c,
+            MANUAL,
+            f"{c} to MAN so that "
+            + ", ".join(e.tag for e in spec.elements if e.manual_controller == c)
+            + " can be moved",
+        )
         for c in switched(spec.elements)
     ]
 

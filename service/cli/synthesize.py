@@ -247,6 +247,16 @@ def run(args: argparse.Namespace) -> int:
     ]
     if rows:
         print(format_table(["when", "element", "set to", "change", "note"], rows))
+    variants = proc.get("variants") or []
+    if len(variants) > 1:
+        print(
+            "variants: "
+            + "; ".join(
+                f"{v['name']}{' (shown)' if v['default'] else ''} {v['actions']} actions, "
+                f"reward {v['kpis']['reward']:.2f}"
+                for v in variants
+            )
+        )
     print()
     headers = ["run", "reward", "iae", "peak dev", "settle min", "limit margin"]
     table = [
