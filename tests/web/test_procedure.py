@@ -387,7 +387,11 @@ def test_execution_mode_the_printed_checklist_and_the_exports(page, open_client,
         "parameters": "magnitude 1.2",
         "procedure": done_mal03["id"],
         "knowledge-base": f"{plan['knowledge_base']}, version {plan['knowledge_base_version']}",
-        "variant": "the one procedure",
+        "variant": next(
+            f"{v['label']} ({v['actions']} actions)"
+            for v in done_mal03["procedure"]["variants"]
+            if v["default"]
+        ),
     }
     for name, text in fields.items():
         expect(header.locator(f"dd[data-field={name}]")).to_contain_text(text)
@@ -406,6 +410,10 @@ def test_execution_mode_the_printed_checklist_and_the_exports(page, open_client,
     assert [float(r["value"]) for r in rows] == [s["value"] for s in steps]
     assert [float(r["change"]) for r in rows] == [s["change"] for s in steps]
     assert {r["unit"] for r in rows} == {"MPaG"}
+    # complete: the set value goes back to normal at the end, in the CSV as in the API
+    assert [r["action"] for r in rows] == [s["action"] for s in steps]
+    assert rows[-1]["action"] == "end" and float(rows[-1]["value"]) == 0.784
+    assert rows[-1]["note"] == steps[-1]["note"] and "settled" in rows[-1]["note"]
 
     with page.expect_download() as download:
         page.click("#export-json")
