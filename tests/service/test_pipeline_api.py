@@ -182,3 +182,23 @@ def test_odd_uploads_are_422_naming_the_file(client, kb_id, files, loc_end, mess
     assert r.status_code == 422, r.text
     d = r.json()["detail"][0]
     assert d["loc"][-1] == loc_end and message in d["msg"]
+
+
+def test_the_variant_shown_is_the_requests_else_the_setting(monkeypatch):
+    from opsynth.service.errors import PipelineError
+    from opsynth.service.models import SynthesizeCreate
+    from opsynth.service.pipeline import variant_for
+    from opsynth.service.settings import get_settings
+
+    req = SynthesizeCreate.model_validate({"scenario": {"name": "mal03"}})
+    get_settings.cache_clear()
+    monkeypatch.setenv("OPSYNTH_DEFAULT_VARIANT", "short")
+    try:
+        assert variant_for(req) == "short"
+        assert variant_for(req.model_copy(update={"variant": "middle"})) == "middle"
+        monkeypatch.setenv("OPSYNTH_DEFAULT_VARIANT", "tiny")
+        get_settings.cache_clear()
+        with pytest.raises(PipelineError, match="OPSYNTH_DEFAULT_VARIANT"):
+            variant_for(req)
+    finally:
+        get_settings.cache_clear()
