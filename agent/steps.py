@@ -203,8 +203,9 @@ def _end_steps(
     band_note: str,
 ) -> list[ProcedureStep] | None:
     """The end state at ``t_end``: each set value moved since the start ramps back to its
-    normal value (at most its rate limit a minute), then every switched controller goes back
-    to AUTO; None if the ramp does not fit in the episode."""
+    normal value (at most its rate limit a minute; to the end of the element's range where
+    that stops short of normal, a stated value), then every switched controller goes back to
+    AUTO; None if the ramp does not fit in the episode."""
     out: list[ProcedureStep] = []
     last = dict(initial)
     for s in moves:
@@ -215,6 +216,13 @@ def _end_steps(
         if e.manual_controller is not None:
             continue
         normal = e.signal.normal
+        end = min(max(normal, e.lo), e.hi)  # the plan's range may stop short of normal
+        to = (
+            f"back to normal {normal:g} {e.unit}"
+            if end == normal
+            else f"to {end:g} {e.unit}, the end of its range (normal {normal:g})"
+        )
+        normal = end
         v = last[e.tag]
         if abs(v - normal) < 1e-9:
             continue
@@ -225,7 +233,7 @@ def _end_steps(
             nv = round(float(normal if i == n else v + np.sign(normal - v) * e.max_step * i), 6)
             prev = v if i == 1 else out[-1].value
             assert prev is not None
-            note = f"{e.tag} back to normal {normal:g} {e.unit}: {band_note}" if i == n else ""
+            note = f"{e.tag} {to}: {band_note}" if i == n else ""
             out.append(
                 ProcedureStep(
                     t_end + i - 1, e.tag, nv, round(nv - prev, 6), e.unit, "end", None, note

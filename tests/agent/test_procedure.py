@@ -221,3 +221,19 @@ def test_hold_procedure_has_the_same_shape_and_pid_as_the_proposed_run():
     full = synthesize_procedure(spec, {}, _rule, oracle_iterations=2, search_variants=False)
     assert set(d) == set(_json(full))
     assert held.variants == () and held.end_min is None
+
+
+def test_the_end_state_ramps_within_the_rate_limit_and_stops_at_the_plans_range():
+    from opsynth.agent.steps import _end_steps
+
+    el = Element.for_tag("PC130.SV", lo=0.5, hi=0.75, max_step=0.03)
+    spec = spec_for(MAL03_STEP_ID).with_elements((el,))
+    moves = [ProcedureStep(0, "PC130.SV", 0.68, -0.03, "MPaG")]
+    end = _end_steps(spec, moves, {"PC130.SV": 0.784}, 10, "settled")
+    assert [(s.t_min, s.action, s.value) for s in end] == [
+        (10, "end", 0.71),
+        (11, "end", 0.74),
+        (12, "end", 0.75),
+    ]
+    assert "end of its range (normal 0.784)" in end[-1].note and not end[0].note
+    assert _end_steps(spec, moves, {"PC130.SV": 0.784}, 29, "") is None  # no room to ramp
