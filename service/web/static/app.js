@@ -927,7 +927,7 @@ function renderSteps(p) {
   const executing = Boolean(state.exec);
   const unit = state.signals[view.target]?.unit;
   $("#procedure-note").textContent = p.procedure?.note
-    || `${steps.length} step${steps.length === 1 ? "" : "s"}${view.many ? ` in ${view.variant.label}` : ""}; minutes count from the procedure start (t+0).`;
+    || `${steps.length} step${steps.length === 1 ? "" : "s"}${view.many ? ` (${view.variant.label})` : ""} from t+0, the start.`;
   const table = $("#steps");
   table.classList.toggle("executing", executing);
   const heads = [["done", "Done"], ["clock", "Clock"], ["minute", "Minute"], ["element", "Element"], ["value", "Set to"],
