@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from opsynth.agent.baselines import OracleResult, oracle
+from opsynth.agent.baselines import OracleCache, OracleResult, oracle
 from opsynth.agent.episodes import StartStates, warm_up
 from opsynth.agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy
 from opsynth.agent.spec import Element, EnvSpec, Objective, plant_definition
@@ -365,14 +365,16 @@ def synthesize_procedure(
     merge_fractions: Sequence[float] = MERGE_FRACTIONS,
     variant: str = DEFAULT_VARIANT,
     search_variants: bool = True,
+    oracle_cache: OracleCache | None = None,
 ) -> Procedure:
     """Roll ``policy`` out on scenario ``params`` and build the operator's :class:`Procedure`.
 
-    The policy, PID alone and the oracle (``oracle_result`` if given, computed for the same
-    spec and parameters) run once. Each of ``merge_fractions`` (of each element's range)
-    merges smaller changes into the step before (``tolerance``, per tag in the element's
-    unit, replaces them with one fixed tolerance); the values are put on what an operator
-    reads (:func:`opsynth.agent.variants.resolution`: 0.001 MPaG, 0.1 %). Every merge, and
+    The policy, PID alone and the oracle (``oracle_result`` if given, else computed for the
+    same spec and parameters, through ``oracle_cache`` if given) run once. Each of
+    ``merge_fractions`` (of each element's range) merges smaller changes into the step before
+    (``tolerance``, per tag in the element's unit, replaces them with one fixed tolerance);
+    the values are put on what an operator reads
+    (:func:`opsynth.agent.variants.resolution`: 0.001 MPaG, 0.1 %). Every merge, and
     with ``search_variants`` the shorter lists of :mod:`opsynth.agent.variants`, is completed
     with its switches and end state (:func:`opsynth.agent.steps.complete`) and replayed, all
     in one batch. The full variant is the merge with the most reward (``tolerance`` of the
@@ -389,7 +391,7 @@ def synthesize_procedure(
     policy_reward = float(closed.total_reward[0])
     initial = np.array([closed.signals[e.tag][0, 0] for e in spec.elements])
     at_start = {e.tag: float(initial[j]) for j, e in enumerate(spec.elements)}
-    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations)
+    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations, cache=oracle_cache)
     fixed = {
         "pid": Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements),
         "oracle": Trajectory.from_rollout("oracle", orc.rollout, spec.elements),
@@ -472,13 +474,14 @@ def hold_procedure(
     oracle_result: OracleResult | None = None,
     oracle_iterations: int = 40,
     note: str = HOLD_NOTE,
+    oracle_cache: OracleCache | None = None,
 ) -> Procedure:
     """The procedure "change nothing": no steps, the plant under PID alone as "proposed",
     with the oracle on ``spec``'s elements beside it (how much better any procedure could do)."""
     values = spec.scenario.definition().resolve(params)
     starts = warm_up(spec.scenario.name, [values], spec.plant)
     pid = Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements)
-    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations)
+    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations, cache=oracle_cache)
     trajectories = {
         "proposed": replace(pid, label="proposed"),
         "pid": pid,

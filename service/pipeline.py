@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 from pydantic import ValidationError
 
-from opsynth.agent.baselines import OracleResult, oracle
+from opsynth.agent.baselines import OracleCache, OracleResult, oracle
 from opsynth.agent.config import dump
 from opsynth.agent.episodes import warm_up
 from opsynth.agent.errors import AgentError
@@ -219,7 +219,7 @@ def run_pipeline(
         # the goal already holds: the procedure is to change nothing; the oracle (on the
         # base's default element) says how much better any procedure could do
         env = EnvSpec.for_plant(plant.id, name, values, objective=objective)
-        held = hold_procedure(env, values)
+        held = hold_procedure(env, values, oracle_cache=oracle_cache(ctx))
         return SynthesisResult(
             the_plan, held, explanation(the_plan, held, seen), seen, training=None, reused=None
         )
@@ -229,12 +229,26 @@ def run_pipeline(
     if req.training.candidates > 1 and not req.force_element:
         plans += _runner_up_plans(plan_request, the_plan, req.training.candidates - 1)
     report.stage(Status.TRAINING)
-    runs = []
-    for rank, candidate in enumerate(plans, start=1):
-        sub = ctx.workdir if len(plans) == 1 else ctx.workdir / f"candidate-{rank}"
-        runs.append(
-            _procedure_for(candidate, req, plant, name, values, objective, kb, ctx, sub, report)
-        )
+    subdirs = [ctx.workdir / f"candidate-{r}" for r in range(1, len(plans) + 1)]
+    if len(plans) == 1:
+        subdirs = [ctx.workdir]
+    here = plans
+    others = None
+    if ctx.on_ray and len(plans) > 1:
+        # on Ray the runners-up train side by side with the first, each as its own task
+        # anywhere in the cluster; the first trains here and reports its progress live
+        here = plans[:1]
+        jobs = [
+            CandidateJob(req.model_dump(mode="json"), p, str(subdirs[i]), _context_fields(ctx))
+            for i, p in enumerate(plans[1:], start=1)
+        ]
+        others = ctx.side_by_side(train_candidate, jobs)
+    runs = [
+        _procedure_for(p, req, plant, name, values, objective, kb, ctx, subdirs[i], report)
+        for i, p in enumerate(here)
+    ]
+    if others is not None:
+        runs += others()
     best = max(range(len(runs)), key=lambda i: runs[i][0].kpis["proposed"].reward)
     chosen_plan, (procedure, training, reused) = plans[best], runs[best]
     candidates = None
@@ -252,6 +266,59 @@ def run_pipeline(
         reused=reused,
         candidates=candidates,
     )
+
+
+@dataclass(frozen=True)
+class CandidateJob:
+    """A runner-up plan to train elsewhere (a Ray task): the request as JSON data, the plan,
+    its run folder and what its job context needs, all picklable."""
+
+    request: dict[str, Any]
+    plan: Plan
+    workdir: str
+    context: dict[str, Any]
+
+
+def _context_fields(ctx: JobContext) -> dict[str, Any]:
+    url = ctx.store.engine.url.render_as_string(hide_password=False) if ctx.store else None
+    return {
+        "knowledge_dir": str(ctx.knowledge_dir) if ctx.knowledge_dir else None,
+        "database_url": url,
+        "procedure_id": ctx.procedure_id,
+        "cache_dir": str(ctx.cache_dir) if ctx.cache_dir else None,
+    }
+
+
+class _Quiet:
+    """The report of a candidate trained elsewhere: its result is what counts, its progress
+    is not streamed (the first candidate's is)."""
+
+    def stage(self, status: Status) -> None:
+        pass
+
+    def progress(self, data: Progress, force: bool = False) -> None:
+        pass
+
+
+def train_candidate(job: CandidateJob) -> tuple[Procedure, TrainingResult | None, Reused | None]:
+    """Train one candidate plan from scratch in this process (a Ray task's body): the base,
+    plant, scenario and objective are resolved again from the request, as the job did."""
+    from opsynth.service.jobs import JobContext
+    from opsynth.service.storage import Store
+
+    c = job.context
+    req = SynthesizeCreate.model_validate(job.request)
+    kdir = Path(c["knowledge_dir"]) if c["knowledge_dir"] else None
+    kb = load_base(req.knowledge_base, kdir)
+    plant = plant_for(req, kb)
+    name = req.scenario.name
+    values = plant.scenario(name).resolve(req.scenario.params)
+    store = Store(c["database_url"], migrate=False) if c["database_url"] else None
+    cache = Path(c["cache_dir"]) if c["cache_dir"] else None
+    workdir = Path(job.workdir)
+    ctx = JobContext(workdir, kdir, store, c["procedure_id"], cache)
+    objective = objective_for(req, plant)
+    return _procedure_for(job.plan, req, plant, name, values, objective, kb, ctx, workdir, _Quiet())
 
 
 def _runner_up_plans(plan_request: PlanRequest, best: Plan, k: int) -> list[Plan]:
@@ -312,7 +379,9 @@ def _procedure_for(
     if stored is not None:
         report.progress(StageProgress("extracting", reused=stored.id), force=True)
         policy = load_run(stored.run_dir)
-        procedure = synthesize_procedure(policy.spec, values, policy.act, variant=variant)
+        procedure = synthesize_procedure(
+            policy.spec, values, policy.act, variant=variant, oracle_cache=oracle_cache(ctx)
+        )
         logger.info("procedure for %s %s from stored policy %s", name, values, stored.id)
         reused = Reused(stored.id, dict(stored.ranges), stored.trained_by)
         return procedure, None, reused
@@ -333,9 +402,11 @@ def _procedure_for(
     ceiling: OracleResult = oracle(
         replace(env, scenario=ScenarioSpace(name, params=values, plant=plant.id)),
         warm_up(name, [values], plant.id),
+        cache=oracle_cache(ctx),
     )
     best = float(ceiling.total_reward[0])
-    report.progress(OracleProgress(best, tuple(e.tag for e in elements)), force=True)
+    tags = tuple(e.tag for e in elements)
+    report.progress(OracleProgress(best, tags, ceiling.cached), force=True)
     spec = TrainingSpec(
         env=env,
         run_dir=str(workdir / "run"),
@@ -383,6 +454,12 @@ def variant_for(req: SynthesizeCreate) -> str:
         first = exc.errors()[0]
         where = "OPSYNTH_" + "_".join(str(p) for p in first["loc"]).upper()
         raise PipelineError(f"settings: {where}: {first['msg']}") from None
+
+
+def oracle_cache(ctx: JobContext) -> OracleCache | None:
+    """The oracle's cache in the job's cache folder (shared by the jobs of one data folder), if
+    it has one."""
+    return OracleCache(ctx.cache_dir / "oracle") if ctx.cache_dir is not None else None
 
 
 def element_for(m: Manipulation, plant: str = DEFAULT_PLANT) -> Element:

@@ -22,6 +22,11 @@ class Settings(BaseSettings):
     database_url: str | None = Field(
         None, description="any SQLAlchemy URL; default: SQLite file opsynth.db in data_dir"
     )
+    cache_dir: Path | None = Field(
+        None,
+        description="results jobs share (the oracle's values per exact problem), safe to "
+        "delete; default: data_dir/cache",
+    )
     workers: int = Field(1, ge=1, le=64, description="training jobs at once")
     backend: Literal["local", "ray"] = Field(
         "local", description="where jobs run: local worker processes, or Ray tasks"
@@ -95,7 +100,25 @@ class Settings(BaseSettings):
     max_uploaded_bases: int = Field(
         100, ge=0, le=100_000, description="uploaded knowledge bases stored at once"
     )
+    max_event_streams: int = Field(
+        64,
+        ge=1,
+        le=10_000,
+        description=(
+            "event streams (GET /procedures/{id}/events) open at once; one more is a 503 with "
+            "Retry-After"
+        ),
+    )
     # -- end of limits ------------------------------------------------------------------------
+    event_keepalive_s: float = Field(
+        15.0,
+        ge=0.1,
+        le=15.0,
+        description=(
+            "seconds an event stream may be quiet before it sends a keep-alive comment "
+            "(`: ping`), so that proxies keep it open; at most 15 s, FastAPI's own interval"
+        ),
+    )
 
     @field_validator("api_token")
     @classmethod
@@ -113,6 +136,10 @@ class Settings(BaseSettings):
     @property
     def artifacts_dir(self) -> Path:
         return self.data_dir / "artifacts"
+
+    @property
+    def resolved_cache_dir(self) -> Path:
+        return self.cache_dir if self.cache_dir is not None else self.data_dir / "cache"
 
     @property
     def knowledge_dir(self) -> Path:
