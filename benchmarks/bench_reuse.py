@@ -6,7 +6,8 @@ requests inside its ranges, each with other parameters, run through the real pip
 worker runs it (in this process, the store and the oracle cache in a temporary folder). Each
 answer is timed from the request to the finished result, plan, procedure and its PID and
 oracle comparisons included (the oracle of new parameters is optimised afresh: about two
-thirds of an answer, by cProfile); the median, least and most are reported. Prints JSON; ``opsynth bench reuse`` calls ``run()``.
+thirds of an answer, by cProfile); the median, least and most are reported. Prints JSON;
+``opsynth bench reuse`` calls ``run()``.
 """
 
 from __future__ import annotations
