@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from opsynth.agent.episodes import EpisodeBatch, StartStates
+from opsynth.agent.episodes import EpisodeBatch, StartStates, StepOutcome
 from opsynth.agent.spec import EnvSpec
 from opsynth.simulator.plants import PlantDefinition
 
@@ -47,6 +47,44 @@ class BatchRollout:
         return np.asarray(self.reward.sum(axis=1))
 
 
+class Recorder:
+    """The per-minute record of an :class:`EpisodeBatch` run over ``T`` minutes: every reading,
+    the reward (0 after a trip), the trip minute and the observation, from the batch's state
+    at the start (:meth:`record` after each ``advance``, :meth:`rollout` at the end)."""
+
+    def __init__(self, batch: EpisodeBatch, T: int, m: int) -> None:
+        self.batch = batch
+        self.signals = {tag: np.empty((m, T + 1)) for tag in batch.readings}
+        for tag, v in batch.readings.items():
+            self.signals[tag][:, 0] = v
+        self.obs = np.empty((m, T + 1, len(batch.obs_low)), dtype=np.float32)
+        self.obs[:, 0] = batch.observe()
+        self.reward = np.zeros((m, T))
+        self.alive = np.ones(m, dtype=bool)
+        self.trip_step = np.zeros(m, dtype=np.int64)
+        self.T = T
+
+    def record(self, t: int, out: StepOutcome) -> None:
+        """Minute ``t``'s outcome (``out`` of the batch's advance)."""
+        self.reward[:, t] = np.where(self.alive, out.reward, 0.0)
+        self.trip_step[self.alive & out.new_trip] = t + 1
+        self.alive &= ~out.terminated
+        for tag, v in out.readings.items():
+            self.signals[tag][:, t + 1] = v
+        self.obs[:, t + 1] = self.batch.observe()
+
+    def rollout(self, values: FloatArray | None) -> BatchRollout:
+        return BatchRollout(
+            np.arange(self.T + 1, dtype=float),
+            self.signals,
+            values,
+            self.reward,
+            self.trip_step > 0,
+            self.trip_step,
+            self.obs,
+        )
+
+
 def _run(
     spec: EnvSpec,
     starts: StartStates,
@@ -56,34 +94,13 @@ def _run(
     batch = EpisodeBatch(spec, plant)
     batch.begin(starts, manipulate=choose is not None)
     T, m = spec.episode_minutes, starts.m
-    signals = {tag: np.empty((m, T + 1)) for tag in batch.readings}
-    for tag, v in batch.readings.items():
-        signals[tag][:, 0] = v
-    obs = np.empty((m, T + 1, len(batch.obs_low)), dtype=np.float32)
-    obs[:, 0] = batch.observe()
+    rec = Recorder(batch, T, m)
     values = np.empty((m, T, len(spec.elements))) if choose is not None else None
-    reward = np.zeros((m, T))
-    alive = np.ones(m, dtype=bool)
-    trip_step = np.zeros(m, dtype=np.int64)
     for t in range(T):
         if choose is not None and values is not None:
             values[:, t] = batch.set_values(choose(t, batch))
-        out = batch.advance()
-        reward[:, t] = np.where(alive, out.reward, 0.0)
-        trip_step[alive & out.new_trip] = t + 1
-        alive &= ~out.terminated
-        for tag, v in out.readings.items():
-            signals[tag][:, t + 1] = v
-        obs[:, t + 1] = batch.observe()
-    return BatchRollout(
-        np.arange(T + 1, dtype=float),
-        signals,
-        values,
-        reward,
-        trip_step > 0,
-        trip_step,
-        obs,
-    )
+        rec.record(t, batch.advance())
+    return rec.rollout(values)
 
 
 def run_pid(

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from opsynth.agent.episodes import MANUAL, EpisodeBatch, StartStates
-from opsynth.agent.rollout import BatchRollout
+from opsynth.agent.rollout import BatchRollout, Recorder
 from opsynth.agent.spec import Element, EnvSpec
 from opsynth.simulator.plants import PlantDefinition
 
@@ -155,15 +155,8 @@ def replay(
             f"{els[j].lo:g}..{els[j].hi:g} or beyond its rate limit {els[j].max_step:g} per minute"
         )
     manual = np.array([e.manual_controller is not None for e in els])
-    signals = {tag: np.empty((m, T + 1)) for tag in batch.readings}
-    for tag, v in batch.readings.items():
-        signals[tag][:, 0] = v
-    obs = np.empty((m, T + 1, len(batch.obs_low)), dtype=np.float32)
-    obs[:, 0] = batch.observe()
+    rec = Recorder(batch, T, m)
     values = np.empty((m, T, k))
-    reward = np.zeros((m, T))
-    alive = np.ones(m, dtype=bool)
-    trip_step = np.zeros(m, dtype=np.int64)
     for t in range(T):
         for (minute, controller), back in handback.items():
             if minute == t:
@@ -174,16 +167,8 @@ def replay(
                 running.set(e.tag, held[rows, t, j], plants=rows)
         in_force = running.read(tags)
         values[:, t] = np.stack([in_force[tag] for tag in tags], axis=1)
-        out = batch.advance()
-        reward[:, t] = np.where(alive, out.reward, 0.0)
-        trip_step[alive & out.new_trip] = t + 1
-        alive &= ~out.terminated
-        for tag, v in out.readings.items():
-            signals[tag][:, t + 1] = v
-        obs[:, t + 1] = batch.observe()
-    return BatchRollout(
-        np.arange(T + 1, dtype=float), signals, values, reward, trip_step > 0, trip_step, obs
-    )
+        rec.record(t, batch.advance())
+    return rec.rollout(values)
 
 
 @dataclass(frozen=True)
