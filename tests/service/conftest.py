@@ -1,5 +1,5 @@
-"""Fixtures of the service tests: a throwaway PostgreSQL server when one can be had, and the
-real app with its pipeline for the pipeline tests."""
+"""Fixtures of the service tests: a throwaway PostgreSQL server when one can be had, the real
+app with its pipeline for the pipeline tests, and a watch on processes that must end."""
 
 import os
 import shutil
@@ -150,3 +150,28 @@ def vam_files():
     """``vam_files(old=new, ...)``: the vam-feed base as an upload (file name -> text), with
     ``old`` replaced by ``new`` once in base.yaml."""
     return _vam_files
+
+
+class Processes:
+    """Whether processes (by pid) still run: a zombie counts as ended."""
+
+    @staticmethod
+    def alive(pid: int) -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        stat = Path(f"/proc/{pid}/stat")
+        return stat.exists() and stat.read_text().split()[2] != "Z"
+
+    def gone(self, pids, timeout: float = 30.0) -> bool:
+        """Whether every one of ``pids`` has ended within ``timeout`` seconds."""
+        end = time.monotonic() + timeout
+        while any(self.alive(p) for p in pids) and time.monotonic() < end:
+            time.sleep(0.1)
+        return not any(self.alive(p) for p in pids)
+
+
+@pytest.fixture(scope="session")
+def processes() -> Processes:
+    return Processes()

@@ -89,22 +89,6 @@ def run_until(store, dispatcher, ids, done, timeout=120.0):
     raise AssertionError([store.get(i).status for i in ids])
 
 
-def alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    stat = Path(f"/proc/{pid}/stat")
-    return stat.exists() and stat.read_text().split()[2] != "Z"
-
-
-def gone(pids, timeout=30.0):
-    end = time.monotonic() + timeout
-    while any(alive(p) for p in pids) and time.monotonic() < end:
-        time.sleep(0.1)
-    return not any(alive(p) for p in pids)
-
-
 def test_the_cluster_has_two_nodes(backend):
     assert len([n for n in ray.nodes() if n["Alive"]]) == 2
 
@@ -141,7 +125,7 @@ def test_side_by_side_outside_ray_runs_in_order_here():
     assert pending() == [2, 4, 6] and calls == [1, 2, 3]
 
 
-def test_cancel_stops_the_ray_task_and_its_side_by_side_tasks(backend, tmp_path):
+def test_cancel_stops_the_ray_task_and_its_side_by_side_tasks(backend, tmp_path, processes):
     store = Store(f"sqlite:///{tmp_path / 'db.sqlite'}")
     d = Dispatcher(store, backend, str(store.engine.url), tmp_path, f"{HERE}:fan_out")
     folder = tmp_path / "meet"
@@ -152,9 +136,9 @@ def test_cancel_stops_the_ray_task_and_its_side_by_side_tasks(backend, tmp_path)
     while len(list(folder.glob("*.started"))) < 2 and time.monotonic() < end:
         time.sleep(0.1)
     workers = [int(f.stem) for f in folder.glob("*.started")]
-    assert len(workers) == 2 and all(alive(w) for w in workers)
+    assert len(workers) == 2 and all(processes.alive(w) for w in workers)
     d.cancel(pid)
-    assert gone(workers), "a side-by-side task outlived its cancelled job"
+    assert processes.gone(workers), "a side-by-side task outlived its cancelled job"
     end = time.monotonic() + 30
     while backend.active() and time.monotonic() < end:
         time.sleep(0.1)
@@ -177,7 +161,9 @@ time.sleep(600)
 """
 
 
-def test_a_dead_servers_task_ends_and_its_job_runs_again_under_another(backend, cluster, tmp_path):
+def test_a_dead_servers_task_ends_and_its_job_runs_again_under_another(
+    backend, cluster, tmp_path, processes
+):
     url = f"sqlite:///{tmp_path / 'db.sqlite'}"
     store = Store(url)
     pid = store.create({}).id
@@ -198,11 +184,11 @@ def test_a_dead_servers_task_ends_and_its_job_runs_again_under_another(backend, 
             seen = [e.data.get("pid") for e in store.events(pid) if e.kind == "progress"]
             worker = next((p for p in seen if p), None)
             time.sleep(0.1)
-        assert worker is not None and alive(worker), "the job did not start on the cluster"
+        assert worker is not None and processes.alive(worker), "the job did not start"
     finally:
         server.kill()  # the server (Ray's driver, the task's owner) dies mid-run
         server.wait(10)
-    assert gone([worker]), "the dead server's task kept running"
+    assert processes.gone([worker]), "the dead server's task kept running"
     assert store.get(pid).status == "training"  # until its lease runs out
     # another server on the same database, once the dead one's lease has lapsed
     later = datetime.now(UTC) + timedelta(seconds=LEASE.lease_s + 1)

@@ -93,16 +93,9 @@ def worker_pids(server_pid):
     return found
 
 
-def alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    st = Path(f"/proc/{pid}/stat")
-    return st.exists() and st.read_text().split()[2] != "Z"
-
-
-def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path, free_port):
+def test_a_server_killed_mid_training_finishes_the_job_after_restart(
+    tmp_path, free_port, processes
+):
     port = free_port
     url = f"http://127.0.0.1:{port}"
     server = start_server(tmp_path, port)
@@ -127,10 +120,7 @@ def test_a_server_killed_mid_training_finishes_the_job_after_restart(tmp_path, f
     finally:
         server.send_signal(signal.SIGKILL)
         server.wait(10)
-    deadline = time.monotonic() + 15
-    while any(alive(w) for w in workers) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert not any(alive(w) for w in workers), "an orphaned worker kept running"
+    assert processes.gone(workers, timeout=15), "an orphaned worker kept running"
 
     server = start_server(tmp_path, port)
     try:
