@@ -312,6 +312,15 @@ class SynthesizeCreate(BaseModel):
         "kpis.proposed): short (fewest operator actions within 95 % of the best reward), "
         "middle (within 99 %) or full; default the setting OPSYNTH_DEFAULT_VARIANT (full)",
     )
+    act_threshold: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="when the objective's target is still inside its band at the observation, "
+        "act (plan and synthesize a procedure) if PID alone is forecast to lose more than this "
+        "fraction of the objective's maximum over its horizon, else nothing to do; default the "
+        "setting OPSYNTH_ACT_THRESHOLD (0.02)",
+    )
     equipment: dict[Annotated[str, Field(max_length=MAX_NAME_CHARS)], EquipmentState] = Field(
         default_factory=dict,
         max_length=MAX_ITEMS,

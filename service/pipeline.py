@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Protocol
 
+import numpy as np
 from pydantic import ValidationError
 
 from opsynth.agent.baselines import OracleCache, OracleResult, oracle
@@ -54,6 +55,7 @@ from opsynth.service.models import (
 from opsynth.service.results import (
     Candidate,
     Evidence,
+    Forecast,
     Observed,
     OracleProgress,
     Partial,
@@ -67,7 +69,14 @@ from opsynth.service.results import (
 )
 from opsynth.service.settings import Settings, get_settings
 from opsynth.service.storage import Status, Store
-from opsynth.simulator.plants import DEFAULT_PLANT, PlantDefinition, PlantError, get_plant
+from opsynth.simulator.plants import (
+    DEFAULT_PLANT,
+    PlantDefinition,
+    PlantError,
+    RunningPlant,
+    get_plant,
+    resolve_plant,
+)
 from opsynth.simulator.run import SEED_SCALE, prepare
 
 logger = logging.getLogger(__name__)
@@ -79,6 +88,13 @@ logger = logging.getLogger(__name__)
 # fault never moves it). The elements chosen then are moved from the procedure start.
 OBSERVE_AFTER_MIN = 2.0
 WATCH_MIN = 15
+# If the target is still inside its band at the end of the watch, "nothing to do" is decided
+# on a forecast: the running plant as observed is run on (snapshot, run, restore) under PID
+# alone for the objective's horizon, the disturbance going on as the plant has it; when PID
+# alone is forecast to lose more than ACT_THRESHOLD of the objective's maximum, the target is
+# given to the planner as the side of its forecast peak deviation, so a procedure is made.
+HORIZON_MIN = EnvSpec.episode_minutes  # the objective's horizon: the episode it is summed over
+ACT_THRESHOLD = 0.02  # the default of OPSYNTH_ACT_THRESHOLD and a request's act_threshold
 
 
 class Report(Protocol):
@@ -123,18 +139,109 @@ def observe(
     kb: KnowledgeBase,
     target: str,
     plant: PlantDefinition | str | None = None,
+    *,
+    objective: Objective | None = None,
+    act_threshold: float = ACT_THRESHOLD,
 ) -> Observed:
     """When the planner reads ``plant`` (minutes after onset; default the feed section), the
-    readings of the tags ``kb`` qualifies and their qualification (see OBSERVE_AFTER_MIN)."""
+    readings of the tags ``kb`` qualifies and their qualification (see OBSERVE_AFTER_MIN).
+
+    A ``target`` inside its band at the end of the watch is qualified by the forecast of PID
+    alone over HORIZON_MIN (:func:`forecast`, on ``objective``, default the plant's seed-style
+    objective on ``target``): off-normal when it loses more than ``act_threshold``."""
+    definition = resolve_plant(plant)
     at = max(values.get("start_min", 0.0), OBSERVE_AFTER_MIN)
-    running, _, _ = prepare(scenario, {**values, "start_min": at}, plant=plant)
+    running, _, _ = prepare(scenario, {**values, "start_min": at}, plant=definition)
     for k in range(WATCH_MIN + 1):
         readings = {tag: float(v[0]) for tag, v in running.read().items()}
         qualified = qualify_readings(readings, kb)
-        if k == WATCH_MIN or qualified.get(target, Direction.NORMAL) is not Direction.NORMAL:
-            return Observed(at + k, {t: readings[t] for t in qualified}, dict(qualified))
+        inside = qualified.get(target, Direction.NORMAL) is Direction.NORMAL
+        if k == WATCH_MIN or not inside:
+            seen = {t: readings[t] for t in qualified}
+            if not inside:
+                return Observed(at + k, seen, dict(qualified))
+            goal = objective or Objective.for_plant(
+                definition.id, target=target, normal=definition.signal(target).normal
+            )
+            ahead = forecast(running, goal, at + k, act_threshold, definition.signal(target).unit)
+            if ahead.act and target in qualified:
+                qualified[target] = ahead.direction
+            return Observed(at + k, seen, dict(qualified), ahead)
         running.advance(1.0)
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def forecast(
+    running: RunningPlant[Any],
+    objective: Objective,
+    at_min: float,
+    act_threshold: float = ACT_THRESHOLD,
+    unit: str = "",
+    minutes: int = HORIZON_MIN,
+) -> Forecast:
+    """What PID alone would do from ``running``'s state now (``at_min`` after the onset, row 0):
+    the same plant run on for ``minutes`` with set points as they are, its malfunction going on
+    as the plant has it (the forecast knows nothing more of it), then put back as it was.
+
+    The objective's reward per minute counts as in an episode (a trip ends it: the minutes
+    left earn nothing); the decision is to act when ``maximum − reward`` exceeds
+    ``act_threshold`` of the maximum (one per minute) and the target deviates at all.
+    ``unit`` is the target's, for the sentence."""
+    target = objective.target
+    snap = running.snapshot()
+    try:
+        now = float(running.read([target])[target][0])
+        peak, peak_min = now - objective.normal, at_min
+        reward = 0.0
+        for k in range(1, minutes + 1):
+            before = np.asarray(running.tripped, dtype=bool).copy()
+            running.advance(1.0)
+            readings = running.read()
+            tripped = np.asarray(running.tripped, dtype=bool)
+            reward += float(objective.step_reward(readings, tripped & ~before)[0])
+            dev = float(readings[target][0]) - objective.normal
+            if abs(dev) > abs(peak):
+                peak, peak_min = dev, at_min + k
+            if tripped[0]:
+                break
+    finally:
+        running.restore(snap)
+    maximum = float(minutes)
+    loss = maximum - reward
+    direction = Direction.UP if peak > 0 else Direction.DOWN if peak < 0 else Direction.NORMAL
+    act = loss > act_threshold * maximum and direction is not Direction.NORMAL
+    side = "above" if peak > 0 else "below"
+    text = (
+        f"Forecast of PID alone from the plant as read {at_min:g} min after the onset, over "
+        f"the objective's {minutes} min: reward {reward:.2f} of {maximum:g}, a loss of "
+        f"{loss:.2f}, {'above' if loss > act_threshold * maximum else 'within'} the threshold "
+        f"{act_threshold * maximum:.2f} ({act_threshold:.0%} of the maximum); "
+        + (
+            f"{target} is furthest from normal {peak_min:g} min after the onset, "
+            f"{abs(peak):.4g}{' ' + unit if unit else ''} {side} it"
+            if peak
+            else f"{target} stays at normal"
+        )
+        + (
+            f". {target}, inside its band now, is given to the planner as {direction.value}: act."
+            if act
+            else ": nothing to do."
+        )
+    )
+    return Forecast(
+        at_min=at_min,
+        minutes=minutes,
+        target=target,
+        pid_reward=reward,
+        maximum=maximum,
+        loss=loss,
+        threshold=act_threshold,
+        peak_deviation=peak,
+        peak_min=peak_min,
+        direction=direction,
+        act=act,
+        text=text,
+    )
 
 
 def objective_for(req: SynthesizeCreate, plant: PlantDefinition | None = None) -> Objective:
@@ -178,7 +285,9 @@ def run_pipeline(
     objective = objective_for(req, plant)
 
     # 1-2. the plant as the planner sees it, qualified against the knowledge base
-    seen = observe(name, values, kb, objective.target, plant)
+    seen = observe(
+        name, values, kb, objective.target, plant, objective=objective, act_threshold=act_for(req)
+    )
 
     # 3. plan (or, for a why-not training, the plan re-solved with the element forced), in a
     # child process, under one deadline for the whole stage (the candidates' plans included)
@@ -454,6 +563,19 @@ def variant_for(req: SynthesizeCreate) -> str:
         return req.variant
     try:
         return get_settings().default_variant
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = "OPSYNTH_" + "_".join(str(p) for p in first["loc"]).upper()
+        raise PipelineError(f"settings: {where}: {first['msg']}") from None
+
+
+def act_for(req: SynthesizeCreate) -> float:
+    """The forecast loss above which a target inside its band is acted on: the request's
+    ``act_threshold``, else the setting ``OPSYNTH_ACT_THRESHOLD``."""
+    if req.act_threshold is not None:
+        return req.act_threshold
+    try:
+        return get_settings().act_threshold
     except ValidationError as exc:
         first = exc.errors()[0]
         where = "OPSYNTH_" + "_".join(str(p) for p in first["loc"]).upper()

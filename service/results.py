@@ -25,13 +25,43 @@ from opsynth.planner.explanation import (
 
 
 @dataclass(frozen=True)
+class Forecast:
+    """PID alone forecast from the plant as observed, which decided whether to act.
+
+    The running plant is run on from ``at_min`` (minutes after the onset) for ``minutes``
+    (the objective's horizon) under its own PID, set points at normal: ``pid_reward`` is the
+    objective's reward over them, of ``maximum`` (one per minute), ``loss`` the difference.
+    ``threshold`` is the fraction of ``maximum`` PID alone may lose with nothing done;
+    ``peak_deviation`` (target's unit, signed) is the target's largest forecast deviation from
+    normal, at ``peak_min`` after the onset, ``direction`` its side. ``act``: the loss is above
+    the threshold, so the target was given to the planner as ``direction`` although it was
+    inside its band. ``text`` says it in one sentence."""
+
+    at_min: float
+    minutes: int
+    target: str
+    pid_reward: float
+    maximum: float
+    loss: float
+    threshold: float
+    peak_deviation: float
+    peak_min: float
+    direction: Direction
+    act: bool
+    text: str
+
+
+@dataclass(frozen=True)
 class Observed:
     """What the planner was given: the readings at ``at_min`` after the onset (display
-    units) of the tags the knowledge base qualifies, and their qualification."""
+    units) of the tags the knowledge base qualifies, and their qualification; ``forecast``
+    when the objective's target was inside its band then (what PID alone would lose, which
+    decided whether to act; None when the reading itself was outside the band)."""
 
     at_min: float
     readings: dict[str, float]
     qualified: dict[str, Direction]
+    forecast: Forecast | None = None
 
 
 @dataclass(frozen=True)
@@ -158,6 +188,7 @@ Progress = CurvePoint | OracleProgress | StageProgress
 __all__ = [
     "Candidate",
     "Evidence",
+    "Forecast",
     "Observed",
     "OracleProgress",
     "Partial",

@@ -208,6 +208,14 @@ class Settings(BaseSettings):
         description="the procedure variant whose steps a result shows first, when a request "
         "names none (short: fewest actions within 95 % of the best reward)",
     )
+    act_threshold: float = Field(
+        0.02,
+        ge=0,
+        le=1,
+        description="a target still inside its band is acted on when PID alone is forecast "
+        "to lose more than this fraction of the objective's maximum over its horizon, when a "
+        "request's act_threshold names none",
+    )
 
     @model_validator(mode="after")
     def _heartbeat_within_lease(self) -> Settings:
