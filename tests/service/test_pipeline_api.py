@@ -109,6 +109,8 @@ def test_instrument_fault_needs_no_manipulation(client, submit, finished):
     assert body["status"] == "done" and body["procedure"]["steps"] == []
     assert body["plan"]["status"] == "satisfied"
     assert body["kpis"]["oracle"]["reward"] >= body["kpis"]["pid"]["reward"] - 1e-6
+    ahead = client.get(f"/procedures/{pid}/explanation").json()["observations"]["forecast"]
+    assert ahead["act"] is False and ahead["text"].endswith("nothing to do.")
 
 
 def test_unknown_knowledge_base_is_422(client):
