@@ -16,6 +16,7 @@ BENCHMARKS = {
     "jobs": "opsynth.benchmarks.bench_jobs",
     "candidates": "opsynth.benchmarks.bench_candidates",
     "reuse": "opsynth.benchmarks.bench_reuse",
+    "when": "opsynth.benchmarks.bench_when",
 }
 
 

@@ -1041,10 +1041,14 @@ function renderActionCard(p) {
   const view = viewOf(p);
   const steps = view.steps;
   const unit = state.signals[view.target]?.unit || "";
-  fill($("#action-diagnosis"), el("strong", { text: "Diagnosis: " }), diagnosisLine(p));
+  // the forecast of PID alone that decided whether to act (a target still inside its band)
+  const ahead = state.explanation?.observations?.forecast;
+  fill($("#action-diagnosis"), el("strong", { text: "Diagnosis: " }), diagnosisLine(p),
+    ahead?.act ? [" ", el("span", { class: "ac-forecast", text: ahead.text })] : null);
   const stepBox = $("#action-step");
   if (!steps.length) {
-    fill(stepBox, el("strong", { text: "Nothing to do: " }), p.procedure?.note || "the plant's own control handles it.");
+    fill(stepBox, el("strong", { text: "Nothing to do: " }), p.procedure?.note || "the plant's own control handles it.",
+      ahead ? [" ", el("span", { class: "ac-forecast", text: ahead.text })] : null);
   } else {
     const i = state.exec ? nextIndex(steps) : 0;
     if (i < 0) {
@@ -1538,7 +1542,8 @@ function observationsBlock(obs) {
     el("p", { text: `Read ${fixed(obs.at_min, 0)} min after the onset:` }),
     moved.length
       ? el("ul", { class: "readings" }, moved.map(([t, d]) => el("li", {}, el("span", { class: "mono", text: t }), `${reading(t)} `, el("strong", { text: d }))))
-      : el("p", { text: "every reading inside its normal band." }));
+      : el("p", { text: "every reading inside its normal band." }),
+    obs.forecast ? el("p", { class: "forecast", text: obs.forecast.text }) : null);
 }
 
 function diagnosisBlock(kb, diag) {
