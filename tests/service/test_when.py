@@ -7,7 +7,15 @@ from pydantic import ValidationError
 from opsynth.agent.spec import Objective
 from opsynth.planner import make_request, plan
 from opsynth.service.models import SynthesizeCreate
-from opsynth.service.pipeline import HORIZON_MIN, act_for, forecast, load_base, observe
+from opsynth.service.pipeline import (
+    ACT_THRESHOLD,
+    HORIZON_MIN,
+    act_for,
+    forecast,
+    load_base,
+    observe,
+)
+from opsynth.service.settings import Settings
 from opsynth.simulator.plants import get_plant
 from opsynth.simulator.run import prepare
 
@@ -75,6 +83,7 @@ def test_the_threshold_comes_from_the_request_else_the_setting():
     req = SynthesizeCreate.model_validate({"scenario": {"name": "mal03"}, "act_threshold": 0.1})
     assert act_for(req) == 0.1
     assert act_for(SynthesizeCreate.model_validate({"scenario": {"name": "mal03"}})) == 0.02
+    assert Settings.model_fields["act_threshold"].default == ACT_THRESHOLD == 0.02
     for bad in (1.5, -0.1, float("nan")):
         with pytest.raises(ValidationError) as info:
             SynthesizeCreate.model_validate({"scenario": {"name": "mal03"}, "act_threshold": bad})
