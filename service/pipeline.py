@@ -211,14 +211,15 @@ def forecast(
     direction = Direction.UP if peak > 0 else Direction.DOWN if peak < 0 else Direction.NORMAL
     act = loss > act_threshold * maximum and direction is not Direction.NORMAL
     side = "above" if peak > 0 else "below"
+    size = np.format_float_positional(abs(peak), precision=4, unique=False, fractional=False)
     text = (
         f"Forecast of PID alone from the plant as read {at_min:g} min after the onset, over "
         f"the objective's {minutes} min: reward {reward:.2f} of {maximum:g}, a loss of "
         f"{loss:.2f}, {'above' if loss > act_threshold * maximum else 'within'} the threshold "
-        f"{act_threshold * maximum:.2f} ({act_threshold:.0%} of the maximum); "
+        f"{act_threshold * maximum:.2f} ({act_threshold * 100:g}% of the maximum); "
         + (
             f"{target} is furthest from normal {peak_min:g} min after the onset, "
-            f"{abs(peak):.4g}{' ' + unit if unit else ''} {side} it"
+            f"{size}{' ' + unit if unit else ''} {side} it"
             if peak
             else f"{target} stays at normal"
         )
