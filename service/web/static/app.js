@@ -744,6 +744,7 @@ async function openProcedure(id, { replayed = false } = {}) {
       state.explanation = explanation;
       renderExplanation(p, explanation);
       renderSteps(p); // with the per-step evidence the explanation carries
+      renderActionCard(p); // with the forecast that decided whether to act
     }
   } catch (err) {
     if (seq === state.openSeq) fill($("#diagnosis"), el("p", { class: "error", text: `Explanation unavailable: ${err.message}` }));
@@ -1044,11 +1045,11 @@ function renderActionCard(p) {
   // the forecast of PID alone that decided whether to act (a target still inside its band)
   const ahead = state.explanation?.observations?.forecast;
   fill($("#action-diagnosis"), el("strong", { text: "Diagnosis: " }), diagnosisLine(p),
-    ahead?.act ? [" ", el("span", { class: "ac-forecast", text: ahead.text })] : null);
+    ahead?.act ? [". ", el("span", { class: "ac-forecast", text: ahead.text })] : null);
   const stepBox = $("#action-step");
   if (!steps.length) {
     fill(stepBox, el("strong", { text: "Nothing to do: " }), p.procedure?.note || "the plant's own control handles it.",
-      ahead ? [" ", el("span", { class: "ac-forecast", text: ahead.text })] : null);
+      ahead ? [". ", el("span", { class: "ac-forecast", text: ahead.text })] : null);
   } else {
     const i = state.exec ? nextIndex(steps) : 0;
     if (i < 0) {
