@@ -366,6 +366,7 @@ def synthesize_procedure(
     variant: str = DEFAULT_VARIANT,
     search_variants: bool = True,
     oracle_cache: OracleCache | None = None,
+    with_oracle: bool = True,
 ) -> Procedure:
     """Roll ``policy`` out on scenario ``params`` and build the operator's :class:`Procedure`.
 
@@ -380,7 +381,8 @@ def synthesize_procedure(
     in one batch. The full variant is the merge with the most reward (``tolerance`` of the
     procedure is its tolerance); short and middle come from the Pareto set of actions against
     reward. The procedure's steps, "proposed" run and KPIs are those of ``variant`` (full if
-    that one is not in the set).
+    that one is not in the set). Without ``with_oracle`` the oracle is not run: the procedure
+    has no "oracle" run and its variants no ``of_oracle`` (:func:`add_oracle` adds them later).
     """
     if variant not in VARIANT_NAMES:
         raise ValueError(f"variant must be one of {', '.join(VARIANT_NAMES)}, got {variant!r}")
@@ -391,11 +393,12 @@ def synthesize_procedure(
     policy_reward = float(closed.total_reward[0])
     initial = np.array([closed.signals[e.tag][0, 0] for e in spec.elements])
     at_start = {e.tag: float(initial[j]) for j, e in enumerate(spec.elements)}
-    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations, cache=oracle_cache)
-    fixed = {
-        "pid": Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements),
-        "oracle": Trajectory.from_rollout("oracle", orc.rollout, spec.elements),
-    }
+    orc = None
+    if with_oracle:
+        orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations, cache=oracle_cache)
+    fixed = {"pid": Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements)}
+    if orc is not None:
+        fixed["oracle"] = Trajectory.from_rollout("oracle", orc.rollout, spec.elements)
     if tolerance is not None:
         tolerances = [{**default_tolerance(spec.elements), **tolerance}]
     else:
@@ -422,7 +425,7 @@ def synthesize_procedure(
     picked = pick(scored, full) if search_variants else {"full": scored[full]}
     shown = variant if variant in picked else "full"
     best = max(float(r) for r in rewards)
-    oracle_reward = float(orc.total_reward[0])
+    oracle_reward = float(orc.total_reward[0]) if orc is not None else 0.0
     variants = []
     for name, sc in picked.items():
         traj = Trajectory.from_rollout("proposed", rollout, spec.elements, row=sc.index)
@@ -455,7 +458,7 @@ def synthesize_procedure(
         end_min=chosen.end_min,
     )
     logger.info(
-        "procedure for %s %s: %s (%s), reward %.3f (policy %.3f, PID %.3f, oracle %.3f)",
+        "procedure for %s %s: %s (%s), reward %.3f (policy %.3f, PID %.3f, oracle %s)",
         spec.scenario.name,
         values,
         ", ".join(f"{v.name} {v.actions} actions {v.kpis.reward:.3f}" for v in variants),
@@ -463,9 +466,29 @@ def synthesize_procedure(
         procedure.kpis["proposed"].reward,
         policy_reward,
         procedure.kpis["pid"].reward,
-        procedure.kpis["oracle"].reward,
+        f"{orc.total_reward[0]:.3f}" if orc is not None else "later",
     )
     return procedure
+
+
+def add_oracle(procedure: Procedure, orc: OracleResult) -> Procedure:
+    """``procedure`` (built without the oracle) with the oracle's run ``orc`` beside it: its
+    trajectory and KPIs, each variant's ``of_oracle`` and the limit check of every run. The
+    steps, the proposed run and the variants' own figures are unchanged."""
+    traj = Trajectory.from_rollout("oracle", orc.rollout, procedure.elements)
+    oracle_reward = float(orc.total_reward[0])
+    trajectories = {**procedure.trajectories, "oracle": traj}
+    variants = tuple(
+        replace(v, of_oracle=v.kpis.reward / oracle_reward if oracle_reward > 0 else None)
+        for v in procedure.variants
+    )
+    return replace(
+        procedure,
+        trajectories=trajectories,
+        kpis={**procedure.kpis, "oracle": compute_kpis(procedure.objective, traj)},
+        limit_check=check_limits(trajectories, procedure.plant),
+        variants=variants,
+    )
 
 
 def hold_procedure(

@@ -288,5 +288,16 @@ def load_run(run_dir: str | Path) -> TrainedPolicy:
     vecnorm = VecNormalize.load(str(root / VECNORM_FILE), VecMonitor(venv))
     vecnorm.training = False
     vecnorm.norm_reward = False
-    model = PPO.load(root / MODEL_FILE, device="cpu")
+    model = PPO.load(root / MODEL_FILE, device="cpu", custom_objects=_no_init(config))
     return TrainedPolicy(model, vecnorm, spec.env)
+
+
+def _no_init(config: dict[str, Any]) -> dict[str, Any] | None:
+    """The policy's architecture as trained, without SB3's orthogonal initialisation (about
+    half a second of a reload, thrown away when the weights are loaded), from the run's
+    resolved hyperparameters; None (SB3's own, initialised) if the config has none readable."""
+    try:
+        hp = load(PPOHyperparams, config["hyperparams"], "hyperparams")
+    except (KeyError, SpecError):
+        return None
+    return {"policy_kwargs": {**hp.ppo_kwargs()["policy_kwargs"], "ortho_init": False}}

@@ -4,10 +4,11 @@ A MAL03 policy family (magnitude 1.0-1.2, ramp 0-10 min) is trained once with a 
 (the budget does not change what reuse costs: a forward pass per minute); then ``requests``
 requests inside its ranges, each with other parameters, run through the real pipeline as a
 worker runs it (in this process, the store and the oracle cache in a temporary folder). Each
-answer is timed from the request to the finished result, plan, procedure and its PID and
-oracle comparisons included (the oracle of new parameters is optimised afresh: about two
-thirds of an answer, by cProfile); the median, least and most are reported. Prints JSON;
-``opsynth bench reuse`` calls ``run()``.
+answer is timed twice from the request: to the procedure (the job done: plan, the stored
+policy's procedure with its variants and PID beside it, the oracle comparison pending) and
+to the comparisons (the oracle of the new parameters, optimised afresh, as the worker's later
+update: :func:`opsynth.service.pipeline.complete_comparisons`); the median, least and most of
+each are reported. Prints JSON; ``opsynth bench reuse`` calls ``run()``.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 
 from opsynth.service.context import JobContext
 from opsynth.service.models import SynthesizeCreate
-from opsynth.service.pipeline import run_pipeline
+from opsynth.service.pipeline import complete_comparisons, run_pipeline
 from opsynth.service.storage import Status, Store
 
 RANGES = {"magnitude": [1.0, 1.2], "ramp_min": [0, 10]}
@@ -60,7 +61,7 @@ def run(requests: int = 7, seed: int = 0) -> dict[str, Any]:
         train_s = time.perf_counter() - trained_at
         if first.reused is not None:
             raise RuntimeError("the family's first request was answered from another policy")
-        times, reused = [], []
+        times, later, reused = [], [], []
         for _ in range(requests):
             params = {
                 # above 1.1: a rise the planner acts on (a smaller one may need nothing)
@@ -73,12 +74,23 @@ def run(requests: int = 7, seed: int = 0) -> dict[str, Any]:
             result = run_pipeline(_request(params), _Silent(), ctx)
             if result.reused is not None:
                 times.append(time.perf_counter() - start)
+                done = complete_comparisons(result, ctx)
+                if done.comparisons != "done":
+                    raise RuntimeError(f"comparisons {done.comparisons} after a reuse")
+                later.append(time.perf_counter() - start)
             reused.append(result.reused is not None)
         store.engine.dispose()
     return {
         "family": {"ranges": RANGES, "timesteps": TRAIN_TIMESTEPS, "train_s": round(train_s, 1)},
         "requests": requests,
         "answered_from_the_family": sum(reused),
+        "to_procedure": _spread(times),
+        "to_comparisons": _spread(later),
+    }
+
+
+def _spread(times: list[float]) -> dict[str, float]:
+    return {
         "median_s": round(statistics.median(times), 3),
         "min_s": round(min(times), 3),
         "max_s": round(max(times), 3),

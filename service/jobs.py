@@ -31,7 +31,7 @@ import threading
 import time
 import uuid
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import Any, Protocol
@@ -49,6 +49,7 @@ from opsynth.service.storage import (
     LeaseLostError,
     Status,
     Store,
+    comparisons_state,
 )
 
 logger = logging.getLogger(__name__)
@@ -282,6 +283,28 @@ def _execute(spec: JobSpec) -> None:
         if heartbeat is not None:
             heartbeat.stop()
     _finish(store, pid, Status.DONE, attempt, result=_json(result))
+    if getattr(result, "comparisons", None) == "pending":
+        _complete_comparisons(store, pid, attempt, result, ctx)
+
+
+def _complete_comparisons(
+    store: Store, pid: str, attempt: int | None, result: Any, ctx: JobContext
+) -> None:
+    """The later update of a done procedure answered from a stored policy: its oracle
+    comparison, written as a fenced patch of the stored result (a failure leaves the
+    procedure as it is, with its comparisons unavailable)."""
+    from opsynth.service.pipeline import complete_comparisons
+
+    try:
+        later = complete_comparisons(result, ctx)
+    except Exception:  # the procedure is out already; only its comparison is lost
+        logger.exception("procedure %s: oracle comparison failed", pid)
+        later = replace(result, comparisons="unavailable")
+    try:
+        if not store.complete_comparisons(pid, attempt, _json(later)):
+            logger.info("procedure %s: comparisons dropped (the row changed)", pid)
+    except Exception:  # a database hiccup: readers see the comparisons unavailable in time
+        logger.exception("procedure %s: comparisons not written", pid)
 
 
 def _finish(store: Store, pid: str, status: Status, attempt: int | None, **kw: Any) -> None:
@@ -710,6 +733,8 @@ class Dispatcher:
             expired = row.lease_expires_at is None or row.lease_expires_at < now
             if mine and not expired:
                 continue
+            if row.attempts == attempt and comparisons_state(row, now) == "pending":
+                continue  # done, its worker computing the comparisons (bounded by their wait)
             self.backend.cancel(pid)
             self._running.pop(pid, None)
             if mine:

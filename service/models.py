@@ -56,7 +56,12 @@ from opsynth.service.results import (
     SynthesisResult,
 )
 from opsynth.service.serialization import load
-from opsynth.service.storage import ProcedureRecord, Status, UnreadableResultError
+from opsynth.service.storage import (
+    ProcedureRecord,
+    Status,
+    UnreadableResultError,
+    comparisons_state,
+)
 from opsynth.simulator import ScenarioError
 from opsynth.simulator.plants import (
     DEFAULT_PLANT,
@@ -427,6 +432,12 @@ class ProcedurePublic(BaseModel):
     candidates: list[Candidate] | None = Field(
         None, description="with training.candidates > 1: each plan trained, its KPIs, the chosen"
     )
+    comparisons: str | None = Field(
+        None,
+        description="once done: `done` (kpis has the oracle), `pending` (a stored policy "
+        "answered; the oracle follows as an update of this result and a `comparisons` event) "
+        "or `unavailable` (its worker stopped first: the procedure stands without it)",
+    )
     error: str | None = None
     attempts: int = Field(
         description="times it was claimed by a worker (a worker or server death requeues it, up "
@@ -463,6 +474,7 @@ class ProcedurePublic(BaseModel):
             kpis=done.kpis if done else None,
             reused=done.reused if done else None,
             candidates=list(done.candidates) if done and done.candidates else None,
+            comparisons=comparisons_state(row) if done else None,
             error=row.error,
             attempts=row.attempts,
             lease=lease_of(row),

@@ -26,7 +26,7 @@ from opsynth.agent.baselines import OracleCache, OracleResult, oracle
 from opsynth.agent.config import dump
 from opsynth.agent.episodes import warm_up
 from opsynth.agent.errors import AgentError
-from opsynth.agent.procedure import Procedure, hold_procedure, synthesize_procedure
+from opsynth.agent.procedure import Procedure, add_oracle, hold_procedure, synthesize_procedure
 from opsynth.agent.runs import CurvePoint
 from opsynth.agent.spec import Element, EnvSpec, Objective, ScenarioSpace
 from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
@@ -79,6 +79,8 @@ logger = logging.getLogger(__name__)
 # fault never moves it). The elements chosen then are moved from the procedure start.
 OBSERVE_AFTER_MIN = 2.0
 WATCH_MIN = 15
+# the oracle's iterations for a stored policy's comparison (synthesize_procedure's default)
+ORACLE_ITERATIONS = 40
 
 
 class Report(Protocol):
@@ -271,6 +273,46 @@ def run_pipeline(
         training=training,
         reused=reused,
         candidates=candidates,
+        # a stored policy's procedure comes first; its oracle follows (complete_comparisons)
+        comparisons="done" if "oracle" in procedure.kpis else "pending",
+    )
+
+
+def complete_comparisons(result: SynthesisResult, ctx: JobContext) -> SynthesisResult:
+    """``result`` with what a stored policy's first answer left out, when its comparisons are
+    pending: the oracle of the request's parameters (through the job's oracle cache) and, if
+    the full variant was shown, the search for the shorter ones, as the procedure had them
+    before (same policy, same rollout, so the same steps). ``comparisons`` is ``done``, or
+    ``unavailable`` if the policy's run folder is gone. A result not pending is returned as it
+    is."""
+    if result.comparisons != "pending" or result.reused is None:
+        return result
+    first = result.procedure
+    stored = ctx.store.policy(result.reused.policy_id) if ctx.store is not None else None
+    try:
+        if stored is None:
+            raise AgentError(f"stored policy {result.reused.policy_id} is gone")
+        policy = load_run(stored.run_dir)
+    except AgentError as exc:
+        logger.warning("oracle comparison unavailable: %s", exc)
+        return replace(result, comparisons="unavailable")
+    spec, values = policy.spec, dict(first.scenario.params)
+    starts = warm_up(spec.scenario.name, [values], spec.plant)
+    orc = oracle(spec, starts, max_iter=ORACLE_ITERATIONS, cache=oracle_cache(ctx))
+    done = add_oracle(first, orc)
+    if len(first.variants) == 1:  # the shorter variants were left for now
+        again = synthesize_procedure(
+            spec, values, policy.act, oracle_result=orc, variant=first.default_variant or "full"
+        )
+        if again.steps == first.steps:
+            done = again
+        else:  # not expected (the same rollout); the steps an operator has keep
+            logger.warning("variants of %s: steps differ from the first answer's", values)
+    return replace(
+        result,
+        procedure=done,
+        explanation=explanation(result.plan, done, result.observations, result.candidates or ()),
+        comparisons="done",
     )
 
 
@@ -383,8 +425,15 @@ def _procedure_for(
     if stored is not None:
         report.progress(StageProgress("extracting", reused=stored.id), force=True)
         policy = load_run(stored.run_dir)
+        # the answer first: the oracle and, when the full variant is shown, the search for
+        # shorter ones (most of a reuse's time) follow as an update (complete_comparisons)
         procedure = synthesize_procedure(
-            policy.spec, values, policy.act, variant=variant, oracle_cache=oracle_cache(ctx)
+            policy.spec,
+            values,
+            policy.act,
+            variant=variant,
+            search_variants=variant != "full",
+            with_oracle=False,
         )
         logger.info("procedure for %s %s from stored policy %s", name, values, stored.id)
         reused = Reused(stored.id, dict(stored.ranges), stored.trained_by)

@@ -119,7 +119,12 @@ class ProcedureExplanation:
 class SynthesisResult:
     """Everything one request produced: the plan, the procedure with its KPIs, the
     explanation, the training run (None when a stored policy answered or nothing was to be
-    done) and, with several candidates, each one's figures."""
+    done) and, with several candidates, each one's figures.
+
+    ``comparisons`` is ``done`` when the oracle's run is beside the procedure; ``pending``
+    when a stored policy answered and the oracle follows as a later update of the same
+    result (:func:`opsynth.service.pipeline.complete_comparisons`); ``unavailable`` when it
+    could not be computed (the procedure stands without it)."""
 
     plan: Plan
     procedure: Procedure
@@ -128,6 +133,7 @@ class SynthesisResult:
     training: TrainingResult | None = None
     reused: Reused | None = None
     candidates: tuple[Candidate, ...] | None = None
+    comparisons: str = "done"
 
     @property
     def kpis(self) -> dict[str, Kpis]:

@@ -1,8 +1,10 @@
 """Durable storage of procedure requests and results (SQLAlchemy 2; SQLite or PostgreSQL).
 
 One row per procedure request. A request moves queued → planning → training → done|failed
-(or cancelled); a finished row (done, failed, cancelled) is never rewritten. Large artifacts
-(models, normalisation statistics) live in the artifacts folder, the row keeps their paths.
+(or cancelled); a finished row (done, failed, cancelled) is never rewritten, but for one
+patch: a done row whose oracle comparison was pending gets it
+(:meth:`Store.complete_comparisons`). Large artifacts (models, normalisation statistics)
+live in the artifacts folder, the row keeps their paths.
 
 A running row holds a lease: the worker running it moves ``lease_expires_at`` forward with
 each heartbeat, and every write of the worker names the attempt it runs, so a worker whose
@@ -44,6 +46,10 @@ logger = logging.getLogger(__name__)
 
 MAX_ATTEMPTS = 3  # a job whose worker or server died this often is failed, not run again
 DEFAULT_LEASE_S = 60.0  # how long a claim holds without a heartbeat, in seconds
+# a done row's comparisons still pending this long after it was written are unavailable (the
+# worker that was computing them died): the procedure stands without them
+COMPARISONS_PENDING_S = DEFAULT_LEASE_S
+COMPARISONS_FINAL = ("done", "unavailable")
 
 
 class Status(StrEnum):
@@ -122,6 +128,20 @@ class ProcedureRecord(_Record):
     lease_expires_at: datetime | None = None  # while running: when its claim lapses (UTC)
     heartbeat_at: datetime | None = None  # its worker's last heartbeat (UTC)
     owner: str | None = None  # the server that claimed it (host:pid:tag)
+
+
+def comparisons_state(
+    row: ProcedureRecord, now: datetime | None = None, pending_s: float = COMPARISONS_PENDING_S
+) -> str | None:
+    """A done row's comparisons (``done``, ``pending``, ``unavailable``; None for a row with
+    no result): ``pending`` turns ``unavailable`` once ``pending_s`` have passed since the row
+    was written, as its worker would have patched it by then."""
+    if row.status is not Status.DONE or not row.result:
+        return None
+    state = str(row.result.get("comparisons", "done"))
+    if state == "pending" and (now or _now()) - row.updated_at > timedelta(seconds=pending_s):
+        return "unavailable"
+    return state
 
 
 class ProcedureListing(_Record):
@@ -547,6 +567,12 @@ class Store:
                     return PolicyRecord.model_validate(row)
         return None
 
+    def policy(self, policy_id: str) -> PolicyRecord | None:
+        """The stored policy ``policy_id``, if there is one."""
+        with self._session() as s:
+            row = s.get(PolicyRow, policy_id)
+            return PolicyRecord.model_validate(row) if row is not None else None
+
     def add_audit(self, record: AuditRecord) -> None:
         """Append one write request to the audit trail."""
         with self._session() as s:
@@ -559,6 +585,41 @@ class Store:
                 select(AuditRow).where(AuditRow.seq > after).order_by(AuditRow.seq).limit(limit)
             ).all()
             return [AuditRecord.model_validate(r) for r in rows]
+
+    def complete_comparisons(
+        self, procedure_id: str, attempt: int | None, result: dict[str, Any]
+    ) -> bool:
+        """Patch a done row's result with its comparisons (the one rewrite of a finished row):
+        only while the stored result's ``comparisons`` is ``pending``, only by the attempt
+        that finished it (``attempt`` None: a job run by hand) and only if the procedure's
+        steps are those stored (an operator's procedure never changes under them). Adds a
+        ``comparisons`` event. False (nothing written) if any of that does not hold."""
+        state = result.get("comparisons")
+        if state not in COMPARISONS_FINAL:
+            raise ValueError(f"comparisons must be one of {COMPARISONS_FINAL}, got {state!r}")
+        with self._session() as s:
+            row = s.get(ProcedureRow, procedure_id)
+            if row is None:
+                raise ProcedureNotFoundError(f"no procedure with id {procedure_id!r}")
+            old = row.result or {}
+            if (
+                row.status != Status.DONE.value
+                or (attempt is not None and row.attempts != attempt)
+                or old.get("comparisons") != "pending"
+                or _steps(old) != _steps(result)
+            ):
+                return False
+            cond = [
+                ProcedureRow.id == procedure_id,
+                ProcedureRow.status == Status.DONE.value,
+                ProcedureRow.attempts == row.attempts,
+            ]
+            s.execute(update(ProcedureRow).where(*cond).values(result=result, updated_at=_now()))
+            kpis = (result.get("procedure") or {}).get("kpis") or {}
+            oracle = (kpis.get("oracle") or {}).get("reward")
+            data = {"comparisons": state, "oracle_reward": oracle}
+            s.add(EventRow(procedure_id=procedure_id, kind="comparisons", data=data))
+        return True
 
     def add_event(self, procedure_id: str, kind: str, data: dict[str, Any]) -> None:
         with self._session() as s:
@@ -619,3 +680,7 @@ class Store:
                 data["error"] = error
             s.add(EventRow(procedure_id=procedure_id, kind="status", data=data))
         return self.get(procedure_id)
+
+
+def _steps(result: dict[str, Any]) -> Any:
+    return (result.get("procedure") or {}).get("steps")

@@ -45,6 +45,16 @@ def test_a_family_policy_is_stored_and_reused_inside_its_ranges(client, submit, 
     assert again["status"] == "done" and again["reused"]["trained_by"] == first
     assert again["reused"]["ranges"] == {"magnitude": [1.0, 1.2], "ramp_min": [0.0, 10.0]}
     assert again["procedure"]["steps"]
+    # done with the stored policy's procedure first; the oracle follows as an update
+    assert again["comparisons"] in ("pending", "done")
+    stream = client.get(f"/procedures/{inside}/events", params={"poll_s": 0.05}).text
+    kinds = [line.removeprefix("event: ") for line in stream.splitlines() if "event: " in line]
+    assert kinds[-3:] == ["status", "comparisons", "end"], kinds
+    assert '"status":"done"' in stream.replace(" ", "")
+    later = client.get(f"/procedures/{inside}").json()
+    assert later["comparisons"] == "done" and later["kpis"]["oracle"]["reward"] > 0
+    assert later["procedure"]["steps"] == again["procedure"]["steps"]
+    assert all(v["of_oracle"] is not None for v in later["procedure"]["variants"])
     outside = submit(client, "mal03", {"magnitude": 0.95}, timesteps=256)
     assert finished(client, outside)["reused"] is None
 

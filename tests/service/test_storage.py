@@ -5,7 +5,13 @@ from datetime import UTC, datetime, timedelta
 import pytest
 
 from opsynth.service.settings import Settings
-from opsynth.service.storage import AlreadyFinishedError, ProcedureNotFoundError, Status, Store
+from opsynth.service.storage import (
+    AlreadyFinishedError,
+    ProcedureNotFoundError,
+    Status,
+    Store,
+    comparisons_state,
+)
 
 LATER = datetime.now(UTC) + timedelta(days=1)  # every lease taken in these tests has lapsed
 
@@ -37,6 +43,47 @@ def test_finished_rows_are_never_rewritten(url):
         store.update(row.id, Status.FAILED, error="late")
     assert store.get(row.id).result == {"kpis": {"proposed": {"reward": 27.0}}}
     assert store.requeue_expired(now=LATER) == []
+
+
+def _result(comparisons, steps=("t+0 PC130.SV",), oracle=None):
+    kpis = {"proposed": {"reward": 27.0}, **({"oracle": {"reward": oracle}} if oracle else {})}
+    return {"comparisons": comparisons, "procedure": {"steps": list(steps), "kpis": kpis}}
+
+
+def test_a_done_rows_pending_comparisons_are_patched_once_by_its_attempt(url):
+    store = Store(url)
+    row = store.create({})
+    assert store.claim(row.id)
+    attempt = store.get(row.id).attempts
+    store.update(row.id, Status.DONE, result=_result("pending"), attempt=attempt)
+    assert comparisons_state(store.get(row.id)) == "pending"
+    # another attempt, other steps or a state that is not final: nothing written
+    assert not store.complete_comparisons(row.id, attempt + 1, _result("done", oracle=29.0))
+    assert not store.complete_comparisons(row.id, attempt, _result("done", ("x",), 29.0))
+    with pytest.raises(ValueError, match="comparisons must be one of"):
+        store.complete_comparisons(row.id, attempt, _result("pending"))
+    assert store.get(row.id).result == _result("pending")
+    assert store.complete_comparisons(row.id, attempt, _result("done", oracle=29.0))
+    got = store.get(row.id)
+    assert got.status == "done" and got.result == _result("done", oracle=29.0)
+    assert comparisons_state(got) == "done"
+    last = store.events(row.id)[-1]
+    assert last.kind == "comparisons"
+    assert last.data == {"comparisons": "done", "oracle_reward": 29.0}
+    # once done, never again
+    assert not store.complete_comparisons(row.id, attempt, _result("unavailable"))
+    assert store.get(row.id).result == _result("done", oracle=29.0)
+
+
+def test_comparisons_left_pending_by_a_dead_worker_are_unavailable(url):
+    store = Store(url)
+    row = store.create({})
+    store.update(row.id, Status.DONE, result=_result("pending"))
+    assert comparisons_state(store.get(row.id)) == "pending"
+    assert comparisons_state(store.get(row.id), now=LATER) == "unavailable"
+    failed = store.create({})
+    store.update(failed.id, Status.FAILED, error="no plan")
+    assert comparisons_state(store.get(failed.id)) is None
 
 
 def test_unknown_id_is_not_found(url):

@@ -464,6 +464,7 @@ def test_what_the_api_may_add_is_shown(page, service, open_client, done_mal03, f
     short_steps = steps[:2]
     extra = {
         "reused": {"policy_id": "p-1", "ranges": {"magnitude": [0.9, 1.2]}, "trained_by": pid},
+        "comparisons": "pending",
         "candidates": [
             {"rank": 1, "elements": ["PC130.SV"], "kpis": kpis, "chosen": True},
             {"rank": 2, "elements": ["PC130.MV"], "kpis": {**kpis, "reward": 3.5}, "chosen": False},
@@ -511,6 +512,7 @@ def test_what_the_api_may_add_is_shown(page, service, open_client, done_mal03, f
     expect(note).to_be_visible()
     expect(note).to_contain_text("Reused policy")
     expect(note).to_contain_text("magnitude 0.9–1.2")
+    expect(note).to_contain_text("Oracle comparison pending")
     rows = page.locator("#candidates tbody tr")
     expect(rows).to_have_count(2)
     for text in ("PC130.SV", "chosen", f"{kpis['reward']:.2f}"):

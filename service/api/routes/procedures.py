@@ -51,7 +51,7 @@ from opsynth.service.models import (
     stored_result,
 )
 from opsynth.service.results import Partial, SynthesisResult
-from opsynth.service.storage import EventRecord, Status
+from opsynth.service.storage import EventRecord, Status, comparisons_state
 from opsynth.simulator.plants import PlantError, get_plant
 
 router = APIRouter(tags=["procedures"])
@@ -194,8 +194,8 @@ EVENTS_DESCRIPTION = """\
 A `text/event-stream` (server-sent events). Each stored event of the procedure comes as
 
 ```
-event: status | progress
-data: {"seq": <seq>, "kind": "status" | "progress", "data": {...}, "at": "<ISO 8601 time>"}
+event: status | progress | comparisons
+data: {"seq": <seq>, "kind": <the event>, "data": {...}, "at": "<ISO 8601 time>"}
 id: <seq>
 ```
 
@@ -203,6 +203,9 @@ id: <seq>
   `failed`, `cancelled`), with `data.error` when it failed.
 - `progress`: what the pipeline reports while it runs, e.g. `{"oracle_reward", "elements"}`,
   a training point (`timesteps`, `episode_reward_mean`, ...) or `{"stage": "extracting"}`.
+- `comparisons`: after `done`, when a stored policy answered (`comparisons: "pending"`):
+  the oracle comparison was added to the result, `{"comparisons": "done" | "unavailable",
+  "oracle_reward"}`; GET the procedure for its KPIs.
 
 When the procedure has finished and every event has been sent, one last
 `event: end` with `data: {"status": "<final status>"}` closes the stream. A client that
@@ -260,7 +263,8 @@ async def procedure_events(
             seq = e.seq
             yield _event(e)
         row = await run_in_threadpool(store.get, procedure_id)
-        if row.status.finished and not events:
+        # a done row's pending comparisons come as one more event (docs/service.md)
+        if row.status.finished and not events and comparisons_state(row) != "pending":
             yield ServerSentEvent(data={"status": row.status.value}, event="end")
             return
         quiet = 0 if events else quiet + 1

@@ -592,10 +592,18 @@ function follow(p, following) {
     if (status === "planning" || status === "training") state.live.started = true;
     if (STAGES.includes(status) && status !== "done") state.live.lastStage = status;
     if (following) onStatus(status);
+    // a stored policy's procedure is drawn at once: its oracle comparison follows
+    if (following && status === "done") {
+      state.live.opened = true;
+      openProcedure(id, { replayed: true });
+    }
   });
   source.addEventListener("progress", (ev) => {
     const e = fresh(ev);
     if (e) onProgress(e.data);
+  });
+  source.addEventListener("comparisons", (ev) => {
+    if (fresh(ev)) openProcedure(id, { replayed: true });
   });
   source.addEventListener("end", () => {
     source.close();
@@ -604,7 +612,7 @@ function follow(p, following) {
     if (!following) summarizeTraining(p);
     if (following) {
       loadHistory();
-      openProcedure(id, { replayed: true });
+      if (!state.live.opened) openProcedure(id, { replayed: true });
     }
     // the stream of this procedure has ended and what it brought is drawn (a hook for tests)
     $("#progress-panel").dataset.replayed = id;
@@ -1396,7 +1404,8 @@ function renderKpis(p) {
   const heads = ["Run", "Reward", "Settles at", "Peak deviation", "Limit margin"];
   fill($("#kpis tbody"), ...RUNS.map((r) => {
     const row = k[r];
-    if (!row) return el("tr", {}, el("th", { scope: "row", text: RUN_STYLE[r].label }), el("td", { colspan: 4, text: "not computed for this procedure" }));
+    if (!row) return el("tr", {}, el("th", { scope: "row", text: RUN_STYLE[r].label }), el("td", { colspan: 4,
+      text: p.comparisons === "pending" ? "oracle comparison pending" : p.comparisons === "unavailable" ? "unavailable" : "not computed for this procedure" }));
     return el("tr", { "data-run": r },
       el("th", { scope: "row", "data-label": heads[0], text: RUN_STYLE[r].label }),
       el("td", { "data-label": heads[1], text: `${fixed(row.reward, 2)} of ${episode(r)}` }),
@@ -1420,6 +1429,9 @@ function renderReused(p) {
     const ranges = Object.entries(r.ranges || {}).map(([k, [lo, hi]]) => `${k} ${num(lo)}–${num(hi)}`).join(", ");
     if (ranges) parts.push(`It was trained for ${ranges}.`);
   }
+  // the oracle follows a stored policy's procedure (ProcedurePublic.comparisons)
+  if (p.comparisons === "pending") parts.push("Oracle comparison pending: it is added here in a few seconds.");
+  if (p.comparisons === "unavailable") parts.push("Oracle comparison unavailable (its worker stopped first); the procedure stands.");
   fill(box, el("strong", { text: parts[0] }), " ", parts.slice(1).join(" "),
     typeof r === "object" && r.trained_by
       ? el("span", {}, " Trained by ", el("a", { href: `#${r.trained_by}`, text: `procedure ${short(r.trained_by)}` }), ".")
