@@ -603,7 +603,8 @@ function follow(p, following) {
     if (e) onProgress(e.data);
   });
   source.addEventListener("comparisons", (ev) => {
-    if (fresh(ev)) openProcedure(id, { replayed: true });
+    // redrawn with the oracle, unless what is drawn has it already (a replay)
+    if (fresh(ev) && (following || p.comparisons === "pending")) openProcedure(id, { replayed: true });
   });
   source.addEventListener("end", () => {
     source.close();
