@@ -34,7 +34,8 @@ class ScriptedStore:
 
     def get(self, procedure_id: str) -> SimpleNamespace:
         done = self.polls > 1 + self.quiet
-        return SimpleNamespace(status=Status.DONE if done else Status.TRAINING)
+        # no result: nothing pending after done (the stream ends)
+        return SimpleNamespace(status=Status.DONE if done else Status.TRAINING, result=None)
 
 
 @pytest.fixture
