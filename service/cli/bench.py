@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import sys
 
 from opsynth.service.cli.common import CliError, add_plant_option, plant_from, print_json
 from opsynth.simulator.plants import DEFAULT_PLANT
@@ -16,6 +17,7 @@ BENCHMARKS = {
     "jobs": "opsynth.benchmarks.bench_jobs",
     "candidates": "opsynth.benchmarks.bench_candidates",
     "reuse": "opsynth.benchmarks.bench_reuse",
+    "ablation": "opsynth.benchmarks.bench_ablation",
 }
 
 
@@ -34,6 +36,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 # the benchmarks that run on any plant (the others are the feed section's MAL03 experiment)
 PLANT_BENCHMARKS = frozenset({"simulator"})
+# the benchmarks that run on one other plant only (the whole-plant ablation needs vam-plant)
+ONE_PLANT_BENCHMARKS = {"ablation": "vam-plant"}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,6 +47,13 @@ def run(args: argparse.Namespace) -> int:
         if args.name != "planner" or args.kb != module.WHOLE_PLANT:
             raise CliError(f"--kb {args.kb!r}: only `bench planner --kb vam-plant` is defined")
         print_json(module.run_whole_plant())
+        return 0
+    if args.name in ONE_PLANT_BENCHMARKS:
+        only = ONE_PLANT_BENCHMARKS[args.name]
+        if plant.id != only:
+            raise CliError(f"--plant {plant.id!r}: `bench {args.name}` runs on --plant {only} only")
+        print(f"opsynth bench {args.name}: budget {module.budget()}", file=sys.stderr, flush=True)
+        print_json(module.run(plant=plant))
         return 0
     if args.name in PLANT_BENCHMARKS:
         print_json(module.run(plant=plant))

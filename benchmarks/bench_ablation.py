@@ -1,0 +1,329 @@
+"""Element ablation at whole-plant scale: PPO on the planner's elements against all MVs and a
+wrong subset (issue 11 item 4; the 2021 paper's Fig. 2 on ``vam-plant``).
+
+Run: ``opsynth bench ablation --plant vam-plant --json`` (long: the budget is printed with the
+figures) or ``python -m opsynth.benchmarks.bench_ablation [--timesteps N --seeds S ...]``.
+
+Per malfunction of :data:`SCENARIOS` (at its default parameters), as the pipeline does it: the
+plant is simulated up to when the planner reads it (:func:`opsynth.service.pipeline.observe`),
+the readings are qualified against the ``vam-plant`` base, the planner plans for the objective's
+target (``PC130.PV``, the plant's reward tag) and its moves become the agent's elements
+(:func:`opsynth.service.pipeline.element_for`). Three variants, each trained with PPO at the same
+budget (``timesteps``) for ``seeds`` seeds on the same fixed scenario:
+
+* ``planner`` — the planner's elements;
+* ``all`` — every manipulated variable of the plant: the set value of each of its 26 loops (the
+  loop's output instead where the plan moves that output), so ``planner`` ⊂ ``all``;
+* ``wrong`` — a plausible wrong subset: the set values among the planner's rejected alternatives
+  that belong to the distillation section (column and decanter loops, :data:`WRONG_SECTION`),
+  the first :data:`WRONG_SIZE` of them; disjoint from the plan.
+
+Each variant's reward (the best deterministic evaluation of a run) is divided by that
+variant's oracle (:func:`opsynth.agent.baselines.oracle` with ``max_iter`` capped at
+``oracle_max_iter``: on 26 elements a batch of the finite-difference search is 781 whole-plant
+episodes). A capped oracle is only a lower bound of the optimum; since a subset's open-loop
+values are feasible on a superset, the ``all`` variant's ceiling is the better of its own capped
+oracle and the ``planner`` variant's (both are reported). ``reach_0.9_planner_oracle`` is, per
+seed, the first timesteps of the training curve whose evaluation reaches 0.9 of the planner
+variant's oracle (None: not within the budget).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import statistics
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from opsynth.agent.baselines import oracle, pid_baseline
+from opsynth.agent.episodes import warm_up
+from opsynth.agent.spec import Element, EnvSpec, Objective, all_elements
+from opsynth.agent.training import TrainingResult, TrainingSpec, train
+from opsynth.knowledge import KnowledgeBase
+from opsynth.planner import Plan, make_request, plan
+from opsynth.simulator.plants import PlantDefinition, get_plant
+
+logger = logging.getLogger(__name__)
+
+PLANT = "vam-plant"
+SCENARIOS = (
+    "mal03",
+    "o2_feed_loss",
+    "compressor_degradation",
+    "separator_cw_loss",
+    "vaporizer_liquid_up",
+)
+"""Whole-plant malfunctions whose plan (objective PC130.PV) moves at least one element."""
+WRONG_SECTION = ("AC200", "TC205", "TC210", "LC211", "LC212", "LC200")
+"""The distillation section's loops (column bottoms, 5th tray, decanter), loops 20-25."""
+WRONG_SIZE = 2
+VARIANTS = ("planner", "all", "wrong")
+REACH = 0.9
+BAND = 0.1
+"""Every element of every variant may move within ±BAND of its settable span around its
+normal value: with the full ranges, PPO's exploration on 26 set values drives the whole plant
+out of its physical states (the integrator refuses the step)."""
+N_ENVS = 16
+"""Slots per PPO rollout (16 x 30 min = 480 steps a rollout, so the curve has a point every 480
+timesteps; the default 64 gives one every 1,920)."""
+
+
+def banded(e: Element) -> Element:
+    """``e`` limited to ±BAND of its settable span around the tag's normal value."""
+    sig = e.signal
+    half = BAND * (e.hi - e.lo)
+    return Element(
+        e.tag, max(e.lo, sig.normal - half), min(e.hi, sig.normal + half), e.max_step, e.plant
+    )
+
+
+@dataclass(frozen=True)
+class Variants:
+    """The element sets of one scenario: the plan's, every MV, a wrong subset."""
+
+    plan: Plan
+    planner: tuple[Element, ...]
+    all: tuple[Element, ...]
+    wrong: tuple[Element, ...]
+
+    def of(self, name: str) -> tuple[Element, ...]:
+        return {"planner": self.planner, "all": self.all, "wrong": self.wrong}[name]
+
+
+def plan_for(name: str, kb: KnowledgeBase, plant: PlantDefinition) -> Plan:
+    """The planner's plan for scenario ``name`` at its default parameters, from the readings
+    the pipeline would take (``observe``) and the plant's objective target as the goal."""
+    from opsynth.service.pipeline import observe
+
+    values = plant.scenario(name).resolve({})
+    target = Objective.for_plant(plant.id).target
+    seen = observe(name, values, kb, target, plant)
+    return plan(make_request(kb, list(seen.qualified.items()), [target]))
+
+
+def variants_for(the_plan: Plan, plant: str = PLANT) -> Variants:
+    """The three element sets of a plan (see the module docstring); a plan with no move is
+    refused (nothing to ablate)."""
+    from opsynth.service.pipeline import element_for
+
+    planner = tuple(element_for(m, plant) for m in the_plan.manipulations if m.action == "move")
+    if not planner:
+        raise ValueError(f"the plan moves nothing (status {the_plan.status}): nothing to ablate")
+    by_loop = {e.signal.controller: e for e in planner}
+    every = tuple(by_loop.get(e.signal.controller, e) for e in all_elements(plant=plant))
+    missing = [e.tag for e in planner if e not in every]
+    if missing:
+        raise ValueError(f"planned elements {missing} are not manipulated variables of {plant}")
+    chosen = {e.tag for e in planner}
+    wrong = [
+        a.element
+        for a in the_plan.alternatives
+        if a.element.endswith(".SV")
+        and a.element.split(".")[0] in WRONG_SECTION
+        and a.element not in chosen
+    ][:WRONG_SIZE]
+    if not wrong:
+        raise ValueError("the planner rejected no set value of the distillation section")
+    wrong_elements = tuple(Element.for_tag(t, plant=plant) for t in wrong)
+    return Variants(
+        the_plan,
+        tuple(map(banded, planner)),
+        tuple(map(banded, every)),
+        tuple(map(banded, wrong_elements)),
+    )
+
+
+def _median(xs: Sequence[float]) -> float:
+    return float(statistics.median(xs))
+
+
+def _reach(result: TrainingResult, target: float) -> int | None:
+    for p in result.curve:
+        if p.eval_reward is not None and p.eval_reward >= target:
+            return p.timesteps
+    return None
+
+
+def bench_scenario(
+    name: str,
+    kb: KnowledgeBase,
+    plant: PlantDefinition,
+    root: Path,
+    seeds: int,
+    timesteps: int,
+    oracle_max_iter: int,
+    all_oracle_max_iter: int,
+) -> dict[str, Any]:
+    """The three variants of one scenario: oracle, PPO per seed, fractions and reach."""
+    t0 = time.perf_counter()
+    var = variants_for(plan_for(name, kb, plant), plant.id)
+    values = plant.scenario(name).resolve({})
+    starts = warm_up(name, [values], plant.id)
+    objective = Objective.for_plant(plant.id)
+    specs = {
+        v: EnvSpec.for_plant(plant.id, name, values, elements=var.of(v), objective=objective)
+        for v in VARIANTS
+    }
+    pid = float(pid_baseline(specs["planner"], starts).total_reward[0])
+    out: dict[str, Any] = {
+        "plan": [m.element for m in var.plan.manipulations],
+        "pid_reward": round(pid, 4),
+        "variants": {},
+    }
+    oracles: dict[str, float] = {}
+    for v in VARIANTS:
+        t1 = time.perf_counter()
+        cap = all_oracle_max_iter if v == "all" else oracle_max_iter
+        # cap 0 on the 26 MVs: not run (its ceiling is then the planner variant's oracle)
+        own = float(oracle(specs[v], starts, max_iter=cap).total_reward[0]) if cap else 0.0
+        oracle_s = time.perf_counter() - t1
+        ceiling = max(own, oracles["planner"]) if v == "all" else own
+        oracles[v] = ceiling
+        runs = []
+        for s in range(seeds):
+            spec = TrainingSpec(
+                specs[v],
+                str(root / f"{name}-{v}-{s}"),
+                timesteps=timesteps,
+                seed=s,
+                overrides={"n_envs": N_ENVS},
+            )
+            runs.append(train(spec))
+            logger.info("%s %s seed %d: best %.3f", name, v, s, runs[-1].best_eval_reward or 0)
+        ppo = [float(r.best_eval_reward or 0.0) for r in runs]
+        out["variants"][v] = {
+            "elements": [e.tag for e in var.of(v)],
+            "oracle_own": round(own, 4),
+            "oracle": round(ceiling, 4),
+            "oracle_s": round(oracle_s, 1),
+            "ppo_per_seed": [round(x, 4) for x in ppo],
+            "ppo_median": round(_median(ppo), 4),
+            "ppo_over_oracle_per_seed": [round(x / ceiling, 4) for x in ppo],
+            "ppo_over_oracle_median": round(_median(ppo) / ceiling, 4),
+            "train_s": [round(r.elapsed_s, 1) for r in runs],
+            "curves": [
+                [[p.timesteps, p.eval_reward] for p in r.curve if p.eval_reward is not None]
+                for r in runs
+            ],
+            "_runs": runs,
+        }
+    target = REACH * oracles["planner"]
+    for v in VARIANTS:
+        row = out["variants"][v]
+        hits = [_reach(r, target) for r in row.pop("_runs")]
+        row[f"reach_{REACH:g}_planner_oracle"] = hits
+        row[f"reach_{REACH:g}_planner_oracle_median"] = (
+            _median([h for h in hits if h is not None])
+            if all(h is not None for h in hits)
+            else None
+        )
+    out["wall_s"] = round(time.perf_counter() - t0, 1)
+    return out
+
+
+def budget(
+    scenarios: Sequence[str] = SCENARIOS,
+    seeds: int = 3,
+    timesteps: int = 9_600,
+    oracle_max_iter: int = 1,
+    all_oracle_max_iter: int = 0,
+) -> dict[str, Any]:
+    """What :func:`run` spends with these arguments (printed before it starts)."""
+    return {
+        "scenarios": list(scenarios),
+        "variants": list(VARIANTS),
+        "seeds": seeds,
+        "timesteps_per_run": timesteps,
+        "runs": len(scenarios) * len(VARIANTS) * seeds,
+        "n_envs": N_ENVS,
+        "oracle_max_iter": oracle_max_iter,
+        "all_oracle_max_iter": all_oracle_max_iter,
+        "element_band": BAND,
+        "episode_minutes": 30,
+    }
+
+
+def run(
+    plant: PlantDefinition | str = PLANT,
+    scenarios: Sequence[str] = SCENARIOS,
+    seeds: int = 3,
+    timesteps: int = 9_600,
+    oracle_max_iter: int = 1,
+    all_oracle_max_iter: int = 0,
+) -> dict[str, Any]:
+    """The ablation on ``plant`` (only ``vam-plant`` has the whole-plant base)."""
+    from opsynth.service.pipeline import load_base
+
+    definition = get_plant(plant) if isinstance(plant, str) else plant
+    if definition.id != PLANT:
+        raise ValueError(f"plant {definition.id!r}: the whole-plant ablation runs on {PLANT} only")
+    torch.set_num_threads(1)
+    kb = load_base(PLANT)
+    budget_ = budget(scenarios, seeds, timesteps, oracle_max_iter, all_oracle_max_iter)
+    logger.info("ablation budget: %s", budget_)
+    out: dict[str, Any] = {"benchmark": "ablation", "plant": PLANT, "budget": budget_, "cases": {}}
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="opsynth-ablation-") as tmp:
+        for name in scenarios:
+            out["cases"][name] = bench_scenario(
+                name,
+                kb,
+                definition,
+                Path(tmp),
+                seeds,
+                timesteps,
+                oracle_max_iter,
+                all_oracle_max_iter,
+            )
+    out["summary"] = summary(out["cases"])
+    out["wall_s"] = round(time.perf_counter() - t0, 1)
+    return out
+
+
+def summary(cases: dict[str, Any]) -> dict[str, Any]:
+    """Per variant over the scenarios: the median fraction of its own oracle and the number of
+    (scenario, seed) runs that reached 0.9 of the planner variant's oracle."""
+    out: dict[str, Any] = {}
+    for v in VARIANTS:
+        rows = [c["variants"][v] for c in cases.values()]
+        hits = [h for r in rows for h in r[f"reach_{REACH:g}_planner_oracle"]]
+        out[v] = {
+            "ppo_over_oracle_median": round(
+                _median([r["ppo_over_oracle_median"] for r in rows]), 4
+            ),
+            "reached_runs": sum(h is not None for h in hits),
+            "runs": len(hits),
+        }
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--scenario", action="append", help=f"default: {', '.join(SCENARIOS)}")
+    p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--timesteps", type=int, default=9_600)
+    p.add_argument("--oracle-max-iter", type=int, default=1)
+    p.add_argument("--all-oracle-max-iter", type=int, default=0, help="0: not run")
+    a = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO)
+    result = run(
+        PLANT,
+        a.scenario or SCENARIOS,
+        a.seeds,
+        a.timesteps,
+        a.oracle_max_iter,
+        a.all_oracle_max_iter,
+    )
+    print(json.dumps(result, indent=2, allow_nan=False))
+
+
+if __name__ == "__main__":
+    main()
