@@ -305,6 +305,53 @@ def summary(cases: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+COLOURS = {"planner": "#1f77b4", "all": "#ff7f0e", "wrong": "#7f7f7f"}
+
+
+def figure_svg(result: dict[str, Any]) -> str:
+    """A grouped bar chart (SVG text) of a result of :func:`run`: per scenario and variant the
+    median PPO reward as a fraction of that variant's oracle (bars clipped at 2; the number
+    is written above each bar)."""
+    cases = result["cases"]
+    w, h, left, bottom, top = max(560, 120 * len(cases) + 120), 320, 60, 60, 40
+    scale = (h - bottom - top) / 2.0
+    y0 = h - bottom
+    out = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" '
+        f'font-family="sans-serif" font-size="11">',
+        f'<text x="{left}" y="20" font-size="13">PPO reward / own oracle, vam-plant, '
+        f"{result['budget']['timesteps_per_run']} timesteps x {result['budget']['seeds']} "
+        "seed(s) (median)</text>",
+    ]
+    for frac in (0.0, 0.5, 1.0, 1.5, 2.0):
+        y = y0 - frac * scale
+        out.append(f'<line x1="{left}" x2="{w - 20}" y1="{y:.1f}" y2="{y:.1f}" stroke="#ddd"/>')
+        out.append(f'<text x="{left - 8}" y="{y + 4:.1f}" text-anchor="end">{frac:g}</text>')
+    for i, (name, case) in enumerate(cases.items()):
+        x = left + 20 + 120 * i
+        for j, v in enumerate(VARIANTS):
+            f = case["variants"][v]["ppo_over_oracle_median"]
+            bar = min(max(f, 0.0), 2.0) * scale
+            bx = x + 28 * j
+            out.append(
+                f'<rect x="{bx}" y="{y0 - bar:.1f}" width="24" height="{bar:.1f}" '
+                f'fill="{COLOURS[v]}"/>'
+            )
+            out.append(
+                f'<text x="{bx + 12}" y="{y0 - bar - 3:.1f}" text-anchor="middle" '
+                f'font-size="9">{f:.2f}</text>'
+            )
+        out.append(f'<text x="{x + 40}" y="{y0 + 16}" text-anchor="middle">{name}</text>')
+    for j, v in enumerate(VARIANTS):
+        out.append(
+            f'<rect x="{left + 150 * j}" y="{h - 22}" width="10" height="10" fill="{COLOURS[v]}"/>'
+        )
+        label = {"planner": "planner's elements", "all": "all 26 MVs", "wrong": "wrong subset"}
+        out.append(f'<text x="{left + 150 * j + 14}" y="{h - 13}">{label[v]}</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenario", action="append", help=f"default: {', '.join(SCENARIOS)}")
@@ -312,7 +359,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("--timesteps", type=int, default=9_600)
     p.add_argument("--oracle-max-iter", type=int, default=1)
     p.add_argument("--all-oracle-max-iter", type=int, default=0, help="0: not run")
+    p.add_argument("--figure", nargs=2, metavar=("RESULT_JSON", "OUT_SVG"), help="draw only")
     a = p.parse_args(argv)
+    if a.figure:
+        src, dst = a.figure
+        Path(dst).write_text(figure_svg(json.loads(Path(src).read_text())))
+        return
     logging.basicConfig(level=logging.INFO)
     result = run(
         PLANT,
