@@ -145,6 +145,10 @@ def _median(xs: Sequence[float]) -> float:
     return float(statistics.median(xs))
 
 
+def _fraction(x: float, of: float) -> float | None:
+    return round(x / of, 4) if of > 0 else None
+
+
 def _reach(result: TrainingResult, target: float) -> int | None:
     for p in result.curve:
         if p.eval_reward is not None and p.eval_reward >= target:
@@ -206,8 +210,9 @@ def bench_scenario(
             "oracle_s": round(oracle_s, 1),
             "ppo_per_seed": [round(x, 4) for x in ppo],
             "ppo_median": round(_median(ppo), 4),
-            "ppo_over_oracle_per_seed": [round(x / ceiling, 4) for x in ppo],
-            "ppo_over_oracle_median": round(_median(ppo) / ceiling, 4),
+            # None: the oracle found no reward at all (the target is out of the elements' reach)
+            "ppo_over_oracle_per_seed": [_fraction(x, ceiling) for x in ppo],
+            "ppo_over_oracle_median": _fraction(_median(ppo), ceiling),
             "train_s": [round(r.elapsed_s, 1) for r in runs],
             "curves": [
                 [[p.timesteps, p.eval_reward] for p in r.curve if p.eval_reward is not None]
@@ -218,7 +223,8 @@ def bench_scenario(
     target = REACH * oracles["planner"]
     for v in VARIANTS:
         row = out["variants"][v]
-        hits = [_reach(r, target) for r in row.pop("_runs")]
+        runs = row.pop("_runs")
+        hits = [_reach(r, target) if target > 0 else None for r in runs]
         row[f"reach_{REACH:g}_planner_oracle"] = hits
         row[f"reach_{REACH:g}_planner_oracle_median"] = (
             _median([h for h in hits if h is not None])
@@ -295,10 +301,9 @@ def summary(cases: dict[str, Any]) -> dict[str, Any]:
     for v in VARIANTS:
         rows = [c["variants"][v] for c in cases.values()]
         hits = [h for r in rows for h in r[f"reach_{REACH:g}_planner_oracle"]]
+        fractions = [f for r in rows if (f := r["ppo_over_oracle_median"]) is not None]
         out[v] = {
-            "ppo_over_oracle_median": round(
-                _median([r["ppo_over_oracle_median"] for r in rows]), 4
-            ),
+            "ppo_over_oracle_median": round(_median(fractions), 4) if fractions else None,
             "reached_runs": sum(h is not None for h in hits),
             "runs": len(hits),
         }
@@ -330,7 +335,7 @@ def figure_svg(result: dict[str, Any]) -> str:
     for i, (name, case) in enumerate(cases.items()):
         x = left + 20 + 120 * i
         for j, v in enumerate(VARIANTS):
-            f = case["variants"][v]["ppo_over_oracle_median"]
+            f = case["variants"][v]["ppo_over_oracle_median"] or 0.0
             bar = min(max(f, 0.0), 2.0) * scale
             bx = x + 28 * j
             out.append(
