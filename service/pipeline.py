@@ -34,14 +34,16 @@ from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
 from opsynth.knowledge import Direction, KnowledgeBase
 from opsynth.planner import (
     Plan,
-    PlannerProcess,
     PlanningError,
     PlanningLimitError,
     Unsatisfiable,
+    bounded,
     make_request,
     qualify_readings,
 )
-from opsynth.planner.explanation import Manipulation
+from opsynth.planner.explanation import Manipulation, WhyNot
+from opsynth.planner.request import PlanRequest
+from opsynth.planner.solving import Deadline
 from opsynth.service.context import JobContext
 from opsynth.service.errors import NotFoundError, PipelineError
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
@@ -477,22 +479,45 @@ def train_candidate(job: CandidateJob) -> tuple[Procedure, TrainingResult | None
     return _procedure_for(job.plan, req, plant, name, values, objective, kb, ctx, workdir, _Quiet())
 
 
-def planner_process() -> PlannerProcess:
-    """The planner's child process under the OPSYNTH_PLANNER_* settings (their defaults if
-    the environment's settings do not validate: the server refused to start with them).
+class InWorkerPlanner:
+    """The planner as a job's worker runs it: in the worker itself, under one deadline for the
+    whole stage (grounding, every solve, the unsat-core loop, the candidates' plans), the
+    base's ``planner.timeout_s`` capped by OPSYNTH_PLANNER_DEADLINE_S.
 
-    Forked from this process (not from a fork server: a job's worker would start one for
-    its one or two calls, an interpreter importing the planner, ~0.4 s of CPU a job). Forking
-    is safe here: the worker has not started training (no torch threads), its other threads
-    (heartbeat, parent watch) only sleep and write heartbeats, and the child touches neither
-    the database nor torch, and ends with ``os._exit``."""
+    The worker is already a process of its own that the server never shares memory with and
+    can stop (cancel, lease); a grounding past the deadline is noticed when it returns, a
+    worker that runs out of memory dies and its job is requeued or failed with the reason
+    (liveness). The server's own planning (why-not) runs in a child under the memory limit
+    (:class:`~opsynth.planner.PlannerProcess`). A forked child per job was tried here and
+    left: once in a suite run it missed a 10 s deadline on a plan that takes 0.2 s (cause not
+    found), which a job cannot afford."""
+
+    def __init__(self, deadline_s: float) -> None:
+        self.deadline_s = deadline_s
+
+    def deadline(self, request: PlanRequest) -> Deadline:
+        return bounded.deadline_for(request, self.deadline_s)
+
+    def plan(self, request: PlanRequest, *, deadline: Deadline) -> Plan:
+        return bounded.plan(request, deadline=deadline)
+
+    def why_not(self, request: PlanRequest, element: str, *, deadline: Deadline) -> WhyNot:
+        return bounded.why_not(request, element, deadline=deadline)
+
+    def next_plans(
+        self, request: PlanRequest, best: Plan, k: int, *, deadline: Deadline
+    ) -> tuple[Plan, ...]:
+        return bounded.next_plans(request, best, k, deadline=deadline)
+
+
+def planner_process() -> InWorkerPlanner:
+    """The job's planner under the OPSYNTH_PLANNER_DEADLINE_S setting (its default if the
+    environment's settings do not validate: the server refused to start with them)."""
     try:
         settings = get_settings()
     except ValueError:
         settings = Settings.model_construct()
-    return PlannerProcess(
-        settings.planner_deadline_s, settings.planner_memory_mb, start_method="fork"
-    )
+    return InWorkerPlanner(settings.planner_deadline_s)
 
 
 def family_key(

@@ -236,6 +236,22 @@ def done_mal03(service: Service) -> dict[str, Any]:
 
 
 @pytest.fixture(scope="session")
+def done_forced_mv(service: Service) -> dict[str, Any]:
+    """MAL03 (magnitude 1.2) trained on the plan forced to PC130.MV (the controller's output,
+    which needs PC130 in MAN), with a small budget, finished."""
+    pid = service.submit(
+        {
+            "scenario": {"name": "mal03", "params": {"magnitude": 1.2}},
+            "force_element": "PC130.MV",
+            "training": {"timesteps": 1024, "seed": 0},
+        }
+    )
+    row = service.wait(pid)
+    assert row["status"] == "done", row["error"]
+    return row
+
+
+@pytest.fixture(scope="session")
 def failed_pcv101(service: Service) -> dict[str, Any]:
     """PCV101 stuck: the knowledge has no plan for it, so the procedure fails with the reason."""
     pid = service.submit({"scenario": {"name": "pcv101_stuck"}, "training": {"timesteps": 2048}})

@@ -427,6 +427,40 @@ def test_execution_mode_the_printed_checklist_and_the_exports(page, open_client,
     page.watch.check()
 
 
+def test_a_forced_mv_procedure_starts_in_man_and_ends_in_auto_everywhere(
+    page, open_client, done_forced_mv
+):
+    """The plan forced to PC130.MV: its steps, as the API gives them, start with the switch of
+    PC130 to MAN and end with the hand-back to AUTO, on screen, in print, in the CSV and in
+    the JSON export alike (one list)."""
+    steps = done_forced_mv["procedure"]["steps"]
+    assert (steps[0]["action"], steps[0]["mode"]) == ("mode", "MAN")
+    assert (steps[-1]["action"], steps[-1]["mode"]) == ("mode", "AUTO")
+    open_client(done_forced_mv["id"])
+    rows = page.locator("#steps tbody tr")
+    expect(rows).to_have_count(len(steps))
+    expect(rows.first).to_have_attribute("data-action", "mode")
+    expect(rows.first.locator("[data-col=value]")).to_contain_text("MAN")
+    expect(rows.last).to_have_attribute("data-action", "mode")
+    expect(rows.last.locator("[data-col=value]")).to_contain_text("AUTO")
+    page.emulate_media(media="print")  # the printed checklist is the same table
+    expect(rows.first).to_be_visible()
+    expect(rows.last).to_be_visible()
+    expect(rows.last.locator("[data-col=element]")).to_have_text("PC130")
+    page.emulate_media(media="screen")
+    with page.expect_download() as download:
+        page.click("#export-csv")
+    exported = list(csv.DictReader(io.StringIO(Path(download.value.path()).read_text())))
+    assert [(r["action"], r["element"], r["mode"]) for r in exported] == [
+        (s["action"], s["element"], s["mode"] or "") for s in steps
+    ]
+    assert (exported[0]["mode"], exported[-1]["mode"]) == ("MAN", "AUTO")
+    with page.expect_download() as download:
+        page.click("#export-json")
+    assert json.loads(Path(download.value.path()).read_text())["steps"] == steps
+    page.watch.check()
+
+
 def events_with_a_restart(service, pid: str) -> str:
     """The finished procedure's event stream as the service sent it, with a service restart
     put in after the first training point: back to queued, planning and training again, and
