@@ -631,17 +631,21 @@ def _procedure_for(
     return procedure, trained, None
 
 
-def variant_for(req: SynthesizeCreate) -> str:
-    """The variant whose steps are the procedure's: the request's, else the setting
-    ``OPSYNTH_DEFAULT_VARIANT``."""
-    if req.variant is not None:
-        return req.variant
+def _setting(name: str) -> Any:
+    """The service setting ``name``; settings that do not validate fail the job naming the
+    variable."""
     try:
-        return get_settings().default_variant
+        return getattr(get_settings(), name)
     except ValidationError as exc:
         first = exc.errors()[0]
         where = "OPSYNTH_" + "_".join(str(p) for p in first["loc"]).upper()
         raise PipelineError(f"settings: {where}: {first['msg']}") from None
+
+
+def variant_for(req: SynthesizeCreate) -> str:
+    """The variant whose steps are the procedure's: the request's, else the setting
+    ``OPSYNTH_DEFAULT_VARIANT``."""
+    return req.variant if req.variant is not None else str(_setting("default_variant"))
 
 
 def act_for(req: SynthesizeCreate) -> float:
@@ -649,12 +653,7 @@ def act_for(req: SynthesizeCreate) -> float:
     ``act_threshold``, else the setting ``OPSYNTH_ACT_THRESHOLD``."""
     if req.act_threshold is not None:
         return req.act_threshold
-    try:
-        return get_settings().act_threshold
-    except ValidationError as exc:
-        first = exc.errors()[0]
-        where = "OPSYNTH_" + "_".join(str(p) for p in first["loc"]).upper()
-        raise PipelineError(f"settings: {where}: {first['msg']}") from None
+    return float(_setting("act_threshold"))
 
 
 def oracle_cache(ctx: JobContext) -> OracleCache | None:
