@@ -296,7 +296,7 @@ def run_pipeline(
 
     # 3. plan (or, for a why-not training, the plan re-solved with the element forced), in a
     # child process, under one deadline for the whole stage (the candidates' plans included)
-    planner = planner_process()
+    planner = job_planner()
     try:
         operator = [(o.tag, o.reading) for o in req.observations]
         given = {tag for tag, _ in operator}
@@ -510,7 +510,7 @@ class InWorkerPlanner:
         return bounded.next_plans(request, best, k, deadline=deadline)
 
 
-def planner_process() -> InWorkerPlanner:
+def job_planner() -> InWorkerPlanner:
     """The job's planner under the OPSYNTH_PLANNER_DEADLINE_S setting (its default if the
     environment's settings do not validate: the server refused to start with them)."""
     try:
