@@ -32,6 +32,7 @@ from opsynth.simulator.plants import (
     PlantError,
     ScenarioLike,
     get_plant,
+    scenario_target,
 )
 from opsynth.simulator.run import SEED_NORMAL_MPAG, SEED_SCALE, reward_scale
 from opsynth.simulator.signals import SEED_ELEMENTS, SEED_OBSERVATIONS, Signal
@@ -152,15 +153,19 @@ class Element:
         return sig.controller if sig.kind is SignalKind.OUTPUT else None
 
 
-def default_elements(plant: str = DEFAULT_PLANT) -> tuple[Element, ...]:
+def default_elements(
+    plant: str = DEFAULT_PLANT, scenario: str | None = None
+) -> tuple[Element, ...]:
     """The seed's single element (PC130.SV) on the feed section; on another plant the set
-    value of the loop that measures its reward tag (else its first settable element)."""
+    value of the loop that measures the scenario's target (``scenario_target``: its own, else
+    the plant's reward tag; else the plant's first settable element)."""
     if plant == DEFAULT_PLANT:
         return tuple(Element.for_tag(t) for t in SEED_ELEMENTS)
     definition = plant_definition(plant)
+    target = scenario_target(definition, scenario)
     settable = {s.tag for s in definition.settable()}
     for c in definition.controllers:
-        if c.pv == definition.reward_tag and c.sv in settable:
+        if c.pv == target and c.sv in settable:
             return (Element.for_tag(c.sv, plant=plant),)
     return (Element.for_tag(definition.settable()[0].tag, plant=plant),)
 
@@ -220,15 +225,22 @@ class Objective:
             raise SpecError(f"objective: settle_band must be > 0, got {self.settle_band:g}")
 
     @classmethod
-    def for_plant(cls, plant: str = DEFAULT_PLANT, **fields: Any) -> Objective:
-        """The seed-style objective of ``plant``: its reward tag at that tag's normal value,
-        the scale of :func:`opsynth.simulator.run.reward_scale` (50 /MPa on a pressure), the
-        seed's alarm tags it has (else the target); ``fields`` replace any of these. On the
-        feed section this is ``Objective(**fields)``."""
+    def for_plant(
+        cls, plant: str = DEFAULT_PLANT, *, scenario: str | None = None, **fields: Any
+    ) -> Objective:
+        """The seed-style objective of ``plant``: the scenario's target (``scenario_target``:
+        the scenario's own where it names one, else the plant's reward tag) at that tag's
+        normal value, the scale of :func:`opsynth.simulator.run.reward_scale` (50 /MPa on a
+        pressure), the seed's alarm tags it has (else the target); ``fields`` replace any of
+        these. On the feed section this is ``Objective(**fields)``."""
         if plant == DEFAULT_PLANT:
             return cls(**fields)
         definition = plant_definition(plant)
-        target = fields.pop("target", definition.reward_tag)
+        try:
+            default = scenario_target(definition, scenario)
+        except ScenarioError as exc:
+            raise SpecError(f"objective: {exc}") from None
+        target = fields.pop("target", default)
         sig = _signal(plant, target)
         if sig is None:
             raise SpecError(
@@ -449,20 +461,19 @@ class EnvSpec:
     ) -> EnvSpec:
         """A spec on ``plant`` with that plant's defaults for whatever is not given: its
         default scenario, :func:`default_elements` (an element given as a tag takes the signal
-        table's range and rate limit), :meth:`Objective.for_plant`,
+        table's range and rate limit), :meth:`Objective.for_plant` on the scenario's target,
         :func:`default_observations`."""
         definition = plant_definition(plant)
+        name = scenario or definition.default_scenario
         els = tuple(
             Element.for_tag(e, plant=plant) if isinstance(e, str) else e
-            for e in (elements if elements is not None else default_elements(plant))
+            for e in (elements if elements is not None else default_elements(plant, name))
         )
-        space = ScenarioSpace(
-            scenario or definition.default_scenario, dict(params or {}), dict(ranges or {}), plant
-        )
+        space = ScenarioSpace(name, dict(params or {}), dict(ranges or {}), plant)
         return cls(
             space,
             els,
-            objective if objective is not None else Objective.for_plant(plant),
+            objective if objective is not None else Objective.for_plant(plant, scenario=name),
             tuple(observations) if observations is not None else default_observations(plant, els),
             episode_minutes,
             time_feature,

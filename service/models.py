@@ -67,8 +67,11 @@ from opsynth.simulator.plants import (
     DEFAULT_PLANT,
     PlantDefinition,
     PlantError,
+    ScenarioLike,
     available_plants,
     get_plant,
+    scenario_objective,
+    scenario_target,
 )
 from opsynth.simulator.signals import SignalKind
 
@@ -99,8 +102,9 @@ class ObjectiveRequest(BaseModel):
 
     target: str | None = Field(
         None,
-        description="measured tag to hold at its normal value; default the plant's reward tag "
-        "(PC130.PV on both VAM plants)",
+        description="measured tag to hold at its normal value; default the scenario's target "
+        "where it names one (each whole-plant scenario does: GET /plants/vam-plant/scenarios), "
+        "else the plant's reward tag (PC130.PV on both VAM plants)",
         examples=["PC130.PV"],
     )
     normal: float | None = Field(None, description="target value; default the tag's normal")
@@ -174,10 +178,17 @@ def check_scenario(scenario: ScenarioRequest, plant: PlantDefinition) -> dict[st
         raise RequestPlantError(("scenario",), f"{exc}{where}") from None
 
 
-def check_objective(objective: ObjectiveRequest, plant: PlantDefinition) -> None:
-    """The objective's target is a measured tag of ``plant`` and its normal inside the span;
-    RequestPlantError at ``objective.target`` or ``objective``."""
-    target = objective.target or plant.reward_tag
+def check_objective(
+    objective: ObjectiveRequest, plant: PlantDefinition, scenario: str | None = None
+) -> None:
+    """The objective's target (default the scenario's, ``scenario_target``) is a measured tag
+    of ``plant`` and its normal inside the span; RequestPlantError at ``objective.target`` or
+    ``objective``."""
+    try:
+        default = scenario_target(plant, scenario)
+    except ScenarioError:  # an unknown scenario is the scenario field's own error
+        default = plant.reward_tag
+    target = objective.target or default
     measured = [s.tag for s in plant.signals if s.kind is SignalKind.MEASUREMENT]
     try:
         sig = plant.signal(target)
@@ -225,7 +236,7 @@ def check_request(req: SynthesizeCreate, plant: PlantDefinition) -> None:
     the plant is known; RequestPlantError names the first field that does not fit."""
     check_scenario(req.scenario, plant)
     if req.objective is not None:
-        check_objective(req.objective, plant)
+        check_objective(req.objective, plant, req.scenario.name)
     check_ranges(req, plant)
 
 
@@ -371,7 +382,8 @@ class SynthesizeCreate(BaseModel):
         if v is None or plant is None:
             return v
         try:
-            check_objective(v, plant)
+            scenario = info.data.get("scenario")
+            check_objective(v, plant, scenario.name if scenario is not None else None)
         except RequestPlantError as exc:
             if exc.loc == ("objective",):
                 raise ValueError(exc.message) from None
@@ -566,6 +578,25 @@ class ScenarioPublic(BaseModel):
     title: str
     description: str
     params: list[ScenarioParamPublic]
+    target: str = Field(
+        description="the measurement a procedure for this scenario holds by default (a "
+        "request's objective.target replaces it): the scenario's own, else the plant's reward tag",
+        examples=["PC130.PV"],
+    )
+    target_why: str = Field(description="why that measurement")
+
+    @classmethod
+    def of(cls, scenario: ScenarioLike, plant: PlantDefinition) -> ScenarioPublic:
+        """``scenario`` of ``plant`` with its default objective (``scenario_objective``)."""
+        target, why = scenario_objective(plant, scenario.name)
+        return cls(
+            name=scenario.name,
+            title=scenario.title,
+            description=scenario.description,
+            params=[ScenarioParamPublic.model_validate(p) for p in scenario.params],
+            target=target,
+            target_why=why,
+        )
 
 
 class ControllerPublic(BaseModel):

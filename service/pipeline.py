@@ -78,6 +78,7 @@ from opsynth.simulator.plants import (
     RunningPlant,
     get_plant,
     resolve_plant,
+    scenario_target,
 )
 from opsynth.simulator.run import SEED_SCALE, prepare
 
@@ -251,14 +252,17 @@ def forecast(
 
 def objective_for(req: SynthesizeCreate, plant: PlantDefinition | None = None) -> Objective:
     """The agent's objective on ``plant`` (default the feed section) from the (already
-    validated) request: the plant's seed-style objective (:meth:`Objective.for_plant`) with
-    the request's target, normal and scale where it gives them (on the feed section the scale
-    defaults to the seed's 50, whatever the target)."""
+    validated) request: the seed-style objective on the scenario's target
+    (:meth:`Objective.for_plant`: the scenario's own target where it names one, as every
+    whole-plant scenario does, else the plant's reward tag) with the request's target, normal
+    and scale where it gives them (on the feed section the scale defaults to the seed's 50,
+    whatever the target)."""
     plant_id = plant.id if plant is not None else DEFAULT_PLANT
+    name = req.scenario.name
     fields: dict[str, Any] = {}
     o = req.objective
     if o is not None:
-        target = o.target or (plant.reward_tag if plant is not None else "PC130.PV")
+        target = o.target or (scenario_target(plant, name) if plant is not None else "PC130.PV")
         try:
             normal = get_plant(plant_id).signal(target).normal if o.normal is None else o.normal
         except KeyError as exc:
@@ -269,7 +273,7 @@ def objective_for(req: SynthesizeCreate, plant: PlantDefinition | None = None) -
         elif plant_id == DEFAULT_PLANT:
             fields["scale"] = SEED_SCALE
     try:
-        return Objective.for_plant(plant_id, **fields)
+        return Objective.for_plant(plant_id, scenario=name, **fields)
     except AgentError as exc:
         raise PipelineError(str(exc)) from exc
 

@@ -245,6 +245,27 @@ class PlantDefinition(Protocol):
         ...
 
 
+REWARD_TAG_WHY = "the plant's reward tag (the scenario names no target of its own)"
+
+
+def scenario_objective(definition: PlantDefinition, scenario: str | None = None) -> tuple[str, str]:
+    """(tag, why) of the measurement a procedure for ``scenario`` holds by default: the
+    scenario's own ``target`` where it names one (every whole-plant scenario does,
+    ``scenarios.json``'s ``objective``), else the plant's ``reward_tag``. ``ScenarioError``
+    for an unknown name."""
+    if scenario is not None:
+        sc = definition.scenario(scenario)
+        target = getattr(sc, "target", None)
+        if target:
+            return str(target), str(getattr(sc, "target_why", ""))
+    return definition.reward_tag, REWARD_TAG_WHY
+
+
+def scenario_target(definition: PlantDefinition, scenario: str | None = None) -> str:
+    """The tag of :func:`scenario_objective`."""
+    return scenario_objective(definition, scenario)[0]
+
+
 # ----- the registry --------------------------------------------------------------------------
 @dataclass(frozen=True)
 class PlantEntry:

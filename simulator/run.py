@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from opsynth.simulator.feed_section import FeedSectionModel
-from opsynth.simulator.plants import PlantDefinition, RunningPlant, resolve_plant
+from opsynth.simulator.plants import PlantDefinition, RunningPlant, resolve_plant, scenario_target
 
 SEED_NORMAL_MPAG = 0.784  # PC130.PV normal value (seed paper)
 SEED_SCALE = 50.0  # the seed's reward scale a, 1/MPa
@@ -145,15 +145,16 @@ def simulate(
 
     Without ``policy`` the plant's PID runs alone with set points held at normal. With one,
     ``policy(t, readings)`` is asked once a minute for the values to set. The reward is the
-    seed's on the plant's ``reward_tag`` around that tag's normal value, with the scale of
-    :func:`reward_scale` (50 /MPa on a pressure).
+    seed's on the scenario's target (``scenario_target``: its own, else the plant's
+    ``reward_tag``) around that tag's normal value, with the scale of :func:`reward_scale`
+    (50 /MPa on a pressure).
     """
     if minutes < 1:
         raise ValueError(f"minutes must be >= 1, got {minutes}")
     definition = _definition(plant, model)
-    reward_tag = definition.reward_tag
+    reward_tag = scenario_target(definition, name)
     normal = definition.signal(reward_tag).normal
-    scale = reward_scale(definition)
+    scale = reward_scale(definition, reward_tag)
     running, values, history = prepare(name, params, plant=definition)
     series: dict[str, list[float]] = {}
     t_min: list[float] = []

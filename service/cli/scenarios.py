@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 from opsynth.service.cli.common import add_plant_option, format_table, plant_from, print_json
 
 if TYPE_CHECKING:
-    from opsynth.simulator.plants import ScenarioLike
+    from opsynth.simulator.plants import PlantDefinition, ScenarioLike
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -19,9 +19,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(handler=run)
 
 
-def as_json(scenario: ScenarioLike) -> dict[str, Any]:
-    """A scenario as ``GET /scenarios`` gives it (``ScenarioPublic``; a test checks the two
-    agree), built here so that listing scenarios does not import the service's models."""
+def as_json(scenario: ScenarioLike, plant: PlantDefinition) -> dict[str, Any]:
+    """A scenario of ``plant`` as ``GET /scenarios`` gives it (``ScenarioPublic``; a test
+    checks the two agree), built here so that listing scenarios does not import the service's
+    models."""
+    from opsynth.simulator.plants import scenario_objective
+
+    target, why = scenario_objective(plant, scenario.name)
     return {
         "name": scenario.name,
         "title": scenario.title,
@@ -37,17 +41,24 @@ def as_json(scenario: ScenarioLike) -> dict[str, Any]:
             }
             for p in scenario.params
         ],
+        "target": target,
+        "target_why": why,
     }
 
 
 def run(args: argparse.Namespace) -> int:
-    scenarios = plant_from(args).scenarios
+    from opsynth.simulator.plants import scenario_objective
+
+    plant = plant_from(args)
+    scenarios = plant.scenarios
     if args.json:
-        print_json([as_json(s) for s in scenarios.values()])
+        print_json([as_json(s, plant) for s in scenarios.values()])
         return 0
     for s in scenarios.values():
         print(f"{s.name}: {s.title}")
         print(f"  {s.description}")
+        target, why = scenario_objective(plant, s.name)
+        print(f"  holds {target}: {why}")
         rows = [
             [p.name, f"{p.lo:g}..{p.hi:g}", f"{p.default:g}", p.unit, p.description]
             for p in s.params

@@ -67,10 +67,12 @@ from numpy.typing import NDArray
 from opsynth.simulator.errors import ScenarioError
 from opsynth.simulator.plants import MalfunctionHook
 from opsynth.simulator.scenarios import ParamSpec, param_of, resolve_params
+from opsynth.simulator.signals import SignalKind
 from opsynth.simulator.vam import constants as cst
 from opsynth.simulator.vam import layout as lay
 from opsynth.simulator.vam import model
 from opsynth.simulator.vam.control import default_loop_table
+from opsynth.simulator.vam.signals import VAM_SIGNALS
 from opsynth.simulator.vam.streams import FloatArray
 
 P_ATM = 14.696
@@ -463,6 +465,10 @@ class VamScenario:
     """The response the sources describe (or we expect; each line says which)."""
     notes: str = ""
     """What to know when running it (e.g. the step size a transient needs)."""
+    target: str | None = None
+    """The measurement a procedure for this scenario holds by default (``scenario_target``)."""
+    target_why: str = ""
+    """Why that measurement (ours: the protected tag furthest off normal under PID alone)."""
 
     def param(self, name: str) -> ParamSpec:
         return param_of(self.name, self.params, name)
@@ -489,6 +495,11 @@ class VamScenario:
         return tuple(out)
 
 
+def measurement_tags() -> frozenset[str]:
+    """The whole plant's measured tags (what a scenario's objective may hold)."""
+    return frozenset(s.tag for s in VAM_SIGNALS if s.kind is SignalKind.MEASUREMENT)
+
+
 def _load() -> dict[str, VamScenario]:
     text = (
         resources.files("opsynth.simulator") / "data" / "vam_plant" / "scenarios.json"
@@ -509,9 +520,16 @@ def _load() -> dict[str, VamScenario]:
             tuple(s["source"]),
             tuple(s["expected"]),
             s.get("notes", ""),
+            s.get("objective", {}).get("target"),
+            s.get("objective", {}).get("why", ""),
         )
         if sc.name in out or "start_min" not in {p.name for p in params}:
             raise RuntimeError(f"scenarios.json: {sc.name!r} repeated or without start_min")
+        if sc.target is not None and sc.target not in measurement_tags():
+            raise RuntimeError(
+                f"scenarios.json: {sc.name!r} objective.target {sc.target!r} is not a "
+                "measurement of the plant"
+            )
         sc.malfunctions()  # the defaults build valid malfunctions
         out[sc.name] = sc
     return out

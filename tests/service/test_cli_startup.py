@@ -98,8 +98,9 @@ def test_the_parser_lists_every_command_with_its_modules_own_help():
 
 def test_scenarios_json_is_the_api_shape():
     for plant_id in ("vam-feed-section", "vam-plant"):
-        for scenario in get_plant(plant_id).scenarios.values():
-            assert as_json(scenario) == ScenarioPublic.model_validate(scenario).model_dump()
+        plant = get_plant(plant_id)
+        for scenario in plant.scenarios.values():
+            assert as_json(scenario, plant) == ScenarioPublic.of(scenario, plant).model_dump()
 
 
 def test_clingo_messages_reach_the_log(caplog):

@@ -140,3 +140,29 @@ def test_the_pipeline_runs_on_the_plant_its_base_is_paired_with(tiny_kb):
     assert family_key(tiny_kb, "mal03", (element,), objective, plant.id) != family_key(
         tiny_kb, "mal03", (element_for(move),), objective_for(req)
     )
+
+
+def test_a_whole_plant_scenario_holds_its_own_target_unless_the_request_names_one(tiny_kb):
+    plant = get_plant("vam-plant")
+    hac = {"knowledge_base": "vam-plant-tiny", "scenario": {"name": "hac_feed_loss"}}
+    req = SynthesizeCreate.model_validate(hac)
+    objective = objective_for(req, plant)
+    assert (objective.target, objective.normal) == ("LC220.PV", plant.signal("LC220.PV").normal)
+    # a normal without a target is the scenario's target's, checked against that tag's span
+    level = SynthesizeCreate.model_validate({**hac, "objective": {"normal": 0.6}})
+    assert (objective_for(level, plant).target, objective_for(level, plant).normal) == (
+        "LC220.PV",
+        0.6,
+    )
+    steam = {"knowledge_base": "vam-plant-tiny", "scenario": {"name": "steam_drum_cooling_loss"}}
+    hot = SynthesizeCreate.model_validate({**steam, "objective": {"normal": 160.0}})
+    assert objective_for(hot, plant).target == "TC140.PV"
+    [(loc, msg)] = _errors(
+        {"plant": "vam-plant", "scenario": steam["scenario"], "objective": {"normal": 900.0}}
+    )
+    assert loc == ("objective",) and "TC140.PV's span" in msg
+    # the request's target replaces the scenario's; a feed-section scenario has none
+    named = SynthesizeCreate.model_validate({**hac, "objective": {"target": "PC130.PV"}})
+    assert objective_for(named, plant).target == "PC130.PV"
+    feed = SynthesizeCreate.model_validate({"scenario": MAL03})
+    assert objective_for(feed, get_plant("vam-feed-section")).target == "PC130.PV"

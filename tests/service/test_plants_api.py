@@ -48,3 +48,19 @@ def test_an_unknown_plant_is_a_422_naming_the_query_parameter(client, path):
     (problem,) = r.json()["detail"]
     assert problem["loc"] == ["query", "plant"]
     assert problem["msg"] == "unknown plant 'nope'; known plants: vam-feed-section, vam-plant"
+
+
+def test_each_scenario_says_what_a_procedure_holds_by_default_and_why(client):
+    whole = {s["name"]: s for s in client.get("/scenarios", params={"plant": "vam-plant"}).json()}
+    assert whole["lcv160_stuck"]["target"] == "LC160.PV"
+    assert "separator level" in whole["lcv160_stuck"]["target_why"]
+    assert whole["normal"]["target"] == "PC130.PV"  # names none: the plant's reward tag
+    assert "reward tag" in whole["normal"]["target_why"]
+    measured = {
+        s["tag"]
+        for s in client.get("/signals", params={"plant": "vam-plant"}).json()
+        if s["kind"] == "measurement"
+    }
+    assert {s["target"] for s in whole.values()} <= measured
+    feed = client.get("/scenarios").json()
+    assert {s["target"] for s in feed} == {"PC130.PV"}

@@ -52,7 +52,7 @@ from opsynth.service.models import (
 )
 from opsynth.service.results import Partial, SynthesisResult
 from opsynth.service.storage import EventRecord, Status, comparisons_state
-from opsynth.simulator.plants import PlantError, get_plant
+from opsynth.simulator.plants import PlantError, get_plant, scenario_target
 
 router = APIRouter(tags=["procedures"])
 
@@ -338,14 +338,14 @@ def why_not_element(
     except NotFoundError as exc:  # the procedure's base was removed or no longer loads
         raise ConflictError(str(exc)) from exc
     goals = [g.tag for g in result.plan.goals] if isinstance(result, SynthesisResult) else []
-    if not goals:  # the request's target, else the reward tag of the procedure's plant
+    if not goals:  # the request's target, else the scenario's (the plant's reward tag)
         target = (request.get("objective") or {}).get("target")
         if not target:
             try:
                 plant = get_plant(request_plant(request.get("plant"), kb.paired_simulator))
             except PlantError as exc:
                 raise ConflictError(str(exc)) from exc
-            target = plant.reward_tag
+            target = scenario_target(plant, (request.get("scenario") or {}).get("name"))
         goals = [target]
     # the server never grounds a base itself: the planner runs in a child, killed at the limits
     planner = PlannerProcess(settings.planner_deadline_s, settings.planner_memory_mb)

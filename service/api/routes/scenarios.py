@@ -51,7 +51,8 @@ def list_plants() -> list[PlantPublic]:
     responses=error_responses(422),
 )
 def list_scenarios(plant: PlantQuery = DEFAULT_PLANT) -> list[ScenarioPublic]:
-    return [ScenarioPublic.model_validate(s) for s in _plant(plant).scenarios.values()]
+    definition = _plant(plant)
+    return [ScenarioPublic.of(s, definition) for s in definition.scenarios.values()]
 
 
 @router.get("/signals", summary="A plant's signal table", responses=error_responses(422))
