@@ -7,8 +7,10 @@ Prints JSON; ``opsynth bench planner`` calls ``run()``.
 ``run_whole_plant()`` (``opsynth bench planner --kb vam-plant``) is diagnosis at scale: every
 malfunction scenario of the ``vam-plant`` simulator at its default parameters, read when the
 operator would look (``look_minute``: 5 plant minutes after the onset, or the first minute after
-that at which a tag of the base reads off normal, up to 30), qualified by
-``qualify_observations``, diagnosed and planned with no goal given (the protected tags off
+that at which a tag of the base reads off normal or a measurement reads frozen, up to 30),
+qualified by ``qualify_observations`` (and ``frozen_tags`` over the trend since the onset: a
+measurement flat for ``FROZEN_MIN`` minutes while the others move, judged against the same
+minutes of normal operation), diagnosed and planned with no goal given (the protected tags off
 normal become the goals). Per scenario: the true cause's rank (the first diagnosis naming it),
 the planning time, the elements chosen, and for ties the tags that would separate them. A
 scenario with no symptom at all within 30 minutes is reported as ``silent`` with the base's
@@ -28,10 +30,12 @@ from opsynth.knowledge.synthetic import generate_knowledge_base
 from opsynth.planner import (
     PlanRequest,
     Unsatisfiable,
+    frozen_tags,
     make_request,
     plan,
     qualify_observations,
 )
+from opsynth.planner.qualify import FROZEN_MIN
 
 TARGETS_S = {"vam-feed": 0.2, "generated-1000": 5.0, "generated-10000": 5.0}
 GENERATED_AT_SCALE = 10_000
@@ -109,16 +113,35 @@ LAST_LOOK_MIN = 30
 WHOLE_PLANT_TARGETS = {"rank1_fraction": 0.8, "median_planning_s": 0.2}
 
 
-def look_minute(rows: list[dict[str, float]], kb: KnowledgeBase) -> int | None:
-    """The first minute (>= ``FIRST_LOOK_MIN``) at which a tag of ``kb`` reads off normal;
-    ``rows[k]`` are the readings k plant minutes after the onset. None: nothing shows."""
+Rows = list[dict[str, float]]
+
+
+def live_tags(normal: Rows, minute: int, minutes: int = FROZEN_MIN) -> set[str]:
+    """The tags whose reading changes in normal operation over the ``minutes`` up to ``minute``
+    (``normal[k]``: the unfaulted plant k minutes after the same start)."""
+    window = normal[max(0, minute - minutes) : minute + 1]
+    return {tag for tag in window[0] if len({row[tag] for row in window}) > 1}
+
+
+def frozen_at(rows: Rows, minute: int, kb: KnowledgeBase, normal: Rows) -> tuple[str, ...]:
+    """The measurements of ``kb`` frozen at ``minute`` (``planner.frozen_tags`` over the rows up
+    to it), among those that move in normal operation over the same minutes."""
+    return frozen_tags(rows[: minute + 1], kb, live=live_tags(normal, minute))
+
+
+def look_minute(rows: Rows, kb: KnowledgeBase, normal: Rows | None = None) -> int | None:
+    """The first minute (>= ``FIRST_LOOK_MIN``) at which a tag of ``kb`` reads off normal, or,
+    given the ``normal`` rows, a measurement reads frozen; ``rows[k]`` are the readings k plant
+    minutes after the onset. None: nothing shows."""
     for k in range(FIRST_LOOK_MIN, len(rows)):
         if any(r.value != "normal" for r in qualify_observations(rows[k], kb).values()):
+            return k
+        if normal is not None and k < len(normal) and frozen_at(rows, k, kb, normal):
             return k
     return None
 
 
-def simulate_whole_plant(name: str, minutes: int = LAST_LOOK_MIN) -> list[dict[str, float]]:
+def simulate_whole_plant(name: str, minutes: int = LAST_LOOK_MIN) -> Rows:
     """Readings of scenario ``name`` of ``vam-plant`` at its default parameters, one snapshot
     per plant minute from the onset (index = minutes after the onset), PID alone."""
     from opsynth.simulator.run import prepare
@@ -132,12 +155,17 @@ def simulate_whole_plant(name: str, minutes: int = LAST_LOOK_MIN) -> list[dict[s
     return rows
 
 
-def scenario_readings(name: str, kb: KnowledgeBase) -> tuple[int | None, dict[str, float]]:
-    """(look minute, readings then) of one whole-plant scenario; for a silent scenario the
-    readings at ``LAST_LOOK_MIN``."""
+def scenario_readings(
+    name: str, kb: KnowledgeBase, normal: Rows | None = None
+) -> tuple[int | None, dict[str, float], tuple[str, ...]]:
+    """(look minute, readings then, measurements frozen then) of one whole-plant scenario; for
+    a silent scenario the readings at ``LAST_LOOK_MIN``. ``normal``: the rows of the scenario
+    ``normal`` (simulated here if not given), the reference for frozen readings."""
     rows = simulate_whole_plant(name)
-    k = look_minute(rows, kb)
-    return k, rows[LAST_LOOK_MIN if k is None else k]
+    normal = simulate_whole_plant("normal") if normal is None else normal
+    k = look_minute(rows, kb, normal)
+    at = LAST_LOOK_MIN if k is None else k
+    return k, rows[at], frozen_at(rows, at, kb, normal)
 
 
 def _step(m: Any) -> str:
@@ -147,12 +175,17 @@ def _step(m: Any) -> str:
 
 
 def diagnose_scenario(
-    name: str, readings: dict[str, float], kb: KnowledgeBase, repeats: int = 3
+    name: str,
+    readings: dict[str, float],
+    kb: KnowledgeBase,
+    repeats: int = 3,
+    frozen: tuple[str, ...] = (),
 ) -> dict[str, Any]:
-    """Qualify, diagnose and plan one scenario's readings: the true cause's rank and timings."""
+    """Qualify, diagnose and plan one scenario's readings (``frozen``: the measurements read
+    frozen then): the true cause's rank and timings."""
     observations = qualify_observations(readings, kb)
     deviating = {t: r.value for t, r in observations.items() if r.value != "normal"}
-    if not deviating:
+    if not deviating and not frozen:
         silent = kb.malfunctions_by_id.get(name)
         check = silent.citations[0].excerpt if silent is not None and silent.citations else ""
         return {
@@ -160,7 +193,7 @@ def diagnose_scenario(
             "silent": True,
             "cannot_separate": f"no reading is off normal; {check}",
         }
-    request = make_request(kb, observations, [])
+    request = make_request(kb, observations, [], frozen=frozen)
     times, cpu, status, elements, steps = [], [], "", [], []
     diagnoses: tuple[Any, ...] = ()
     discriminators: tuple[Any, ...] = ()
@@ -182,6 +215,7 @@ def diagnose_scenario(
         "rank": rank,
         "silent": False,
         "observed_off_normal": deviating,
+        "frozen": list(frozen),
         "diagnoses": ranked[:3],
         "planning_s": round(statistics.median(times), 4),
         "planning_cpu_s": round(statistics.median(cpu), 4),
@@ -228,14 +262,15 @@ def _cannot_separate(
 
 
 def run_whole_plant(
-    readings: dict[str, tuple[int | None, dict[str, float]]] | None = None,
+    readings: dict[str, tuple[int | None, dict[str, float], tuple[str, ...]]] | None = None,
     repeats: int = 3,
     generated_size: int | None = GENERATED_AT_SCALE,
 ) -> dict[str, Any]:
     """Diagnosis and planning per whole-plant scenario with the ``vam-plant`` base.
 
-    ``readings`` maps scenario -> (look minute, readings) (e.g. the tests' cache); by default
-    every scenario is simulated (about 1 s each). ``generated_size``: also plan a generated
+    ``readings`` maps scenario -> (look minute, readings, frozen measurements) (e.g. the tests'
+    cache); by default every scenario is simulated (about 1 s each, and the normal plant once
+    as the reference for frozen readings). ``generated_size``: also plan a generated
     base of that many elements once (``generated``, with its target; None skips it)."""
     from opsynth.simulator.plants import resolve_plant
     from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
@@ -243,9 +278,12 @@ def run_whole_plant(
     kb = load_knowledge_base(WHOLE_PLANT, known_tags=SIGNALS_BY_TAG)
     names = sorted(n for n in resolve_plant(WHOLE_PLANT).scenarios if n != "normal")
     cases: dict[str, Any] = {}
+    normal = simulate_whole_plant("normal") if readings is None else None
     for name in names:
-        look, values = readings[name] if readings is not None else scenario_readings(name, kb)
-        cases[name] = {"look_min": look} | diagnose_scenario(name, values, kb, repeats)
+        look, values, frozen = (
+            readings[name] if readings is not None else scenario_readings(name, kb, normal)
+        )
+        cases[name] = {"look_min": look} | diagnose_scenario(name, values, kb, repeats, frozen)
     ranks = [c["rank"] for c in cases.values()]
     times = [c["planning_s"] for c in cases.values() if "planning_s" in c]
     rank1 = sum(1 for r in ranks if r == 1) / len(ranks)

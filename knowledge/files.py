@@ -138,6 +138,11 @@ class MalfunctionFile(_Strict):
     prior: int = Field(default=1, ge=0)
     disables: list[Identifier] = Field(default_factory=list)
     symptoms: list[SymptomFile] = Field(default_factory=list)
+    holds: list[str] = Field(
+        default_factory=list,
+        description="tags whose reading the malfunction holds at its last value (a held "
+        "analyser, a frozen transmitter): a reading seen frozen is its symptom",
+    )
     citations: list[CitationFile] = Field(default_factory=list)
 
 

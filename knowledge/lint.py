@@ -391,6 +391,8 @@ class _Linter:
                     )
             for j, s in enumerate(f.symptoms):
                 self.need_tag(s.tag, (*path, "symptoms", j, "tag"), f"malfunction {f.id}")
+            for j, tag in enumerate(f.holds):
+                self.need_tag(tag, (*path, "holds", j), f"malfunction {f.id}")
 
     # -- citations -------------------------------------------------------------------------
 

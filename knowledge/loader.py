@@ -415,6 +415,7 @@ def _convert(
                 prior=f.prior,
                 disables=tuple(f.disables),
                 symptoms=tuple(Symptom(s.tag, Direction(s.direction)) for s in f.symptoms),
+                holds=tuple(f.holds),
                 citations=_citations(f.citations, docs),
                 source=SourceRef(file, lines.line(("malfunctions", i))),
             )

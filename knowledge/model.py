@@ -303,7 +303,9 @@ class Malfunction:
     ``both_directions``: the malfunction can also push the root the other way (then every
     symptom flips). ``prior``: lower is more likely; it breaks ties between diagnoses that
     explain the observations equally well. ``disables``: rules that stop holding while the
-    malfunction is present (a stuck valve no longer follows its command).
+    malfunction is present (a stuck valve no longer follows its command). ``holds``: tags whose
+    reading the malfunction holds at its last value (a held analyser, a frozen transmitter); a
+    reading observed frozen is its symptom even while nothing else moves.
     """
 
     id: str
@@ -314,6 +316,7 @@ class Malfunction:
     prior: int = 1
     disables: tuple[str, ...] = ()
     symptoms: tuple[Symptom, ...] = ()
+    holds: tuple[str, ...] = ()
     citations: tuple[Citation, ...] = ()
     source: SourceRef | None = None
 

@@ -29,7 +29,12 @@ from opsynth.planner.explanation import (
     SideEffect,
     WhyNot,
 )
-from opsynth.planner.qualify import qualify_observations, qualify_reading, qualify_readings
+from opsynth.planner.qualify import (
+    frozen_tags,
+    qualify_observations,
+    qualify_reading,
+    qualify_readings,
+)
 from opsynth.planner.request import PlanRequest, make_request
 from opsynth.planner.restrictions import Restriction
 from opsynth.planner.solving import Deadline
@@ -64,6 +69,7 @@ __all__ = [
     "WhyNot",
     "deadline_for",
     "diagnose",
+    "frozen_tags",
     "make_request",
     "plan",
     "qualify_observations",

@@ -130,13 +130,23 @@ def _cause(
         return tuple(sorted(out, key=lambda e: e.tag))
 
     mal = kb.malfunctions_by_id[malfunction]
+    frozen = tuple(
+        Explanation(
+            kb.label(str(value(q))),
+            Direction.from_sign(observed.get(str(value(q)), 0)),
+            (),
+            "the reading is frozen (flat while the plant moves): this malfunction holds it",
+        )
+        for m, q in model.atoms("held_reading", 2)
+        if value(m) == malfunction
+    )
     return Cause(
         malfunction=mal.id,
         title=mal.title,
         root=kb.label(mal.root.quantity),
         direction=Direction.from_sign(direction),
         prior=mal.prior,
-        explains=explanations("explains", True),
+        explains=tuple(sorted(explanations("explains", True) + frozen, key=lambda e: e.tag)),
         weakly_explains=explanations("weak", True),
         masked=explanations("masked", False),
         contradictions=explanations("contra", False),
@@ -186,6 +196,7 @@ def diagnose(request: PlanRequest) -> DiagnosisResult:
         request.current_modes(),
         kb.planner.max_path_length,
         request.causes_limit,
+        frozen=[kb.tag(t).quantity for t in request.frozen],
     )
     program = GroundProgram(
         DIAGNOSIS_ENCODINGS,
@@ -195,6 +206,7 @@ def diagnose(request: PlanRequest) -> DiagnosisResult:
         levels=(3, 2, 1),
     )
     assumptions = [(atom("obs_on", q, s), True) for q, s in observed.items()]
+    assumptions += [(atom("frozen_on", kb.tag(t).quantity), True) for t in request.frozen]
     outcome = program.solve(assumptions, request.timeout)
     if not outcome.satisfiable:
         raise _unexplained(request, program, assumptions)
@@ -243,8 +255,12 @@ def _unexplained(
     core = program.minimal_core(assumptions, request.timeout)
     parts = []
     for symbol in core:
-        quantity, sign = value(symbol.arguments[0]), value(symbol.arguments[1])
-        parts.append(f"{kb.label(str(quantity))} {Direction.from_sign(int(sign)).value}")
+        quantity = str(value(symbol.arguments[0]))
+        if symbol.name == "frozen_on":
+            parts.append(f"{kb.label(quantity)} frozen")
+            continue
+        sign = int(value(symbol.arguments[1]))
+        parts.append(f"{kb.label(quantity)} {Direction.from_sign(sign).value}")
     limit = request.causes_limit
     reason = (
         f"no combination of at most {limit} known malfunction(s) of {kb.name} explains "

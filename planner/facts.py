@@ -81,8 +81,12 @@ def diagnosis_facts(
     horizon: int,
     max_causes: int,
     evident_depth: int = 3,
+    frozen: Iterable[str] = (),
 ) -> list[Symbol]:
     """Candidate malfunctions, observations (by quantity) and current modes.
+
+    ``frozen``: quantities whose reading is observed frozen (``holds/2`` says which malfunctions
+    hold which readings).
 
     ``evident_depth``: an immediate or fast effect within this many rules of a cause's root is
     expected to show; if it reads normal (and no controller's output shows it being held), it
@@ -97,8 +101,11 @@ def diagnosis_facts(
             out.append(atom("malfunction", m.id, m.root.quantity, direction.sign))
         for rule in m.disables:
             out.append(atom("disables", m.id, rule))
+        for tag in m.holds:
+            out.append(atom("holds", m.id, kb.tag(tag).quantity))
     for quantity, sign in observations.items():
         out.append(atom("obs", quantity, sign))
+    out.extend(atom("frozen", q) for q in frozen)
     for controller, mode in modes.items():
         out.append(atom("mode", controller, mode))
     return out

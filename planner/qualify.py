@@ -5,16 +5,67 @@ come from the knowledge base. ``tolerance`` overrides every band with a fraction
 instrument span (for example 0.01 = 1 % of span). ``qualify_observations`` also judges
 actuator travel: a reading of an actuator's tag (format 2 ``actuators``, or any controller's
 output tag, whose travel is its span) within the actuator's tolerance of the end of its travel
-is ``at-high-limit`` / ``at-low-limit``, not plain up / down.
+is ``at-high-limit`` / ``at-low-limit``, not plain up / down. ``frozen_tags`` reads a history
+of snapshots: a measurement that has not changed at all for ``FROZEN_MIN`` plant minutes while
+the other measurements moved is frozen (a held analyser, a frozen transmitter).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 
 from opsynth.knowledge.model import Direction, KnowledgeBase, Observability, Reading
 from opsynth.planner.errors import InvalidRequestError
+
+FROZEN_MIN = 10
+"""Plant minutes a measurement must stay exactly flat to count as frozen."""
+
+
+def measurement_tags(kb: KnowledgeBase) -> tuple[str, ...]:
+    """The DCS tags that read the plant: not a controller's set value or output, nor the tag
+    of a manipulable (those stay flat whenever nobody moves them)."""
+    settings = {t for c in kb.controllers for t in (c.sv, c.mv)}
+    settings |= {m.tag for m in kb.manipulables if m.tag is not None}
+    return tuple(
+        t.tag for t in kb.tags if t.observability is Observability.DCS and t.tag not in settings
+    )
+
+
+def frozen_tags(
+    history: Sequence[Mapping[str, float]],
+    kb: KnowledgeBase,
+    *,
+    minutes: int = FROZEN_MIN,
+    live: Iterable[str] | None = None,
+) -> tuple[str, ...]:
+    """The measurements frozen at the end of ``history`` (snapshots one plant minute apart,
+    oldest first, tag -> value).
+
+    A measurement is frozen when its reading has not changed at all over the last ``minutes``
+    snapshots and lies inside its span (a reading pinned at an end of its span is saturated,
+    not frozen), while more than half of the other measurements moved in the same window: a
+    live measurement follows the running plant's small wander (in a plant, also its noise), a
+    held one does not; a plant that is perfectly still shows nothing either way. ``live``:
+    only these tags can be frozen (the ones that move in normal operation; a reading that is
+    flat in normal operation too tells nothing). Fewer than ``minutes + 1`` snapshots: none.
+    """
+    if minutes < 1 or len(history) < minutes + 1:
+        return ()
+    window = history[-(minutes + 1) :]
+    allowed = set(live) if live is not None else None
+    flat, moving = [], 0
+    candidates = [t for t in measurement_tags(kb) if all(t in row for row in window)]
+    for tag in candidates:
+        values = {float(row[tag]) for row in window}
+        if len(values) > 1:
+            moving += 1
+            continue
+        lo, hi = kb.tags_by_name[tag].span
+        value = next(iter(values))
+        if lo < value < hi and (allowed is None or tag in allowed):
+            flat.append(tag)
+    return tuple(flat) if flat and moving * 2 > len(candidates) - 1 else ()
 
 
 def qualify_reading(value: float, normal: float, band: float) -> Direction:

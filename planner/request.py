@@ -33,7 +33,9 @@ class PlanRequest:
     base's protected tags. ``modes``: current controller modes (default: each controller's
     normal mode). ``exclude``: manipulables the operator will not use; ``hold_modes``:
     controllers whose mode must not change. ``max_steps``/``timeout_s``/``max_causes`` default
-    to the base's planner settings.
+    to the base's planner settings. ``frozen``: observed tags whose reading is frozen (flat
+    while the plant moves, ``planner.qualify.frozen_tags``): a malfunction that holds one
+    (``holds``) must be part of the diagnosis.
     """
 
     kb: KnowledgeBase
@@ -51,6 +53,7 @@ class PlanRequest:
     equipment: tuple[tuple[str, EquipmentState], ...] = ()
     auto_goals: bool = True
     restrictions: tuple[Restriction, ...] = ()
+    frozen: tuple[str, ...] = ()
 
     @property
     def timeout(self) -> float:
@@ -132,6 +135,7 @@ def make_request(
     timeout_s: float | None = None,
     equipment: Mapping[str, EquipmentState | str] | None = None,
     auto_goals: bool = True,
+    frozen: Iterable[str] = (),
 ) -> PlanRequest:
     """Validate and build a request; bad input raises ``InvalidRequestError`` naming the field.
 
@@ -139,7 +143,8 @@ def make_request(
     twice with different readings is an error naming it. ``goals`` may be a list of tags or a
     mapping tag -> "normal" (the only goal direction). ``equipment``: element -> in-service /
     out-of-service / locked. With no goal given and ``auto_goals``, every protected tag (of the
-    base or ``protect``) observed off-normal is a goal.
+    base or ``protect``) observed off-normal is a goal. ``frozen``: tags whose reading is frozen
+    (each must be observed too).
     """
     readings: dict[str, Reading] = {}
     for tag, raw in _pairs(observations):
@@ -204,6 +209,11 @@ def make_request(
                 f"{element}={raw_state}",
                 "state must be in-service, out-of-service or locked",
             ) from None
+    for tag in frozen:
+        if tag not in readings:
+            raise InvalidRequestError(
+                "frozen", tag, "a frozen reading must be among the observations"
+            )
     if not goal_tags and auto_goals:
         protected = [t.tag for t in kb.tags if t.protected] + list(protect)
         forbidden = {c.tag: c.must_not for c in kb.constraints}
@@ -229,6 +239,7 @@ def make_request(
         equipment=state_items,
         auto_goals=auto_goals,
         restrictions=restrictions_of(kb, reading_items, state_items),
+        frozen=tuple(dict.fromkeys(frozen)),
     )
 
 

@@ -11,9 +11,12 @@
 %         tagged(Q)           Q is read by a tag
 %         mv(C,Q)             C's output is quantity Q
 %         evident_depth(E)    an immediate or fast effect within E rules of a root must show
+%         holds(M,Q)          M holds the reading of quantity Q at its last value (a held analyser)
+%         frozen(Q)           Q's reading is frozen (flat while the plant moves)
 %         max_causes(N), horizon(H), arc/4, delay/3
 % Assumptions (externals, set by the driver; unsat cores are taken over them)
 %         obs_on(Q,D)         the observation obs(Q,D) is asserted
+%         frozen_on(Q)        the observation frozen(Q) is asserted
 % Shown   cause(M,D)          M is diagnosed, its root moving D
 %         explains(M,D,Q)     M's primary effect on Q matches the observed deviation
 %         weak(M,D,Q)         Q's deviation is explained only by an undetermined effect of M
@@ -22,14 +25,21 @@
 %         absent(M,D,Q)       ... a strong prediction of M that reads normal (also a contra)
 %         chain(M,D,Q,P,R,X,PX,N)  rule R carries X (direction PX) to Q (direction P), depth N
 %         predicts(M,D,Q,P)   M's primary effect on the tagged quantity Q is P
+%         held_reading(M,Q)   M explains Q's frozen reading: it holds it (cause(M,0): a hold that
+%                             moves nothing else)
 
 #defined mv/2.
 #defined evident_depth/1.
+#defined holds/2.
+#defined frozen/1.
 
 % Only malfunctions whose root lies within the horizon upstream of a deviation are candidates.
 near(Q,0) :- obs(Q,D), D != 0.
 near(X,N+1) :- near(Y,N), arc(_,X,Y,_), horizon(H), N < H.
 candidate(M,D) :- malfunction(M,Q,D), near(Q,_).
+% a malfunction that holds a reading seen frozen is a candidate as a plain hold (direction 0:
+% no source, so it predicts nothing; its root's other effects are not expected to show)
+candidate(M,0) :- holds(M,Q), frozen(Q).
 src(c(M,D),Q) :- candidate(M,D), malfunction(M,Q,D).
 
 fails(R) :- cond(R,C,Mo), not mode(C,Mo).
@@ -40,9 +50,11 @@ pred_class(M,D,Q,D*Sg,K) :- candidate(M,D), cls(c(M,D),Q,Sg,K), not amb(c(M,D),Q
 open(M,D,Q) :- candidate(M,D), amb(c(M,D),Q).
 
 #external obs_on(Q,D) : obs(Q,D). [free]
+#external frozen_on(Q) : frozen(Q). [free]
 
 { cause(M,D) : candidate(M,D) }.
 :- cause(M,1), cause(M,-1).
+:- cause(M,0), cause(M,D), D != 0.
 :- max_causes(N), #count { M,D : cause(M,D) } > N.
 
 explains(M,D,Q) :- cause(M,D), obs_on(Q,O), O != 0, pred(M,D,Q,O).
@@ -50,6 +62,14 @@ firm(Q) :- explains(_,_,Q).
 weak(M,D,Q) :- cause(M,D), obs_on(Q,O), O != 0, open(M,D,Q), not firm(Q).
 explained(Q) :- firm(Q).
 explained(Q) :- weak(_,_,Q).
+% A frozen reading that some known malfunction holds must be explained by one (a frozen reading
+% no malfunction of the base holds is left unexplained: the base has nothing to say about it);
+% its deviation, if any, is then the held value's, not the plant's.
+held_reading(M,Q) :- cause(M,_), holds(M,Q), frozen_on(Q).
+frozen_held(Q) :- held_reading(_,Q).
+holdable(Q) :- holds(_,Q).
+:- frozen_on(Q), holdable(Q), not frozen_held(Q).
+explained(Q) :- frozen_held(Q).
 :- obs_on(Q,O), O != 0, not explained(Q).
 
 % A controller in its control mode holds its PV at the set point: a predicted deviation of the
@@ -99,3 +119,4 @@ predicts(M,D,Q,P) :- cause(M,D), pred(M,D,Q,P), tagged(Q).
 #show absent/3.
 #show chain/8.
 #show predicts/4.
+#show held_reading/2.

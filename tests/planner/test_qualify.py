@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from opsynth.knowledge import Direction
 from opsynth.planner import (
     InvalidRequestError,
+    frozen_tags,
     make_request,
     plan,
     qualify_reading,
@@ -94,3 +95,32 @@ def test_qualify_is_symmetric_and_banded(normal: float, band: float, offset: flo
     assert up.sign == -down.sign or (abs(offset) - band) ** 2 < 1e-12
     if abs(offset) <= band * 0.999:
         assert up is Direction.NORMAL
+
+
+def _history(minutes: int, flat: set[str]) -> list[dict[str, float]]:
+    """MAL03_AT_2_MIN repeated once a minute, every measurement wandering a little except
+    ``flat``."""
+    return [
+        {t: v if t in flat else v * (1 + 1e-6 * k) for t, v in MAL03_AT_2_MIN.items()}
+        for k in range(minutes + 1)
+    ]
+
+
+def test_a_flat_measurement_among_moving_ones_is_frozen(vam) -> None:
+    assert frozen_tags(_history(10, {"LC130.PV"}), vam) == ("LC130.PV",)
+    # set values and outputs stay flat whenever nobody moves them: never frozen
+    assert frozen_tags(_history(10, {"LC130.SV", "HV130.MV"}), vam) == ()
+    # too short a trend, or a tag known not to move in normal operation: nothing
+    assert frozen_tags(_history(9, {"LC130.PV"}), vam) == ()
+    assert frozen_tags(_history(10, {"LC130.PV"}), vam, live={"PC130.PV"}) == ()
+
+
+def test_a_still_plant_or_a_saturated_reading_is_not_frozen(vam) -> None:
+    # everything flat: a perfectly steady plant says nothing about any one reading
+    assert frozen_tags(_history(10, set(MAL03_AT_2_MIN)), vam) == ()
+    # a reading pinned at the end of its span is saturated, not frozen
+    history = _history(10, {"FI101.PV"})
+    span_hi = vam.tags_by_name["FI101.PV"].span[1]
+    for row in history:
+        row["FI101.PV"] = span_hi
+    assert frozen_tags(history, vam) == ()

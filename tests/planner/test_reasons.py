@@ -56,6 +56,10 @@ def externals() -> set[tuple[str, int]]:
     return found
 
 
+# diagnose.lp's assumptions: its cores are reported by the diagnosis step, not the reason table
+DIAGNOSIS_EXTERNALS = {("obs_on", 2), ("frozen_on", 1)}
+
+
 def _signature(table: tuple[ReasonTemplate, ...]) -> set[tuple[str, int]]:
     return {(r.code, r.arity) for r in table}
 
@@ -65,7 +69,7 @@ def _signature(table: tuple[ReasonTemplate, ...]) -> set[tuple[str, int]]:
     [
         (REJECTION_REASONS, lambda: heads("rejected")),
         (BLOCKED_REASONS, lambda: heads("why_blocked")),
-        (ASSUMPTIONS, lambda: {e for e in externals() if e[0] != "obs_on"}),
+        (ASSUMPTIONS, lambda: {e for e in externals() if e not in DIAGNOSIS_EXTERNALS}),
     ],
     ids=["rejected", "why_blocked", "assumptions"],
 )
@@ -79,8 +83,8 @@ def test_every_encoded_reason_has_an_entry_and_every_entry_is_encoded(table, fou
 
 
 def test_the_diagnosis_externals_are_not_reasons() -> None:
-    # obs_on is diagnose.lp's assumption; its core is reported by the diagnosis step
-    assert ("obs_on", 2) in externals()
+    # obs_on and frozen_on are diagnose.lp's assumptions; the diagnosis step reports their core
+    assert externals() >= DIAGNOSIS_EXTERNALS
 
 
 @pytest.mark.parametrize(

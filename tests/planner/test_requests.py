@@ -20,6 +20,7 @@ from opsynth.planner import InvalidRequestError, PlanningTimeoutError, make_requ
         ({"modes": {"XC1": "MAN"}}, "modes"),
         ({"exclude": ["PC130.MODE"]}, "exclude"),
         ({"protect": ["Q.PV"]}, "protect"),
+        ({"frozen": ["PC130.PV"]}, "frozen"),  # a frozen reading must be observed
     ],
 )
 def test_invalid_requests_name_the_field(vam, kwargs, field) -> None:

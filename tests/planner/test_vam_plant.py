@@ -14,7 +14,8 @@ from opsynth.planner import diagnose, make_request, plan, qualify_observations
 from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
 
 CACHE = json.loads(Path(__file__).with_name("data").joinpath("vam_plant_readings.json").read_text())
-SILENT = {"analyser_bottoms_hold", "analyser_gas_hold", "tc140_freeze"}
+# Steady at every reading: only their trend, exactly flat while the plant moves, shows them.
+FROZEN = {"analyser_bottoms_hold", "analyser_gas_hold", "tc140_freeze"}
 # A tie on every reading of the base (each a single-cause explanation of the same signs; the
 # prior ranks the header pressure first): only the valve's stem position, a field check, tells
 # a stuck PCV101 from a header pressure rise. Measured, kept visible.
@@ -26,25 +27,35 @@ def kb():
     return load_knowledge_base("vam-plant", known_tags=SIGNALS_BY_TAG)
 
 
-# Every scenario that shows a symptom (the three silent ones are checked below).
-CHECKED = sorted(set(CACHE) - SILENT)
-
-
-@pytest.mark.parametrize("name", CHECKED)
+@pytest.mark.parametrize("name", sorted(CACHE))
 def test_true_cause_is_diagnosed_within_its_measured_rank(kb, name):
     observations = qualify_observations(CACHE[name]["readings"], kb)
-    result = diagnose(make_request(kb, observations, []))
+    result = diagnose(make_request(kb, observations, [], frozen=CACHE[name]["frozen"]))
     ranked = [d.malfunctions for d in result.diagnoses]
     rank = next(i + 1 for i, m in enumerate(ranked) if name in m)
     assert rank == TIED.get(name, 1), ranked
 
 
-@pytest.mark.parametrize("name", sorted(SILENT))
-def test_silent_scenarios_say_what_to_check(kb, name):
-    assert CACHE[name]["look_min"] is None
-    out = diagnose_scenario(name, CACHE[name]["readings"], kb)
+@pytest.mark.parametrize("name", sorted(FROZEN))
+def test_a_frozen_measurement_is_diagnosed_as_the_hold(kb, name):
+    """Nothing reads off normal; the held readings, flat for 10 minutes while the plant moves,
+    are explained by the malfunction that holds them, and by nothing else."""
+    entry = CACHE[name]
+    assert entry["look_min"] == 10 and entry["frozen"]
+    observations = qualify_observations(entry["readings"], kb)
+    assert all(r.value == "normal" for r in observations.values())
+    result = diagnose(make_request(kb, observations, [], frozen=entry["frozen"]))
+    assert [d.malfunctions for d in result.diagnoses] == [(name,)]
+    cause = result.diagnoses[0].causes[0]
+    assert sorted(e.tag for e in cause.explains) == sorted(entry["frozen"])
+    assert not cause.contradictions
+
+
+def test_without_the_trend_a_hold_is_silent_and_says_what_to_check(kb):
+    """The same steady readings without the frozen trend: no symptom, and the base's check."""
+    out = diagnose_scenario("tc140_freeze", CACHE["tc140_freeze"]["readings"], kb, repeats=1)
     assert out["silent"] and out["rank"] is None
-    assert "check" in out["cannot_separate"] or "compare" in out["cannot_separate"]
+    assert "compare TC140.PV with a second thermocouple" in out["cannot_separate"]
 
 
 def test_cache_matches_a_fresh_simulation(kb):

@@ -3118,6 +3118,8 @@ malfunctions:
     direction: up
   - tag: LC211.MV
     direction: up
+  holds:
+  - LC211.PV
   citations:
   - document: manual
     section: malfunctions
@@ -3203,11 +3205,17 @@ malfunctions:
     direction: up
   both_directions: true
   prior: 3
+  holds:
+  - AI200.H2O
+  - AI200.HAc
   citations:
   - document: manual
     section: malfunctions
-    excerpt: 'A held bottom analyser shows nothing while the plant is steady: check the analyser''s sample
+    excerpt: 'A held bottom analyser shows no deviation while the plant is steady: check the analyser''s sample
       status or take a lab sample of the bottoms.'
+  - document: manual
+    section: frozen-readings
+    excerpt: AI200.H2O and AI200.HAc frozen together mean that the bottom analyser AI200 is off line and holds.
 - id: analyser_gas_hold
   title: Gas recycle analyser off line (holds)
   description: AI190 goes off line and holds its last value.
@@ -3216,11 +3224,17 @@ malfunctions:
     direction: up
   both_directions: true
   prior: 3
+  holds:
+  - AI190.CO2
+  - AI190.C2H6
   citations:
   - document: manual
     section: malfunctions
-    excerpt: 'A held gas recycle analyser shows nothing while the plant is steady: check the analyser''s
+    excerpt: 'A held gas recycle analyser shows no deviation while the plant is steady: check the analyser''s
       sample status or take a lab sample of the recycle gas.'
+  - document: manual
+    section: frozen-readings
+    excerpt: AI190.CO2 and AI190.C2H6 frozen together mean that the gas recycle analyser AI190 is off line and holds.
 - id: tc140_freeze
   title: Reactor exit temperature transmitter frozen
   description: TC140.PV freezes at its last value.
@@ -3229,11 +3243,16 @@ malfunctions:
     direction: up
   both_directions: true
   prior: 3
+  holds:
+  - TC140.PV
   citations:
   - document: manual
     section: malfunctions
-    excerpt: 'A frozen TC140 transmitter shows nothing while the reactor is steady: compare TC140.PV with
+    excerpt: 'A frozen TC140 transmitter shows no deviation while the reactor is steady: compare TC140.PV with
       a second thermocouple or a field reading of the reactor exit.'
+  - document: manual
+    section: frozen-readings
+    excerpt: TC140.PV frozen means that the reactor exit temperature transmitter holds its last value.
 actuators:
 - element: PCV101
   quantity: pcv101_position
