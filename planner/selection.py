@@ -561,9 +561,13 @@ def _reason(
                 chain = _oriented(fold_chain(kb, links.get((element, dr), {}), goal, relative), dr)
                 break
     elif entry.evidence is Evidence.CHAIN_TO_QUANTITY:
+        # the side effect belongs to the option direction whose chain reaches the quantity
+        # moving that way (an element may serve one goal up and another down)
         quantity, p = str(raw["quantity"]), int(str(raw["direction"]))
-        for dr, _g, _n in options.get(element, [])[:1]:
+        for dr in dict.fromkeys(dr for dr, _g, _n in options.get(element, [])):
             chain = _oriented(fold_chain(kb, links.get((element, dr), {}), quantity, p * dr), dr)
+            if chain:
+                break
     return Reason(entry.code, text, chain)
 
 

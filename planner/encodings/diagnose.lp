@@ -40,14 +40,16 @@ candidate(M,D) :- malfunction(M,Q,D), near(Q,_).
 % a malfunction that holds a reading seen frozen is a candidate as a plain hold (direction 0:
 % no source, so it predicts nothing; its root's other effects are not expected to show)
 candidate(M,0) :- holds(M,Q), frozen(Q).
-src(c(M,D),Q) :- candidate(M,D), malfunction(M,Q,D).
+% Both directions of a malfunction share one source c(M) (its root moving up: every sign here is
+% relative to that), so a malfunction that can push its root either way is followed once.
+src(c(M),Q) :- candidate(M,D), malfunction(M,Q,D).
 
 fails(R) :- cond(R,C,Mo), not mode(C,Mo).
-use(c(M,D),R) :- candidate(M,D), reached(c(M,D),X), arc(R,X,_,_), not fails(R), not disables(M,R).
+use(c(M),R) :- reached(c(M),X), arc(R,X,_,_), not fails(R), not disables(M,R).
 
-pred(M,D,Q,D*Sg) :- candidate(M,D), eff(c(M,D),Q,Sg,_), not amb(c(M,D),Q).
-pred_class(M,D,Q,D*Sg,K) :- candidate(M,D), cls(c(M,D),Q,Sg,K), not amb(c(M,D),Q).
-open(M,D,Q) :- candidate(M,D), amb(c(M,D),Q).
+pred(M,D,Q,D*Sg) :- candidate(M,D), D != 0, eff(c(M),Q,Sg,_), not amb(c(M),Q).
+pred_class(M,D,Q,D*Sg,K) :- candidate(M,D), D != 0, cls(c(M),Q,Sg,K), not amb(c(M),Q).
+open(M,D,Q) :- candidate(M,D), D != 0, amb(c(M),Q).
 
 #external obs_on(Q,D) : obs(Q,D). [free]
 #external frozen_on(Q) : frozen(Q). [free]
@@ -81,11 +83,11 @@ unmoved_output(Q) :- pv(C,Q), mv(C,QM), obs_on(QM,0).
 masked(M,D,Q) :- cause(M,D), obs_on(Q,0), pred(M,D,Q,P), P != 0, maskable(Q), not absent(M,D,Q).
 % Effects carried through a PV its controller holds normal are not expected to show (the
 % controller absorbs them there); held/3 follows the chosen chain (via/7).
-held(c(M,D),Q,Sg) :- candidate(M,D), via(c(M,D),Q,Sg,_,X,_,_), maskable(X), obs_on(X,0),
-                     not unmoved_output(X).
+held(c(M),Q,Sg) :- via(c(M),Q,Sg,_,X,_,_), maskable(X), obs_on(X,0),
+                   not unmoved_output(X).
 held(S,Q,Sg) :- via(S,Q,Sg,_,X,SgX,_), held(S,X,SgX).
-strong(M,D,Q,D*Sg) :- candidate(M,D), eff(c(M,D),Q,Sg,N), evident_depth(E), N <= E,
-                      not amb(c(M,D),Q), cls(c(M,D),Q,Sg,K), K <= 1, not held(c(M,D),Q,Sg).
+strong(M,D,Q,D*Sg) :- candidate(M,D), D != 0, eff(c(M),Q,Sg,N), evident_depth(E), N <= E,
+                      not amb(c(M),Q), cls(c(M),Q,Sg,K), K <= 1, not held(c(M),Q,Sg).
 % A strong prediction (an immediate or fast effect within evident_depth rules of the root, not
 % held on the way) that did not show: the tag is not held by a controller, or it is, but that
 % controller's output did not move either.
@@ -102,13 +104,13 @@ contra(M,D,Q) :- cause(M,D), obs_on(Q,O), O != 0, pred_class(M,D,Q,P,K), K <= 1,
 #minimize { 1@1,M,D,Q : masked(M,D,Q) ; 1@1,M,D,Q : weak(M,D,Q) }.
 
 % Explanation chains: from each explained, masked or contradicted quantity back to the root.
-need(c(M,D),Q,O*D) :- explains(M,D,Q), obs_on(Q,O).
-need(c(M,D),Q,O*D) :- weak(M,D,Q), obs_on(Q,O).
-need(c(M,D),Q,P*D) :- masked(M,D,Q), pred(M,D,Q,P).
-need(c(M,D),Q,P*D) :- contra(M,D,Q), pred(M,D,Q,P).
+need(c(M),Q,O*D) :- explains(M,D,Q), obs_on(Q,O).
+need(c(M),Q,O*D) :- weak(M,D,Q), obs_on(Q,O).
+need(c(M),Q,P*D) :- masked(M,D,Q), pred(M,D,Q,P).
+need(c(M),Q,P*D) :- contra(M,D,Q), pred(M,D,Q,P).
 need(S,X,SgX) :- need(S,Q,Sg), via(S,Q,Sg,_,X,SgX,_).
 
-chain(M,D,Q,Sg*D,R,X,SgX*D,N) :- cause(M,D), need(c(M,D),Q,Sg), via(c(M,D),Q,Sg,R,X,SgX,N).
+chain(M,D,Q,Sg*D,R,X,SgX*D,N) :- cause(M,D), D != 0, need(c(M),Q,Sg), via(c(M),Q,Sg,R,X,SgX,N).
 predicts(M,D,Q,P) :- cause(M,D), pred(M,D,Q,P), tagged(Q).
 
 #show cause/2.

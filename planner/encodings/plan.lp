@@ -34,7 +34,8 @@
 %         rejected(E,Why)     why the candidate E is not part of the plan
 %         why_blocked(R,Why)  why rule R does not hold
 %         chain(E,Dr,Q,Sg,R,X,SgX,N)  rule R carries X (sign SgX) to Q (sign Sg), relative to E
-%                             up, when E is moved Dr
+%                             up, when E is moved Dr (for the directions the plan or a rejection
+%                             shows)
 
 dir(1;-1).
 step(1..K) :- max_steps(K).
@@ -62,8 +63,16 @@ watch(Q) :- one_sided(Q,_), not deviating(Q,_).
 near(G,G,0) :- deviating(G,_).
 near(G,X,N+1) :- near(G,Y,N), arc(_,X,Y,_), horizon(H), N < H.
 relevant(E) :- manip(E,Q), near(_,Q,_).
-src(m(E,Dr),Q) :- relevant(E), manip(E,Q), dir(Dr).
-srcdir(m(E,Dr),Dr) :- relevant(E), dir(Dr).
+% A push is followed per direction (m(E,1), m(E,-1)) only where it could run into a restriction
+% (a quantity some restriction blocks lies downstream of the element's own); elsewhere both
+% directions share one undirected source m(E,0) (the same effects: every sign here is relative
+% to the source moving up), which halves the reach to ground. srcof(E,Dr,S): moving E in
+% direction Dr is followed as source S.
+directional(E) :- relevant(E), manip(E,Q), downstream(Q,X), blocks(_,X,_).
+srcof(E,Dr,m(E,Dr)) :- directional(E), dir(Dr).
+srcof(E,Dr,m(E,0)) :- relevant(E), dir(Dr), not directional(E).
+src(S,Q) :- srcof(E,_,S), manip(E,Q).
+srcdir(m(E,Dr),Dr) :- directional(E), dir(Dr).
 % the same element followed as if nothing were at a limit (only to say what a limit blocks)
 touches(E) :- stopped(m(E,_),_,_).
 src(free(E),Q) :- touches(E), manip(E,Q).
@@ -101,21 +110,21 @@ fails(R) :- cond(R,C,Mo), not final(C,Mo).
 down(Q,Q,0) :- relevant(E), manip(E,Q).
 down(Q,Y,N+1) :- down(Q,X,N), arc(_,X,Y,_), horizon(H), N < H.
 downstream(Q,X) :- down(Q,X,_).
-use(m(E,Dr),R) :- relevant(E), dir(Dr), manip(E,Q), downstream(Q,X), arc(R,X,_,_), not fails(R),
-                  not broken(R).
+use(S,R) :- srcof(E,_,S), manip(E,Q), downstream(Q,X), arc(R,X,_,_), not fails(R), not broken(R).
 use(free(E),R) :- touches(E), manip(E,Q), downstream(Q,X), arc(R,X,_,_), not fails(R),
                   not broken(R).
 
 chosen(E) :- act(E,_,_).
-serves(E,G,N) :- act(E,Dr,_), deviating(G,D), eff(m(E,Dr),G,Sg,N), not amb(m(E,Dr),G), Dr*Sg = -D.
+serves(E,G,N) :- act(E,Dr,_), srcof(E,Dr,S), deviating(G,D), eff(S,G,Sg,N), not amb(S,G), Dr*Sg = -D.
 covered(G) :- serves(_,G,_).
 :- goal_on(G), not covered(G).
-worsens(E,G) :- act(E,Dr,_), deviating(G,D), cls(m(E,Dr),G,Sg,K), K <= 1, not amb(m(E,Dr),G), Dr*Sg = D.
+worsens(E,G) :- act(E,Dr,_), srcof(E,Dr,S), deviating(G,D), cls(S,G,Sg,K), K <= 1, not amb(S,G),
+                Dr*Sg = D.
 :- worsens(E,G), goal_on(G).
 :- act(E,_,_), not serves(E,_,_).
 :- forced_on(E), not chosen(E).
 
-side(E,Q,Dr*Sg,K) :- act(E,Dr,_), watch(Q), cls(m(E,Dr),Q,Sg,K), not amb(m(E,Dr),Q).
+side(E,Q,Dr*Sg,K) :- act(E,Dr,_), srcof(E,Dr,S), watch(Q), cls(S,Q,Sg,K), not amb(S,Q).
 reverting(E) :- act(E,Dr,_), moved(E,D), Dr = -D.
 adverse(E,Q) :- side(E,Q,P,K), K <= 1, two_sided(Q), cur(Q,C), P != -C, not reverting(E).
 adverse(E,Q) :- side(E,Q,P,K), K <= 1, one_sided(Q,P), not reverting(E).
@@ -134,16 +143,16 @@ adverse(E,Q) :- side(E,Q,P,K), K <= 1, one_sided(Q,P), not reverting(E).
 
 % --- contrastive reasons for every candidate left out -----------------------------------------
 candidate(E) :- manip(E,_).
-option(E,Dr,G,N) :- relevant(E), dir(Dr), deviating(G,D), eff(m(E,Dr),G,Sg,N), not amb(m(E,Dr),G),
-                    Dr*Sg = -D, not out_of_use(E,_).
+option(E,Dr,G,N) :- srcof(E,Dr,S), deviating(G,D), eff(S,G,Sg,N), not amb(S,G), Dr*Sg = -D,
+                    not out_of_use(E,_).
 serving(E) :- option(E,_,_,_).
 extra_cost(E,S) :- requires(E,C,Mo), not mode_init(C,Mo), switch_cost(C,S).
 extra_cost(E,0) :- manip(E,_), not needs_switch(E).
 needs_switch(E) :- requires(E,C,Mo), not mode_init(C,Mo).
 total_cost(E,X+S) :- cost(E,X), extra_cost(E,S).
-reached_goal(E,G) :- relevant(E), deviating(G,_), reached(m(E,_),G).
-blocked_by(E,G,R) :- relevant(E), deviating(G,_), reached(m(E,Dr),X), arc(R,X,Y,_), near(G,Y,_),
-                     not use(m(E,Dr),R), not reached_goal(E,G).
+reached_goal(E,G) :- srcof(E,_,S), deviating(G,_), reached(S,G).
+blocked_by(E,G,R) :- srcof(E,_,S), deviating(G,_), reached(S,X), arc(R,X,Y,_), near(G,Y,_),
+                     not use(S,R), not reached_goal(E,G).
 % moved Dr, E would counteract G if nothing were at a limit, but its push stops at X, which
 % cannot move Dx under restriction L
 would_serve(E,Dr,G) :- touches(E), dir(Dr), deviating(G,D), eff(free(E),G,Sg,_), not amb(free(E),G),
@@ -166,13 +175,13 @@ routed(L,E) :- rejected(E,at_limit(_,_,_,L)).
 routed(L,E) :- rejected(E,out_of_service(_,_,L)).
 routed(L,E) :- rejected(E,unavailable(L)).
 rejected(E,blocked(G,R)) :- left_out(E), blocked_by(E,G,R).
-rejected(E,ambiguous(G)) :- left_out(E), deviating(G,_), amb(m(E,1),G).
-rejected(E,adverse(Q,P)) :- left_out(E), option(E,Dr,_,_), two_sided(Q), cls(m(E,Dr),Q,Sg,K), K <= 1,
-                            not amb(m(E,Dr),Q), cur(Q,C), P = Dr*Sg, P != -C.
-rejected(E,adverse(Q,P)) :- left_out(E), option(E,Dr,_,_), one_sided(Q,P), cls(m(E,Dr),Q,Sg,K),
-                            K <= 1, not amb(m(E,Dr),Q), P = Dr*Sg.
-rejected(E,worsens(G)) :- left_out(E), option(E,Dr,_,_), deviating(G,D), cls(m(E,Dr),G,Sg,K), K <= 1,
-                          not amb(m(E,Dr),G), Dr*Sg = D.
+rejected(E,ambiguous(G)) :- left_out(E), deviating(G,_), srcof(E,1,S), amb(S,G).
+rejected(E,adverse(Q,P)) :- left_out(E), option(E,Dr,_,_), srcof(E,Dr,S), two_sided(Q),
+                            cls(S,Q,Sg,K), K <= 1, not amb(S,Q), cur(Q,C), P = Dr*Sg, P != -C.
+rejected(E,adverse(Q,P)) :- left_out(E), option(E,Dr,_,_), srcof(E,Dr,S), one_sided(Q,P),
+                            cls(S,Q,Sg,K), K <= 1, not amb(S,Q), P = Dr*Sg.
+rejected(E,worsens(G)) :- left_out(E), option(E,Dr,_,_), srcof(E,Dr,S), deviating(G,D),
+                          cls(S,G,Sg,K), K <= 1, not amb(S,G), Dr*Sg = D.
 rejected(E,needs_mode(C,Mo)) :- left_out(E), serving(E), requires(E,C,Mo), not mode_init(C,Mo).
 rejected(E,held(C)) :- left_out(E), serving(E), requires(E,C,Mo), not mode_init(C,Mo), hold_on(C).
 rejected(E,costlier(E0,X,X0)) :- left_out(E), option(E,_,G,_), serves(E0,G,_),
@@ -184,13 +193,17 @@ why_blocked(R,needs_mode(C,Mo)) :- blocked_by(_,_,R), cond(R,C,Mo), not final(C,
 option_shown(E,Dr,G,N) :- left_out(E), option(E,Dr,G,N).
 
 % --- explanation chains -----------------------------------------------------------------------
-need(m(E,Dr),G,Sg) :- serves(E,G,_), act(E,Dr,_), eff(m(E,Dr),G,Sg,_).
-need(m(E,Dr),Q,Sg) :- act(E,Dr,_), side(E,Q,_,_), eff(m(E,Dr),Q,Sg,_).
-need(m(E,Dr),G,Sg) :- left_out(E), option(E,Dr,G,_), eff(m(E,Dr),G,Sg,_).
-need(m(E,Dr),Q,Sg) :- rejected(E,adverse(Q,_)), option(E,Dr,_,_), eff(m(E,Dr),Q,Sg,_).
+need(S,G,Sg) :- serves(E,G,_), act(E,Dr,_), srcof(E,Dr,S), eff(S,G,Sg,_).
+need(S,Q,Sg) :- act(E,Dr,_), side(E,Q,_,_), srcof(E,Dr,S), eff(S,Q,Sg,_).
+need(S,G,Sg) :- left_out(E), option(E,Dr,G,_), srcof(E,Dr,S), eff(S,G,Sg,_).
+need(S,Q,Sg) :- rejected(E,adverse(Q,_)), option(E,Dr,_,_), srcof(E,Dr,S), eff(S,Q,Sg,_).
 need(m(E,Dr),X,Sx) :- stops_at(E,Dr,_,X,_), stopped(m(E,Dr),X,Sx).
 need(S,X,SgX) :- need(S,Q,Sg), via(S,Q,Sg,_,X,SgX,_).
-chain(E,Dr,Q,Sg,R,X,SgX,N) :- need(m(E,Dr),Q,Sg), via(m(E,Dr),Q,Sg,R,X,SgX,N).
+% the chains of the directions an explanation shows (a shared source serves both)
+shown_dir(E,Dr) :- act(E,Dr,_).
+shown_dir(E,Dr) :- left_out(E), option(E,Dr,_,_).
+shown_dir(E,Dr) :- stops_at(E,Dr,_,_,_).
+chain(E,Dr,Q,Sg,R,X,SgX,N) :- shown_dir(E,Dr), srcof(E,Dr,S), need(S,Q,Sg), via(S,Q,Sg,R,X,SgX,N).
 
 #show act/3.
 #show switch/3.
