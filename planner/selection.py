@@ -602,6 +602,7 @@ def _no_plan(
         reason += (
             f" (within {request.steps} steps and {request.kb.planner.max_path_length}-rule chains)"
         )
+    reason += _diagnosed(context)
     relaxed = [(s, v) for s, v in assumptions if s not in set(goals) and s.name != "forced_on"]
     alternatives: tuple[Alternative, ...] = ()
     relaxed_outcome = program.solve(relaxed, request.timeout)
@@ -616,6 +617,19 @@ def _no_plan(
         goals=context.goals,
         alternatives=alternatives,
     )
+
+
+def _diagnosed(context: _Context) -> str:
+    """The top diagnosis behind a "no plan" answer, with what the base cites for it (the
+    deviations the goals show come from it; a base may say how the plant rides it out)."""
+    diagnoses = context.diagnosis.diagnoses
+    if not diagnoses or not diagnoses[0].causes:
+        return ""
+    parts = []
+    for cause in diagnoses[0].causes:
+        cites = "; ".join(f'{c.document} #{c.section}: "{c.excerpt}"' for c in cause.citations[:1])
+        parts.append(f"{cause.malfunction} ({cause.title})" + (f" [{cites}]" if cites else ""))
+    return "; diagnosed: " + " + ".join(parts)
 
 
 # --- reasoning summary ---------------------------------------------------------------------------

@@ -10,7 +10,7 @@ import pytest
 
 from opsynth.benchmarks.bench_planner import diagnose_scenario, look_minute, simulate_whole_plant
 from opsynth.knowledge import load_knowledge_base
-from opsynth.planner import diagnose, make_request, plan, qualify_observations
+from opsynth.planner import Unsatisfiable, diagnose, make_request, plan, qualify_observations
 from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
 
 CACHE = json.loads(Path(__file__).with_name("data").joinpath("vam_plant_readings.json").read_text())
@@ -103,3 +103,20 @@ def test_a_moved_set_point_is_put_back(kb):
     assert [(m.element, m.direction.value) for m in result.manipulations] == [("TC140.SV", "up")]
     selection = next(r.summary for r in result.reasoning if r.step == "selection")
     assert "TC140.SV reads down: it was moved" in selection
+
+
+def test_the_o2_supply_loss_has_no_plan_and_says_why_in_plant_terms(kb):
+    """Nothing but the O2 valve raises the O2, and it is fully open; cutting the reaction to
+    save O2 would cool the reactor further: no plan, every fact of the core named with its
+    citation, and the diagnosis with the manual's answer (ride it out)."""
+    observations = qualify_observations(CACHE["o2_feed_loss"]["readings"], kb)
+    assert observations["AC140.MV"].value == "at-high-limit"
+    with pytest.raises(Unsatisfiable) as info:
+        plan(make_request(kb, observations, []))
+    exc = info.value
+    assert len(exc.core) == 3
+    assert "bring AI140.O2 (down) back to normal" in exc.core
+    assert "bring TC140.PV (down) back to normal" in exc.core
+    limit = next(c for c in exc.core if c.startswith("O2-FEED is at its high limit"))
+    assert "AC140 cannot act further up" in limit and "manual #control-structure" in limit
+    assert "diagnosed: o2_feed_loss" in exc.reason and "ride it out in hot recycle" in exc.reason
