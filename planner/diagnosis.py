@@ -3,11 +3,19 @@
 All optimal answer sets of ``diagnose.lp`` are enumerated; each is one diagnosis. Diagnoses
 of equal cost are ranked by the malfunctions' priors. The rule chains come from the shown
 ``chain/8`` atoms, folded from each observation back to the malfunction's root.
+
+The program is ground once per base, current modes and cause limit (``_DiagnosisPrograms``):
+every observable quantity's observation in each direction, and every held reading's frozen
+state, is an assumption, so a request only sets assumptions and solves. Every malfunction is
+then a candidate, not only those within the horizon upstream of a deviation; the others cannot
+explain anything and would only add a cause, so the optimal diagnoses are the same.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -81,33 +89,26 @@ def _cause(
     direction: int,
     observed: dict[str, int],
 ) -> Cause:
-    links: ChainMap = {}
-    for m, d, q, p, r, x, px, n in model.atoms("chain", 8):
-        if value(m) == malfunction and value(d) == direction:
-            links[(str(value(q)), int(value(p)))] = (
-                str(value(r)),
-                str(value(x)),
-                int(value(px)),
-                int(value(n)),
-            )
+    # diagnose.lp types its shown terms (ids strings, signs and depths numbers): read them
+    # directly, and only this cause's
+    def mine(name: str, arity: int) -> list[tuple[Symbol, ...]]:
+        return [
+            a
+            for a in model.atoms(name, arity)
+            if a[0].string == malfunction and a[1].number == direction
+        ]
 
-    absent = {
-        str(value(q))
-        for m, d, q in model.atoms("absent", 3)
-        if value(m) == malfunction and value(d) == direction
+    links: ChainMap = {
+        (q.string, p.number): (r.string, x.string, px.number, n.number)
+        for _m, _d, q, p, r, x, px, n in mine("chain", 8)
     }
+    absent = {q.string for _m, _d, q in mine("absent", 3)}
+    predicted = {q.string: p.number for _m, _d, q, p in mine("predicts", 4)}
 
     def explanations(name: str, use_observed: bool) -> tuple[Explanation, ...]:
         out = []
-        predicted = {
-            str(value(q)): int(value(p))
-            for m, d, q, p in model.atoms("predicts", 4)
-            if value(m) == malfunction and value(d) == direction
-        }
-        for m, d, q in model.atoms(name, 3):
-            if value(m) != malfunction or value(d) != direction:
-                continue
-            quantity = str(value(q))
+        for _m, _d, q in mine(name, 3):
+            quantity = q.string
             sign = observed[quantity] if use_observed else predicted.get(quantity, 0)
             note = ""
             if name == "masked":
@@ -190,26 +191,16 @@ def diagnose(request: PlanRequest) -> DiagnosisResult:
     """
     kb = request.kb
     observed = {kb.tag(tag).quantity: d.sign for tag, d in request.observations}
-    facts = graph_facts(kb) + diagnosis_facts(
-        kb,
-        observed,
-        request.current_modes(),
-        kb.planner.max_path_length,
-        request.causes_limit,
-        frozen=[kb.tag(t).quantity for t in request.frozen],
-    )
-    program = GroundProgram(
-        DIAGNOSIS_ENCODINGS,
-        facts,
-        options=["--opt-mode=optN", "0"],
-        stage="diagnosis",
-        levels=(3, 2, 1),
-    )
-    assumptions = [(atom("obs_on", q, s), True) for q, s in observed.items()]
-    assumptions += [(atom("frozen_on", kb.tag(t).quantity), True) for t in request.frozen]
-    outcome = program.solve(assumptions, request.timeout)
-    if not outcome.satisfiable:
-        raise _unexplained(request, program, assumptions)
+    frozen = {kb.tag(t).quantity for t in request.frozen}
+    program, lock, built = _PROGRAMS.get(kb, request.current_modes(), request.causes_limit)
+    assumptions = [
+        (atom("obs_on", q, d), observed.get(q) == d) for q in program.observable for d in (-1, 0, 1)
+    ]
+    assumptions += [(atom("frozen_on", q), q in frozen) for q in program.holdable]
+    with lock:
+        outcome = program.solve(assumptions, request.timeout)
+        if not outcome.satisfiable:
+            raise _unexplained(request, program, assumptions)
     optimal = [m for m in outcome.models if m.optimal] or list(outcome.models[-1:])
     unique: dict[frozenset[tuple[str, int]], Model] = {}
     for model in optimal:
@@ -243,9 +234,75 @@ def diagnose(request: PlanRequest) -> DiagnosisResult:
     return DiagnosisResult(
         tuple(diagnoses),
         _discriminators(kb, diagnoses, observed_tags),
-        program.ground_s,
+        program.ground_s if built else 0.0,
         outcome.solve_s,
     )
+
+
+class _DiagnosisProgram(GroundProgram):
+    """``diagnose.lp`` ground for one base, mode setting and cause limit, with the observable
+    quantities (``obs_on`` in each direction) and the held readings (``frozen_on``) it takes
+    as assumptions."""
+
+    observable: tuple[str, ...]
+    holdable: tuple[str, ...]
+
+
+class _DiagnosisPrograms:
+    """The ground diagnosis programs of each loaded base (dropped with it; a base is frozen, so
+    they cannot go stale), one per mode setting and cause limit, the latest ``per_base`` kept.
+    A program is used by one call at a time (its lock)."""
+
+    def __init__(self, per_base: int = 8) -> None:
+        self.per_base = per_base
+        self._programs: dict[
+            int, dict[tuple[object, ...], tuple[_DiagnosisProgram, threading.Lock]]
+        ] = {}
+        self._lock = threading.Lock()
+
+    def get(
+        self, kb: KnowledgeBase, modes: dict[str, str], max_causes: int
+    ) -> tuple[_DiagnosisProgram, threading.Lock, bool]:
+        """(program, its lock, whether it was ground by this call)."""
+        key: tuple[object, ...] = (tuple(sorted(modes.items())), max_causes)
+        with self._lock:
+            programs = self._programs.get(id(kb))
+            if programs is None:
+                programs = self._programs[id(kb)] = {}
+                weakref.finalize(kb, self._programs.pop, id(kb), None)
+            found = programs.get(key)
+        if found is not None:
+            return found[0], found[1], False
+        program = _ground(kb, modes, max_causes)
+        entry = (program, threading.Lock())
+        with self._lock:
+            programs[key] = entry
+            while len(programs) > self.per_base:
+                programs.pop(next(iter(programs)))
+        return program, entry[1], True
+
+
+def _ground(kb: KnowledgeBase, modes: dict[str, str], max_causes: int) -> _DiagnosisProgram:
+    observable = tuple(
+        dict.fromkeys(t.quantity for t in kb.tags if t.observability is not Observability.HIDDEN)
+    )
+    holdable = tuple(dict.fromkeys(kb.tag(t).quantity for m in kb.malfunctions for t in m.holds))
+    facts = graph_facts(kb) + diagnosis_facts(
+        kb, {}, modes, kb.planner.max_path_length, max_causes, frozen=holdable
+    )
+    facts += [atom("obs", q, d) for q in observable for d in (-1, 0, 1)]
+    program = _DiagnosisProgram(
+        DIAGNOSIS_ENCODINGS,
+        facts,
+        options=["--opt-mode=optN", "0"],
+        stage="diagnosis",
+        levels=(3, 2, 1),
+    )
+    program.observable, program.holdable = observable, holdable
+    return program
+
+
+_PROGRAMS = _DiagnosisPrograms()
 
 
 def _unexplained(

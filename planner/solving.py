@@ -207,7 +207,9 @@ class GroundProgram:
         def on_core(literals: Sequence[int]) -> None:
             core.extend(literals)
 
-        deadline = self.deadline
+        # the deadline of the call in progress (a program may be reused across calls: the
+        # diagnosis's is ground once per base); the one it was ground under otherwise
+        deadline = _active.get() or self.deadline
         if deadline is not None:
             deadline.enter(step)
             remaining = deadline.check()

@@ -82,7 +82,9 @@ def test_a_spent_deadline_fails_at_once_naming_the_limit(vam) -> None:
         why_not(request, "PC130.MV", deadline=deadline_for(request, deadline_s=1e-9))
     assert info.value.limit == "OPSYNTH_PLANNER_DEADLINE_S=1e-09"
     assert "time limit of 1e-09 s (OPSYNTH_PLANNER_DEADLINE_S=1e-09)" in str(info.value)
-    assert info.value.stage == "grounding for diagnosis"
+    # the first stage: grounding the diagnosis, or solving it when this base's diagnosis
+    # program is ground already (it is ground once per base and mode setting)
+    assert info.value.stage in ("grounding for diagnosis", "solving for diagnosis")
 
 
 def test_the_deadline_is_the_tighter_of_the_base_and_the_cap(vam) -> None:
