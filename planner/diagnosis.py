@@ -4,7 +4,8 @@ All optimal answer sets of ``diagnose.lp`` are enumerated; each is one diagnosis
 of equal cost are ranked by the malfunctions' priors. The rule chains come from the shown
 ``chain/8`` atoms, folded from each observation back to the malfunction's root.
 
-The program is ground once per base, current modes and cause limit (``_DiagnosisPrograms``):
+For a base of at most ``SHARED_UP_TO`` malfunctions the program is ground once per base,
+current modes and cause limit (``_DiagnosisPrograms``; larger bases ground it per request):
 every observable quantity's observation in each direction, and every held reading's frozen
 state, is an assumption, so a request only sets assumptions and solves. Every malfunction is
 then a candidate, not only those within the horizon upstream of a deviation; the others cannot
@@ -192,11 +193,7 @@ def diagnose(request: PlanRequest) -> DiagnosisResult:
     kb = request.kb
     observed = {kb.tag(tag).quantity: d.sign for tag, d in request.observations}
     frozen = {kb.tag(t).quantity for t in request.frozen}
-    program, lock, built = _PROGRAMS.get(kb, request.current_modes(), request.causes_limit)
-    assumptions = [
-        (atom("obs_on", q, d), observed.get(q) == d) for q in program.observable for d in (-1, 0, 1)
-    ]
-    assumptions += [(atom("frozen_on", q), q in frozen) for q in program.holdable]
+    program, lock, built, assumptions = _program(request, observed, frozen)
     with lock:
         outcome = program.solve(assumptions, request.timeout)
         if not outcome.satisfiable:
@@ -237,6 +234,47 @@ def diagnose(request: PlanRequest) -> DiagnosisResult:
         program.ground_s if built else 0.0,
         outcome.solve_s,
     )
+
+
+SHARED_UP_TO = 64
+"""Bases with at most this many malfunctions ground the diagnosis once (every malfunction a
+candidate); larger ones ground it per request, with the candidates within the horizon upstream
+of a deviation (all 4,000 malfunctions of the generated 10,000-element base would take a
+minute and gigabytes to ground)."""
+
+
+def _program(
+    request: PlanRequest, observed: dict[str, int], frozen: set[str]
+) -> tuple[GroundProgram, threading.Lock, bool, list[tuple[Symbol, bool]]]:
+    """(program, its lock, whether this call ground it, the assumptions of the request)."""
+    kb = request.kb
+    if len(kb.malfunctions) <= SHARED_UP_TO:
+        shared, lock, built = _PROGRAMS.get(kb, request.current_modes(), request.causes_limit)
+        assumptions = [
+            (atom("obs_on", q, d), observed.get(q) == d)
+            for q in shared.observable
+            for d in (-1, 0, 1)
+        ]
+        assumptions += [(atom("frozen_on", q), q in frozen) for q in shared.holdable]
+        return shared, lock, built, assumptions
+    facts = graph_facts(kb) + diagnosis_facts(
+        kb,
+        observed,
+        request.current_modes(),
+        kb.planner.max_path_length,
+        request.causes_limit,
+        frozen=sorted(frozen),
+    )
+    program = GroundProgram(
+        DIAGNOSIS_ENCODINGS,
+        facts,
+        options=["--opt-mode=optN", "0"],
+        stage="diagnosis",
+        levels=(3, 2, 1),
+    )
+    assumptions = [(atom("obs_on", q, s), True) for q, s in observed.items()]
+    assumptions += [(atom("frozen_on", q), True) for q in sorted(frozen)]
+    return program, threading.Lock(), True, assumptions
 
 
 class _DiagnosisProgram(GroundProgram):
