@@ -337,6 +337,9 @@ def _ground(kb: KnowledgeBase, modes: dict[str, str], max_causes: int) -> _Diagn
         levels=(3, 2, 1),
     )
     program.observable, program.holdable = observable, holdable
+    # reused by later calls: each solve draws on the deadline of its own call, never on the
+    # one this grounding ran under
+    program.deadline = None
     return program
 
 

@@ -4,6 +4,7 @@ unsat-core loop; in a child process, killed at the deadline and held to a memory
 from __future__ import annotations
 
 import os
+import time
 
 import pytest
 
@@ -155,3 +156,20 @@ def test_a_child_that_dies_is_a_clear_error() -> None:
     with pytest.raises(PlannerProcessError) as info:
         PlannerProcess().call(os.abort, (), Deadline(30))
     assert "ended without an answer (signal SIGABRT)" in str(info.value)
+
+
+def test_a_reused_diagnosis_does_not_inherit_an_earlier_calls_deadline(vam) -> None:
+    """The diagnosis program is ground once per base; a later call must not fail on the
+    deadline the grounding ran under (spent by then), and does fail on its own."""
+    from opsynth.planner import diagnosis
+    from opsynth.planner.solving import within
+
+    request = make_request(vam, MAL03, ["PC130.PV"])
+    diagnosis._PROGRAMS._programs.pop(id(vam), None)  # ground it under the deadline below
+    grounding = Deadline(30.0)
+    with within(grounding):
+        first = diagnosis.diagnose(request)
+    grounding.at = time.monotonic() - 1  # that call's deadline is spent now
+    assert diagnosis.diagnose(request).diagnoses == first.diagnoses
+    with within(Deadline(30.0, at=time.monotonic() - 1)), pytest.raises(PlanningTimeoutError):
+        diagnosis.diagnose(request)
