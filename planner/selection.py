@@ -561,9 +561,13 @@ def _reason(
                 chain = _oriented(fold_chain(kb, links.get((element, dr), {}), goal, relative), dr)
                 break
     elif entry.evidence is Evidence.CHAIN_TO_QUANTITY:
+        # the side effect belongs to the option direction whose chain reaches the quantity
+        # moving that way (an element may serve one goal up and another down)
         quantity, p = str(raw["quantity"]), int(str(raw["direction"]))
-        for dr, _g, _n in options.get(element, [])[:1]:
+        for dr in dict.fromkeys(dr for dr, _g, _n in options.get(element, [])):
             chain = _oriented(fold_chain(kb, links.get((element, dr), {}), quantity, p * dr), dr)
+            if chain:
+                break
     return Reason(entry.code, text, chain)
 
 
@@ -598,6 +602,7 @@ def _no_plan(
         reason += (
             f" (within {request.steps} steps and {request.kb.planner.max_path_length}-rule chains)"
         )
+    reason += _diagnosed(context)
     relaxed = [(s, v) for s, v in assumptions if s not in set(goals) and s.name != "forced_on"]
     alternatives: tuple[Alternative, ...] = ()
     relaxed_outcome = program.solve(relaxed, request.timeout)
@@ -612,6 +617,19 @@ def _no_plan(
         goals=context.goals,
         alternatives=alternatives,
     )
+
+
+def _diagnosed(context: _Context) -> str:
+    """The top diagnosis behind a "no plan" answer, with what the base cites for it (the
+    deviations the goals show come from it; a base may say how the plant rides it out)."""
+    diagnoses = context.diagnosis.diagnoses
+    if not diagnoses or not diagnoses[0].causes:
+        return ""
+    parts = []
+    for cause in diagnoses[0].causes:
+        cites = "; ".join(f'{c.document} #{c.section}: "{c.excerpt}"' for c in cause.citations[:1])
+        parts.append(f"{cause.malfunction} ({cause.title})" + (f" [{cites}]" if cites else ""))
+    return "; diagnosed: " + " + ".join(parts)
 
 
 # --- reasoning summary ---------------------------------------------------------------------------

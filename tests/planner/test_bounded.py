@@ -4,6 +4,7 @@ unsat-core loop; in a child process, killed at the deadline and held to a memory
 from __future__ import annotations
 
 import os
+import time
 
 import pytest
 
@@ -82,7 +83,9 @@ def test_a_spent_deadline_fails_at_once_naming_the_limit(vam) -> None:
         why_not(request, "PC130.MV", deadline=deadline_for(request, deadline_s=1e-9))
     assert info.value.limit == "OPSYNTH_PLANNER_DEADLINE_S=1e-09"
     assert "time limit of 1e-09 s (OPSYNTH_PLANNER_DEADLINE_S=1e-09)" in str(info.value)
-    assert info.value.stage == "grounding for diagnosis"
+    # the first stage: grounding the diagnosis, or solving it when this base's diagnosis
+    # program is ground already (it is ground once per base and mode setting)
+    assert info.value.stage in ("grounding for diagnosis", "solving for diagnosis")
 
 
 def test_the_deadline_is_the_tighter_of_the_base_and_the_cap(vam) -> None:
@@ -153,3 +156,20 @@ def test_a_child_that_dies_is_a_clear_error() -> None:
     with pytest.raises(PlannerProcessError) as info:
         PlannerProcess().call(os.abort, (), Deadline(30))
     assert "ended without an answer (signal SIGABRT)" in str(info.value)
+
+
+def test_a_reused_diagnosis_does_not_inherit_an_earlier_calls_deadline(vam) -> None:
+    """The diagnosis program is ground once per base; a later call must not fail on the
+    deadline the grounding ran under (spent by then), and does fail on its own."""
+    from opsynth.planner import diagnosis
+    from opsynth.planner.solving import within
+
+    request = make_request(vam, MAL03, ["PC130.PV"])
+    diagnosis._PROGRAMS._programs.pop(id(vam), None)  # ground it under the deadline below
+    grounding = Deadline(30.0)
+    with within(grounding):
+        first = diagnosis.diagnose(request)
+    grounding.at = time.monotonic() - 1  # that call's deadline is spent now
+    assert diagnosis.diagnose(request).diagnoses == first.diagnoses
+    with within(Deadline(30.0, at=time.monotonic() - 1)), pytest.raises(PlanningTimeoutError):
+        diagnosis.diagnose(request)

@@ -10,11 +10,12 @@ import pytest
 
 from opsynth.benchmarks.bench_planner import diagnose_scenario, look_minute, simulate_whole_plant
 from opsynth.knowledge import load_knowledge_base
-from opsynth.planner import diagnose, make_request, plan, qualify_observations
+from opsynth.planner import Unsatisfiable, diagnose, make_request, plan, qualify_observations
 from opsynth.simulator.vam.signals import SIGNALS_BY_TAG
 
 CACHE = json.loads(Path(__file__).with_name("data").joinpath("vam_plant_readings.json").read_text())
-SILENT = {"analyser_bottoms_hold", "analyser_gas_hold", "tc140_freeze"}
+# Steady at every reading: only their trend, exactly flat while the plant moves, shows them.
+FROZEN = {"analyser_bottoms_hold", "analyser_gas_hold", "tc140_freeze"}
 # A tie on every reading of the base (each a single-cause explanation of the same signs; the
 # prior ranks the header pressure first): only the valve's stem position, a field check, tells
 # a stuck PCV101 from a header pressure rise. Measured, kept visible.
@@ -26,25 +27,35 @@ def kb():
     return load_knowledge_base("vam-plant", known_tags=SIGNALS_BY_TAG)
 
 
-# Every scenario that shows a symptom (the three silent ones are checked below).
-CHECKED = sorted(set(CACHE) - SILENT)
-
-
-@pytest.mark.parametrize("name", CHECKED)
+@pytest.mark.parametrize("name", sorted(CACHE))
 def test_true_cause_is_diagnosed_within_its_measured_rank(kb, name):
     observations = qualify_observations(CACHE[name]["readings"], kb)
-    result = diagnose(make_request(kb, observations, []))
+    result = diagnose(make_request(kb, observations, [], frozen=CACHE[name]["frozen"]))
     ranked = [d.malfunctions for d in result.diagnoses]
     rank = next(i + 1 for i, m in enumerate(ranked) if name in m)
     assert rank == TIED.get(name, 1), ranked
 
 
-@pytest.mark.parametrize("name", sorted(SILENT))
-def test_silent_scenarios_say_what_to_check(kb, name):
-    assert CACHE[name]["look_min"] is None
-    out = diagnose_scenario(name, CACHE[name]["readings"], kb)
+@pytest.mark.parametrize("name", sorted(FROZEN))
+def test_a_frozen_measurement_is_diagnosed_as_the_hold(kb, name):
+    """Nothing reads off normal; the held readings, flat for 10 minutes while the plant moves,
+    are explained by the malfunction that holds them, and by nothing else."""
+    entry = CACHE[name]
+    assert entry["look_min"] == 10 and entry["frozen"]
+    observations = qualify_observations(entry["readings"], kb)
+    assert all(r.value == "normal" for r in observations.values())
+    result = diagnose(make_request(kb, observations, [], frozen=entry["frozen"]))
+    assert [d.malfunctions for d in result.diagnoses] == [(name,)]
+    cause = result.diagnoses[0].causes[0]
+    assert sorted(e.tag for e in cause.explains) == sorted(entry["frozen"])
+    assert not cause.contradictions
+
+
+def test_without_the_trend_a_hold_is_silent_and_says_what_to_check(kb):
+    """The same steady readings without the frozen trend: no symptom, and the base's check."""
+    out = diagnose_scenario("tc140_freeze", CACHE["tc140_freeze"]["readings"], kb, repeats=1)
     assert out["silent"] and out["rank"] is None
-    assert "check" in out["cannot_separate"] or "compare" in out["cannot_separate"]
+    assert "compare TC140.PV with a second thermocouple" in out["cannot_separate"]
 
 
 def test_cache_matches_a_fresh_simulation(kb):
@@ -92,3 +103,20 @@ def test_a_moved_set_point_is_put_back(kb):
     assert [(m.element, m.direction.value) for m in result.manipulations] == [("TC140.SV", "up")]
     selection = next(r.summary for r in result.reasoning if r.step == "selection")
     assert "TC140.SV reads down: it was moved" in selection
+
+
+def test_the_o2_supply_loss_has_no_plan_and_says_why_in_plant_terms(kb):
+    """Nothing but the O2 valve raises the O2, and it is fully open; cutting the reaction to
+    save O2 would cool the reactor further: no plan, every fact of the core named with its
+    citation, and the diagnosis with the manual's answer (ride it out)."""
+    observations = qualify_observations(CACHE["o2_feed_loss"]["readings"], kb)
+    assert observations["AC140.MV"].value == "at-high-limit"
+    with pytest.raises(Unsatisfiable) as info:
+        plan(make_request(kb, observations, []))
+    exc = info.value
+    assert len(exc.core) == 3
+    assert "bring AI140.O2 (down) back to normal" in exc.core
+    assert "bring TC140.PV (down) back to normal" in exc.core
+    limit = next(c for c in exc.core if c.startswith("O2-FEED is at its high limit"))
+    assert "AC140 cannot act further up" in limit and "manual #control-structure" in limit
+    assert "diagnosed: o2_feed_loss" in exc.reason and "ride it out in hot recycle" in exc.reason
