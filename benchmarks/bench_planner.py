@@ -32,10 +32,10 @@ from opsynth.planner import (
     Unsatisfiable,
     frozen_tags,
     make_request,
+    moving_tags,
     plan,
     qualify_observations,
 )
-from opsynth.planner.qualify import FROZEN_MIN
 
 TARGETS_S = {"vam-feed": 0.2, "generated-1000": 5.0, "generated-10000": 5.0}
 GENERATED_AT_SCALE = 10_000
@@ -116,17 +116,10 @@ WHOLE_PLANT_TARGETS = {"rank1_fraction": 0.8, "median_planning_s": 0.2}
 Rows = list[dict[str, float]]
 
 
-def live_tags(normal: Rows, minute: int, minutes: int = FROZEN_MIN) -> set[str]:
-    """The tags whose reading changes in normal operation over the ``minutes`` up to ``minute``
-    (``normal[k]``: the unfaulted plant k minutes after the same start)."""
-    window = normal[max(0, minute - minutes) : minute + 1]
-    return {tag for tag in window[0] if len({row[tag] for row in window}) > 1}
-
-
 def frozen_at(rows: Rows, minute: int, kb: KnowledgeBase, normal: Rows) -> tuple[str, ...]:
     """The measurements of ``kb`` frozen at ``minute`` (``planner.frozen_tags`` over the rows up
     to it), among those that move in normal operation over the same minutes."""
-    return frozen_tags(rows[: minute + 1], kb, live=live_tags(normal, minute))
+    return frozen_tags(rows[: minute + 1], kb, live=moving_tags(normal[: minute + 1]))
 
 
 def look_minute(rows: Rows, kb: KnowledgeBase, normal: Rows | None = None) -> int | None:

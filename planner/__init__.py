@@ -31,6 +31,7 @@ from opsynth.planner.explanation import (
 )
 from opsynth.planner.qualify import (
     frozen_tags,
+    moving_tags,
     qualify_observations,
     qualify_reading,
     qualify_readings,
@@ -71,6 +72,7 @@ __all__ = [
     "diagnose",
     "frozen_tags",
     "make_request",
+    "moving_tags",
     "plan",
     "qualify_observations",
     "qualify_reading",

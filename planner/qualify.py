@@ -68,6 +68,18 @@ def frozen_tags(
     return tuple(flat) if flat and moving * 2 > len(candidates) - 1 else ()
 
 
+def moving_tags(
+    history: Sequence[Mapping[str, float]], minutes: int = FROZEN_MIN
+) -> frozenset[str]:
+    """The tags whose reading changes over the last ``minutes`` snapshots of ``history`` (one
+    plant minute apart, oldest first): in the rows of normal operation, the tags
+    :func:`frozen_tags` may call frozen (its ``live``)."""
+    window = history[-(minutes + 1) :]
+    if not window:
+        return frozenset()
+    return frozenset(tag for tag in window[0] if len({row[tag] for row in window}) > 1)
+
+
 def qualify_reading(value: float, normal: float, band: float) -> Direction:
     """up if ``value`` lies above ``normal + band``, down below ``normal - band``, else normal."""
     if value > normal + band:

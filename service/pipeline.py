@@ -38,7 +38,9 @@ from opsynth.planner import (
     PlanningLimitError,
     Unsatisfiable,
     bounded,
+    frozen_tags,
     make_request,
+    moving_tags,
     qualify_readings,
 )
 from opsynth.planner.explanation import Manipulation, WhyNot
@@ -153,26 +155,45 @@ def observe(
 
     A ``target`` inside its band at the end of the watch is qualified by the forecast of PID
     alone over HORIZON_MIN (:func:`forecast`, on ``objective``, default the plant's seed-style
-    objective on ``target``): off-normal when it loses more than ``act_threshold``."""
+    objective on ``target``): off-normal when it loses more than ``act_threshold``.
+
+    Where a malfunction of ``kb`` holds a reading (``holds``), the watch's trend is also read
+    for frozen measurements (``planner.frozen_tags``: flat for FROZEN_MIN minutes while the
+    plant moves), judged against the plant in normal operation over the same minutes (run
+    alongside): ``Observed.frozen``."""
     definition = resolve_plant(plant)
     at = max(values.get("start_min", 0.0), OBSERVE_AFTER_MIN)
     running, _, _ = prepare(scenario, {**values, "start_min": at}, plant=definition)
+    reference = None
+    if any(m.holds for m in kb.malfunctions) and "normal" in definition.scenarios:
+        reference, _, _ = prepare("normal", {"start_min": at}, plant=definition)
+    trend: list[dict[str, float]] = []
+    normal: list[dict[str, float]] = []
     for k in range(WATCH_MIN + 1):
         readings = {tag: float(v[0]) for tag, v in running.read().items()}
+        trend.append(readings)
+        if reference is not None:
+            normal.append({tag: float(v[0]) for tag, v in reference.read().items()})
         qualified = qualify_readings(readings, kb)
         inside = qualified.get(target, Direction.NORMAL) is Direction.NORMAL
         if k == WATCH_MIN or not inside:
             seen = {t: readings[t] for t in qualified}
+            frozen = (
+                frozen_tags(trend, kb, live=moving_tags(normal)) if reference is not None else ()
+            )
+            frozen = tuple(t for t in frozen if t in qualified)
             if not inside:
-                return Observed(at + k, seen, dict(qualified))
+                return Observed(at + k, seen, dict(qualified), frozen=frozen)
             goal = objective or Objective.for_plant(
                 definition.id, target=target, normal=definition.signal(target).normal
             )
             ahead = forecast(running, goal, at + k, act_threshold, definition.signal(target).unit)
             if ahead.act and target in qualified:
                 qualified[target] = ahead.direction
-            return Observed(at + k, seen, dict(qualified), ahead)
+            return Observed(at + k, seen, dict(qualified), ahead, frozen)
         running.advance(1.0)
+        if reference is not None:
+            reference.advance(1.0)
     raise AssertionError("unreachable")  # pragma: no cover
 
 
@@ -306,7 +327,11 @@ def run_pipeline(
         given = {tag for tag, _ in operator}
         simulated = [(t, d) for t, d in seen.qualified.items() if t not in given]
         plan_request = make_request(
-            kb, [*simulated, *operator], [objective.target], equipment=req.equipment
+            kb,
+            [*simulated, *operator],
+            [objective.target],
+            equipment=req.equipment,
+            frozen=[t for t in seen.frozen if t not in given],
         )
         deadline = planner.deadline(plan_request)
         if req.force_element:

@@ -56,12 +56,14 @@ class Observed:
     """What the planner was given: the readings at ``at_min`` after the onset (display
     units) of the tags the knowledge base qualifies, and their qualification; ``forecast``
     when the objective's target was inside its band then (what PID alone would lose, which
-    decided whether to act; None when the reading itself was outside the band)."""
+    decided whether to act; None when the reading itself was outside the band); ``frozen``,
+    the measurements that read frozen over the watch (flat while the plant moved)."""
 
     at_min: float
     readings: dict[str, float]
     qualified: dict[str, Direction]
     forecast: Forecast | None = None
+    frozen: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -166,3 +166,18 @@ def test_a_whole_plant_scenario_holds_its_own_target_unless_the_request_names_on
     assert objective_for(named, plant).target == "PC130.PV"
     feed = SynthesizeCreate.model_validate({"scenario": MAL03})
     assert objective_for(feed, get_plant("vam-feed-section")).target == "PC130.PV"
+
+
+def test_a_frozen_transmitter_is_read_from_the_watch_and_diagnosed(tiny_kb):
+    plant = get_plant("vam-plant")
+    kb = load_source("vam-plant")
+    values = plant.scenario("tc140_freeze").resolve({})
+    seen = observe("tc140_freeze", values, kb, "PC130.PV", plant)
+    # nothing leaves its band: the whole watch is read, and TC140.PV alone stayed flat in it
+    assert all(d == "normal" for d in seen.qualified.values())
+    assert seen.frozen == ("TC140.PV",)
+    result = plan(make_request(kb, seen.qualified, ["PC130.PV"], frozen=seen.frozen))
+    assert result.diagnosis[0].malfunctions == ("tc140_freeze",)
+    # a base none of whose malfunctions holds a reading is not read for frozen ones
+    mal03 = plant.scenario("mal03").resolve({"magnitude": 1.2})
+    assert observe("mal03", mal03, tiny_kb, "PC130.PV", plant).frozen == ()

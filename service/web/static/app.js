@@ -1557,6 +1557,10 @@ function observationsBlock(obs) {
     moved.length
       ? el("ul", { class: "readings" }, moved.map(([t, d]) => el("li", {}, el("span", { class: "mono", text: t }), `${reading(t)} `, el("strong", { text: d }))))
       : el("p", { text: "every reading inside its normal band." }),
+    obs.frozen?.length
+      ? el("p", { class: "frozen" }, "frozen (flat while the plant moves): ",
+        obs.frozen.map((t, i) => [i ? ", " : "", el("span", { class: "mono", text: t }), reading(t)]))
+      : null,
     obs.forecast ? el("p", { class: "forecast", text: obs.forecast.text }) : null);
 }
 
