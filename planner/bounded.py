@@ -25,19 +25,31 @@ and forks each child from it: a call costs a fork and the pickling of the reques
 answer, not an interpreter start. In the API server the fork server is the job backend's (it
 has imported the whole pipeline; the memory limit counts from what the child starts with);
 a process with none starts one that imports just the planner (:meth:`PlannerProcess.warm`,
-before any deadline starts). A caller whose other threads hold nothing the child needs may
-fork directly (``start_method="fork"``: the pipeline's worker does). A child ends itself if
-its caller ends, or is stopped well past the deadline.
+before any deadline starts). A child ends itself if its caller ends, or is stopped well past
+the deadline.
+
+A job's worker has a :class:`PlannerServer` of its own instead (:func:`start_server`, called
+as the worker starts, while it has one thread): a child forked from it at once, which stays
+single-threaded and forks one planner child per call. So a planner child is never forked
+from a process whose other threads (heartbeat, database, logging, torch) may hold a lock at
+that moment, and a job pays a fork per call, not a fork server's start (an interpreter and
+the planner's imports: 0.4 s of CPU). ``start_method="fork"`` forks from the caller itself,
+for callers that know their other threads hold nothing the child needs.
 """
 
 from __future__ import annotations
 
 import contextlib
+import gc
 import logging
+import mmap
 import multiprocessing
 import os
+import pickle
 import resource
 import signal
+import socket
+import struct
 import threading
 import time
 import traceback
@@ -282,42 +294,277 @@ def _signal_name(code: int | None) -> str:
         return f"signal {-code}"
 
 
+class _Child:
+    """A running planner child as :meth:`PlannerProcess.call` sees it: a multiprocessing
+    process, or one a :class:`PlannerServer` forked (see ``_ServedChild``)."""
+
+    def __init__(self, proc: multiprocessing.process.BaseProcess, used: Any) -> None:
+        self.proc = proc
+        self._used = used
+        self.pid = proc.pid
+
+    @property
+    def exitcode(self) -> int | None:
+        return self.proc.exitcode
+
+    def kill(self) -> None:
+        self.proc.kill()
+
+    def join(self, timeout: float | None = None) -> None:
+        self.proc.join(timeout)
+
+    def is_alive(self) -> bool:
+        return self.proc.is_alive()
+
+    def used(self) -> int:
+        """Bytes of address space the child added, at most (its watch thread's reckoning)."""
+        return int(self._used.value)
+
+
+class _SharedInt:
+    """An integer in shared memory (an anonymous shared mapping made before the fork), with
+    the ``value`` of a ``multiprocessing.Value``."""
+
+    def __init__(self, memory: mmap.mmap) -> None:
+        self._memory = memory
+
+    @property
+    def value(self) -> int:
+        return int(struct.unpack_from("q", self._memory)[0])
+
+    @value.setter
+    def value(self, v: int) -> None:
+        struct.pack_into("q", self._memory, 0, v)
+
+
+def _threads() -> int:
+    """Threads of this process, native ones included (from /proc), else Python's count."""
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        return threading.active_count()
+
+
+def _run_served(fd: int, payload: bytes, used: mmap.mmap) -> None:
+    conn = Connection(fd, readable=False)
+    target, args, limit, memory_mb, level, caller = pickle.loads(payload)
+    _child(conn, target, args, limit, memory_mb, level, _SharedInt(used), caller)
+
+
+def _serve(sock: socket.socket) -> None:
+    """The planner server's loop: per call, the write end of the answer's pipe (passed as a
+    file descriptor) and the pickled call; fork a child that runs it, tell its pid, wait for
+    it, tell its exit code and the memory it added. It ends when its caller closes the socket
+    (or ends). It never starts a thread and never unpickles a call itself."""
+    conn = Connection(os.dup(sock.fileno()))
+    # what this process holds (the worker's imports) is left out of the children's garbage
+    # collections, which would otherwise touch, and so copy, every page of it
+    gc.freeze()
+    while True:
+        data, fds, _, _ = socket.recv_fds(sock, 1, 1)
+        if not data or not fds:
+            return
+        payload = conn.recv_bytes()
+        used = mmap.mmap(-1, 8)
+        pid = os.fork()
+        if pid == 0:  # the planner child
+            code = 0
+            try:
+                sock.close()
+                conn.close()
+                _run_served(fds[0], payload, used)
+            except BaseException:
+                code = 1
+            os._exit(code)
+        os.close(fds[0])
+        conn.send(pid)
+        _, status = os.waitpid(pid, 0)
+        conn.send((os.waitstatus_to_exitcode(status), _SharedInt(used).value))
+        used.close()
+
+
+class _ServedChild(_Child):
+    """A planner child a :class:`PlannerServer` forked: killed by pid, its end (exit code,
+    memory added) told by the server, which reaps it."""
+
+    def __init__(self, server: Connection, pid: int, answer: Connection) -> None:
+        self._server = server
+        self.pid: int | None = pid
+        self._pid = pid
+        self.answer = answer  # the read end of the child's pipe
+        self._exitcode: int | None = None
+        self._added = 0
+        self._ended = False
+
+    @property
+    def exitcode(self) -> int | None:
+        return self._exitcode
+
+    def kill(self) -> None:
+        self.join(0)
+        if not self._ended:  # not reaped yet, so the pid is still the child's
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self._pid, signal.SIGKILL)
+
+    def join(self, timeout: float | None = None) -> None:
+        if self._ended:
+            return
+        try:
+            if timeout is not None and not self._server.poll(timeout):
+                return
+            self._exitcode, self._added = self._server.recv()
+        except (EOFError, OSError):  # the server has gone: so has the child
+            pass
+        self._ended = True
+
+    def is_alive(self) -> bool:
+        self.join(0)
+        return not self._ended
+
+    def used(self) -> int:
+        self.join(1.0)
+        return self._added
+
+
+class PlannerServer:
+    """A single-threaded child of this process that forks one planner child per call (see
+    the module docstring). Start it while this process has one thread: its children are
+    forks of it, so of this process as it was then. It ends when :meth:`close` is called
+    or this process ends. Calls through one server run one at a time."""
+
+    def __init__(self, *, require_one_thread: bool = True) -> None:
+        threads = _threads()
+        if require_one_thread and threads > 1:
+            raise RuntimeError(
+                f"a planner server is started while its process has one thread ({threads} now)"
+            )
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        pid = os.fork()
+        if pid == 0:  # the server
+            code = 0
+            try:
+                ours.close()
+                _serve(theirs)
+            except BaseException:
+                code = 1
+            os._exit(code)
+        theirs.close()
+        self.pid = pid
+        self.owner = os.getpid()
+        self._sock = ours
+        self._conn = Connection(os.dup(ours.fileno()))
+        self.lock = threading.Lock()
+        self._closed = False
+
+    def alive(self) -> bool:
+        """Whether the server runs (and is this process's: a fork's copy is not)."""
+        if self._closed or os.getpid() != self.owner:
+            return False
+        try:
+            done, _ = os.waitpid(self.pid, os.WNOHANG)
+        except ChildProcessError:
+            return False
+        return done == 0
+
+    def start(self, call: tuple[Any, ...]) -> _ServedChild:
+        """Fork a planner child for ``call`` (``_child``'s arguments but the first and the
+        shared counter); the caller holds :attr:`lock` until the child has ended."""
+        payload = pickle.dumps(call)
+        answer_r, answer_w = os.pipe()
+        try:
+            try:
+                socket.send_fds(self._sock, [b"c"], [answer_w])
+                self._conn.send_bytes(payload)
+                pid = self._conn.recv()
+            finally:
+                os.close(answer_w)
+        except (EOFError, OSError) as exc:
+            os.close(answer_r)
+            raise PlannerProcessError(f"the planner server {self.pid} has ended ({exc})") from exc
+        return _ServedChild(self._conn, pid, Connection(answer_r, writable=False))
+
+    def close(self) -> None:
+        """End the server (it ends by itself when this process does)."""
+        if self._closed or os.getpid() != self.owner:
+            return
+        self._closed = True
+        self._conn.close()
+        self._sock.close()
+        with contextlib.suppress(ChildProcessError):
+            os.waitpid(self.pid, 0)
+
+
+_server: PlannerServer | None = None
+# the multiprocessing fork server known to have finished its imports (its pid)
+_ready_forkserver: int | None = None
+
+
+def start_server() -> PlannerServer | None:
+    """Start this process's planner server, if it has none (a job's worker calls this first,
+    while it has one thread); None, with a warning, if it cannot (other threads run)."""
+    global _server
+    if _server is not None and _server.alive():
+        return _server
+    try:
+        _server = PlannerServer()
+    except (RuntimeError, OSError) as exc:
+        logger.warning("no planner server in process %d: %s", os.getpid(), exc)
+        _server = None
+    return _server
+
+
+def this_server() -> PlannerServer | None:
+    """This process's planner server (:func:`start_server`) if it runs, else None."""
+    server = _server
+    return server if server is not None and server.alive() else None
+
+
 class PlannerProcess:
     """Planner calls in a child process, killed at their deadline, with ``memory_mb`` MB of
     address space to grow by (None: no memory limit); ``deadline_s`` caps each call's
-    deadline (None: the request's own timeout alone). See the module docstring."""
+    deadline (None: the request's own timeout alone). The children come from ``server`` when
+    given (a :class:`PlannerServer`), else from ``start_method``'s multiprocessing context.
+    See the module docstring."""
 
     def __init__(
         self,
         deadline_s: float | None = None,
         memory_mb: int | None = None,
         start_method: str = "forkserver",
+        server: PlannerServer | None = None,
     ) -> None:
         self.deadline_s = deadline_s
         self.memory_mb = memory_mb
+        self.server = server
         self._ctx = multiprocessing.get_context(start_method)
         self.last_pid: int | None = None  # the child of the latest call (for tests, logs)
 
     def warm(self) -> None:
-        """Start the fork server if it is not running (a cold start imports the planner in
-        it: a few tenths of a second, which no deadline should pay)."""
-        if self._ctx.get_start_method() != "forkserver":
+        """Start the fork server if it is not running, and wait until it is ready (a cold
+        start imports the planner in it, a few tenths of a second; the job backend's imports
+        the pipeline, seconds: no deadline should pay either)."""
+        global _ready_forkserver
+        if self.server is not None or self._ctx.get_start_method() != "forkserver":
             return
         from multiprocessing import forkserver
 
         server = forkserver._forkserver
-        if getattr(server, "_forkserver_pid", None) is not None:
-            # running already: it keeps its preload (the job backend's has imported the whole
-            # pipeline, the planner with it)
+        running = getattr(server, "_forkserver_pid", None)
+        if running is not None and running == _ready_forkserver:
             return
-        # a new one imports the planner (and "__main__", multiprocessing's default, which
-        # Python 3.11 skips: each child runs the main module's top level, as spawned ones do);
-        # one child waits for its imports to finish
-        self._ctx.set_forkserver_preload(["__main__", "opsynth.planner"])
-        forkserver.ensure_running()
+        if running is None:
+            # a new one imports the planner (and "__main__", multiprocessing's default, which
+            # Python 3.11 skips: each child runs the main module's top level, as spawned
+            # ones do)
+            self._ctx.set_forkserver_preload(["__main__", "opsynth.planner"])
+            forkserver.ensure_running()
+        # else it keeps its preload (the job backend's has imported the whole pipeline, the
+        # planner with it), which it may still be importing; either way one child waits for
+        # the imports to finish
         proc = self._ctx.Process(target=os.getpid)  # type: ignore[attr-defined]
         proc.start()
         proc.join()
+        _ready_forkserver = getattr(server, "_forkserver_pid", None)
 
     def deadline(self, request: PlanRequest) -> Deadline:
         """The one deadline for a planning call (or stage) on ``request``, started now, after
@@ -358,12 +605,16 @@ class PlannerProcess:
         name in the child (a module-level function of ``opsynth.planner``: the fork server
         has imported the planner, nothing else)."""
         deadline.check("the start of the planner process")
-        self.warm()
-        parent_conn, child_conn = self._ctx.Pipe(duplex=False)
         level = logging.getLogger("opsynth").getEffectiveLevel()
         limit = (deadline.seconds, deadline.limit, deadline.remaining())
-        used = self._ctx.Value("q", 0, lock=False)  # bytes the child added (shared memory)
         caller = (os.getpid(), _identity(os.getpid()))
+        if self.server is not None:
+            with self.server.lock:
+                served = self.server.start((target, args, limit, self.memory_mb, level, caller))
+                return self._finish(served.answer, served, deadline)
+        self.warm()
+        parent_conn, child_conn = self._ctx.Pipe(duplex=False)
+        used = self._ctx.Value("q", 0, lock=False)  # bytes the child added (shared memory)
         proc = self._ctx.Process(  # type: ignore[attr-defined]
             target=_child,
             args=(child_conn, target, args, limit, self.memory_mb, level, used, caller),
@@ -371,38 +622,35 @@ class PlannerProcess:
             daemon=False,
         )
         proc.start()
-        self.last_pid = proc.pid
         child_conn.close()
-        try:
-            return self._answer(parent_conn, proc, deadline, used)
-        finally:
-            if proc.is_alive():
-                proc.kill()
-            proc.join()
-            parent_conn.close()
+        return self._finish(parent_conn, _Child(proc, used), deadline)
 
-    def _answer(
-        self,
-        conn: Connection,
-        proc: multiprocessing.process.BaseProcess,
-        deadline: Deadline,
-        used: Any,
-    ) -> Any:
+    def _finish(self, conn: Connection, child: _Child, deadline: Deadline) -> Any:
+        self.last_pid = child.pid
+        try:
+            return self._answer(conn, child, deadline)
+        finally:
+            if child.is_alive():
+                child.kill()
+            child.join()
+            conn.close()
+
+    def _answer(self, conn: Connection, child: _Child, deadline: Deadline) -> Any:
         stage = "the start of the planner process"
         while True:
             left = deadline.remaining() + KILL_GRACE_S
             if left <= 0 or not conn.poll(left):
-                proc.kill()  # grounding cannot be interrupted: the child goes, whatever it does
+                child.kill()  # grounding cannot be interrupted: the child goes, whatever it does
                 raise PlanningTimeoutError(stage, deadline.seconds, deadline.limit)
             try:
                 kind, payload = conn.recv()
             except EOFError:
-                proc.join(1.0)
+                child.join(1.0)
                 memory_mb = self.memory_mb
-                if memory_mb and used.value >= _NEAR_LIMIT * memory_mb * 2**20:
+                if memory_mb and child.used() >= _NEAR_LIMIT * memory_mb * 2**20:
                     raise PlanningMemoryError(stage, memory_mb, _memory(memory_mb)) from None
                 raise PlannerProcessError(
-                    f"the planner process ended without an answer ({_signal_name(proc.exitcode)})"
+                    f"the planner process ended without an answer ({_signal_name(child.exitcode)})"
                     f" during {stage}"
                     + (f" (memory limit {_memory(self.memory_mb)})" if self.memory_mb else "")
                 ) from None
@@ -426,8 +674,11 @@ __all__ = [
     "DEADLINE_SETTING",
     "MEMORY_SETTING",
     "PlannerProcess",
+    "PlannerServer",
     "deadline_for",
     "next_plans",
     "plan",
+    "start_server",
+    "this_server",
     "why_not",
 ]

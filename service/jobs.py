@@ -324,13 +324,21 @@ def _stopped(pid: int) -> bool:
 
 
 def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs: a zombie (killed, not yet reaped) does not. (A worker
+    forked just before its server was killed starts re-parented already, so only this tells
+    it that the server is gone; and the server's parent waits for the worker to let go of
+    the server's sentinel before it reaps the server.)"""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:  # a process of another user took the number: ours is gone
         return False
-    return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True  # no /proc: as far as can be told
+    return stat.rpartition(")")[2].split()[0] not in ("Z", "X")
 
 
 def _exit_with_parent(server: int, interval_s: float = 0.5) -> None:
@@ -362,6 +370,11 @@ def _configure_worker_logging() -> None:
 
 
 def _process_entry(spec: dict[str, Any], parent: int) -> None:
+    # first, while the worker has one thread: the fork server of its planner children (the
+    # job's planning stage runs in them, under the memory limit; planner/bounded.py)
+    from opsynth.planner.bounded import start_server
+
+    start_server()
     _configure_worker_logging()
     _exit_with_parent(parent)
     execute(JobSpec(**spec))

@@ -34,14 +34,14 @@ from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
 from opsynth.knowledge import Direction, KnowledgeBase
 from opsynth.planner import (
     Plan,
+    PlannerProcess,
     PlanningError,
     PlanningLimitError,
     Unsatisfiable,
-    bounded,
     make_request,
     qualify_readings,
 )
-from opsynth.planner.explanation import Manipulation, WhyNot
+from opsynth.planner.explanation import Manipulation
 from opsynth.planner.request import PlanRequest
 from opsynth.planner.solving import Deadline
 from opsynth.service.context import JobContext
@@ -54,6 +54,7 @@ from opsynth.service.models import (
     check_request,
     request_plant,
 )
+from opsynth.service.planning import job_planner
 from opsynth.service.results import (
     Candidate,
     Evidence,
@@ -69,7 +70,7 @@ from opsynth.service.results import (
     StepEvidence,
     SynthesisResult,
 )
-from opsynth.service.settings import Settings, get_settings
+from opsynth.service.settings import get_settings
 from opsynth.service.storage import Status, Store
 from opsynth.simulator.plants import (
     DEFAULT_PLANT,
@@ -295,36 +296,10 @@ def run_pipeline(
     )
 
     # 3. plan (or, for a why-not training, the plan re-solved with the element forced), in a
-    # child process, under one deadline for the whole stage (the candidates' plans included)
+    # child process, under one deadline and the memory limit for the whole stage (the
+    # candidates' plans included)
     planner = job_planner()
-    try:
-        operator = [(o.tag, o.reading) for o in req.observations]
-        given = {tag for tag, _ in operator}
-        simulated = [(t, d) for t, d in seen.qualified.items() if t not in given]
-        plan_request = make_request(
-            kb, [*simulated, *operator], [objective.target], equipment=req.equipment
-        )
-        deadline = planner.deadline(plan_request)
-        if req.force_element:
-            forced = planner.why_not(plan_request, req.force_element, deadline=deadline)
-            if forced.forced_plan is None:
-                raise PipelineError(
-                    f"no plan uses {req.force_element}: {forced.summary}", Partial(seen)
-                )
-            the_plan = forced.forced_plan
-        else:
-            the_plan = planner.plan(plan_request, deadline=deadline)
-    except Unsatisfiable as exc:
-        failure = PlanningFailure(
-            exc.stage,
-            exc.reason,
-            tuple(exc.core),
-            exc.diagnosis,
-            exc.alternatives,
-        )
-        raise PipelineError(f"no plan: {exc.reason}", Partial(seen, failure)) from exc
-    except PlanningError as exc:
-        raise PipelineError(f"planning failed: {exc}", Partial(seen)) from exc
+    plan_request, the_plan, deadline = plan_stage(req, kb, seen, objective.target, planner)
     logger.info(
         "plan for %s %s on %s: %s (%s)", name, values, plant.id, the_plan.elements, the_plan.status
     )
@@ -479,45 +454,43 @@ def train_candidate(job: CandidateJob) -> tuple[Procedure, TrainingResult | None
     return _procedure_for(job.plan, req, plant, name, values, objective, kb, ctx, workdir, _Quiet())
 
 
-class InWorkerPlanner:
-    """The planner as a job's worker runs it: in the worker itself, under one deadline for the
-    whole stage (grounding, every solve, the unsat-core loop, the candidates' plans), the
-    base's ``planner.timeout_s`` capped by OPSYNTH_PLANNER_DEADLINE_S.
-
-    The worker is already a process of its own that the server never shares memory with and
-    can stop (cancel, lease); a grounding past the deadline is noticed when it returns, a
-    worker that runs out of memory dies and its job is requeued or failed with the reason
-    (liveness). The server's own planning (why-not) runs in a child under the memory limit
-    (:class:`~opsynth.planner.PlannerProcess`). A forked child per job was tried here and
-    left: once in a suite run it missed a 10 s deadline on a plan that takes 0.2 s (cause not
-    found), which a job cannot afford."""
-
-    def __init__(self, deadline_s: float) -> None:
-        self.deadline_s = deadline_s
-
-    def deadline(self, request: PlanRequest) -> Deadline:
-        return bounded.deadline_for(request, self.deadline_s)
-
-    def plan(self, request: PlanRequest, *, deadline: Deadline) -> Plan:
-        return bounded.plan(request, deadline=deadline)
-
-    def why_not(self, request: PlanRequest, element: str, *, deadline: Deadline) -> WhyNot:
-        return bounded.why_not(request, element, deadline=deadline)
-
-    def next_plans(
-        self, request: PlanRequest, best: Plan, k: int, *, deadline: Deadline
-    ) -> tuple[Plan, ...]:
-        return bounded.next_plans(request, best, k, deadline=deadline)
-
-
-def job_planner() -> InWorkerPlanner:
-    """The job's planner under the OPSYNTH_PLANNER_DEADLINE_S setting (its default if the
-    environment's settings do not validate: the server refused to start with them)."""
+def plan_stage(
+    req: SynthesizeCreate,
+    kb: KnowledgeBase,
+    seen: Observed,
+    target: str,
+    planner: PlannerProcess,
+) -> tuple[PlanRequest, Plan, Deadline]:
+    """The planning stage of a job: the plan for what was ``seen`` (and the operator's
+    observations) toward ``target``, or, with ``force_element``, the plan re-solved with it
+    forced; with the request it was made from and the stage's deadline (the candidates' plans
+    share it). A plan that cannot be made, or planning past a limit, is a PipelineError with
+    the planner's reason (a limit's names its setting)."""
     try:
-        settings = get_settings()
-    except ValueError:
-        settings = Settings.model_construct()
-    return InWorkerPlanner(settings.planner_deadline_s)
+        operator = [(o.tag, o.reading) for o in req.observations]
+        given = {tag for tag, _ in operator}
+        simulated = [(t, d) for t, d in seen.qualified.items() if t not in given]
+        plan_request = make_request(kb, [*simulated, *operator], [target], equipment=req.equipment)
+        deadline = planner.deadline(plan_request)
+        if req.force_element:
+            forced = planner.why_not(plan_request, req.force_element, deadline=deadline)
+            if forced.forced_plan is None:
+                raise PipelineError(
+                    f"no plan uses {req.force_element}: {forced.summary}", Partial(seen)
+                )
+            return plan_request, forced.forced_plan, deadline
+        return plan_request, planner.plan(plan_request, deadline=deadline), deadline
+    except Unsatisfiable as exc:
+        failure = PlanningFailure(
+            exc.stage,
+            exc.reason,
+            tuple(exc.core),
+            exc.diagnosis,
+            exc.alternatives,
+        )
+        raise PipelineError(f"no plan: {exc.reason}", Partial(seen, failure)) from exc
+    except PlanningError as exc:
+        raise PipelineError(f"planning failed: {exc}", Partial(seen)) from exc
 
 
 def family_key(
