@@ -138,6 +138,15 @@ class Settings(BaseSettings):
             "starts with"
         ),
     )
+    max_planner_processes: int = Field(
+        2,
+        ge=1,
+        le=256,
+        description=(
+            "planner processes the API server runs at once for why-not (each may take "
+            "OPSYNTH_PLANNER_MEMORY_MB); one more request is a 503 with Retry-After"
+        ),
+    )
     # -- end of planner ----------------------------------------------------------------------
 
     @field_validator("api_token")

@@ -9,6 +9,7 @@ from fastapi import Depends, Request
 from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
 
 from opsynth.service.api.events import EventStreams
+from opsynth.service.api.planners import PlannerSlots
 from opsynth.service.errors import UnauthorizedError
 from opsynth.service.jobs import Dispatcher
 from opsynth.service.knowledge_bases import KnowledgeBaseRepository
@@ -41,11 +42,17 @@ def get_event_streams(request: Request) -> EventStreams:
     return streams
 
 
+def get_planner_slots(request: Request) -> PlannerSlots:
+    slots: PlannerSlots = request.app.state.planner_slots
+    return slots
+
+
 StoreDep = Annotated[Store, Depends(get_store)]
 DispatcherDep = Annotated[Dispatcher, Depends(get_dispatcher)]
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 KnowledgeBasesDep = Annotated[KnowledgeBaseRepository, Depends(get_knowledge_bases)]
 EventStreamsDep = Annotated[EventStreams, Depends(get_event_streams)]
+PlannerSlotsDep = Annotated[PlannerSlots, Depends(get_planner_slots)]
 
 # Both are optional (auto_error=False): with no OPSYNTH_API_TOKEN set, nothing is needed, and
 # the check below says which request lacked the token. OpenAPI shows both as security schemes.

@@ -13,6 +13,7 @@ from opsynth.service.api.errors import register_error_handlers
 from opsynth.service.api.events import EventStreams
 from opsynth.service.api.limits import BodyLimitMiddleware, BodyLimits
 from opsynth.service.api.middleware import RequestContextMiddleware, TrustedHostMiddleware
+from opsynth.service.api.planners import PlannerSlots
 from opsynth.service.api.routes import (
     docs,
     health,
@@ -88,6 +89,7 @@ def create_app(settings: Settings | None = None, pipeline: str | None = None) ->
     # here, not in the lifespan: the server's stop (cli/serve.py) closes them before the
     # lifespan ends
     app.state.event_streams = EventStreams(settings.max_event_streams, settings.event_keepalive_s)
+    app.state.planner_slots = PlannerSlots(settings.max_planner_processes)
     for module in (procedures, scenarios, knowledge_bases, health, metrics, web, docs):
         app.include_router(module.router)
 

@@ -37,7 +37,7 @@ ERRORS = {
     "cancel_procedure": {401, 404, 422},
     "procedure_events": {404, 422, 503},
     "get_explanation": {404, 409, 422},
-    "why_not_element": {401, 404, 409, 413, 422},
+    "why_not_element": {401, 404, 409, 413, 422, 503},
     "list_scenarios": {422},
     "list_knowledge_bases": set(),
     "upload_knowledge_base": {401, 409, 413, 422},

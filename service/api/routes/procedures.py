@@ -23,6 +23,7 @@ from opsynth.service.api.deps import (
     DispatcherDep,
     EventStreamsDep,
     KnowledgeBasesDep,
+    PlannerSlotsDep,
     SettingsDep,
     StoreDep,
     TokenDep,
@@ -311,9 +312,10 @@ def get_explanation(procedure_id: ProcedureId, store: StoreDep) -> ExplanationPu
     description=(
         "Planned in a child process under one deadline (the base's `planner.timeout_s`, "
         "capped by OPSYNTH_PLANNER_DEADLINE_S) and a memory limit "
-        "(OPSYNTH_PLANNER_MEMORY_MB); past either, a 413 names it."
+        "(OPSYNTH_PLANNER_MEMORY_MB); past either, a 413 names it. At most "
+        "OPSYNTH_MAX_PLANNER_PROCESSES plan at once; one more is a 503 with Retry-After."
     ),
-    responses=error_responses(401, 404, 409, 413, 422),
+    responses=error_responses(401, 404, 409, 413, 422, 503),
 )
 def why_not_element(
     procedure_id: ProcedureId,
@@ -322,6 +324,7 @@ def why_not_element(
     dispatcher: DispatcherDep,
     knowledge_bases: KnowledgeBasesDep,
     settings: SettingsDep,
+    planner_slots: PlannerSlotsDep,
 ) -> WhyNotPublic:
     row = store.get(procedure_id)
     result = stored_result(row)
@@ -350,7 +353,8 @@ def why_not_element(
     # the server never grounds a base itself: the planner runs in a child, killed at the limits
     planner = PlannerProcess(settings.planner_deadline_s, settings.planner_memory_mb)
     try:
-        answer = planner.why_not(make_request(kb, seen.qualified, goals), body.element)
+        with planner_slots.slot():  # a 503 past OPSYNTH_MAX_PLANNER_PROCESSES
+            answer = planner.why_not(make_request(kb, seen.qualified, goals), body.element)
     except InvalidRequestError as exc:
         raise InvalidInputError(("body", "element"), str(exc)) from exc
     except PlanningLimitError:
