@@ -34,6 +34,7 @@ from sqlalchemy import (
     create_engine,
     delete,
     event,
+    func,
     or_,
     select,
     update,
@@ -624,6 +625,21 @@ class Store:
     def add_event(self, procedure_id: str, kind: str, data: dict[str, Any]) -> None:
         with self._session() as s:
             s.add(EventRow(procedure_id=procedure_id, kind=kind, data=data))
+
+    def new_events(self, after: int | None) -> tuple[int, set[str]]:
+        """The newest event's ``seq`` and the procedures with events past ``after`` (every
+        procedure's events: one query for all the event streams of a server; None: only the
+        newest ``seq``, 0 when there is no event)."""
+        with self._session() as s:
+            if after is None:
+                return int(s.scalar(select(func.max(EventRow.seq))) or 0), set()
+            rows = s.execute(
+                select(EventRow.procedure_id, func.max(EventRow.seq))
+                .where(EventRow.seq > after)
+                .group_by(EventRow.procedure_id)
+            ).all()
+        newest = max((int(seq) for _, seq in rows), default=after)
+        return newest, {str(pid) for pid, _ in rows}
 
     def events(self, procedure_id: str, after: int = 0) -> list[EventRecord]:
         """Events of a procedure with ``seq`` greater than ``after``, oldest first."""

@@ -32,6 +32,10 @@ class ScriptedStore:
             return [EventRecord(seq=1, kind="status", data={"status": "training"}, at=at)]
         return []
 
+    def new_events(self, after: int | None) -> tuple[int, set[str]]:
+        # the app's poller: p1 has news at every poll, so the stream reads at every poll
+        return (after or 0) + 1, {"p1"}
+
     def get(self, procedure_id: str) -> SimpleNamespace:
         done = self.polls > 1 + self.quiet
         # no result: nothing pending after done (the stream ends)

@@ -255,26 +255,33 @@ async def procedure_events(
     valid = last_event_id is not None and re.fullmatch(r"[0-9]{1,18}", last_event_id)
     seq = int(last_event_id) if valid and last_event_id else 0
     # a reconnecting EventSource resumes after the last event it saw; a ping after
-    # keepalive_s without an event, counted in polls
+    # keepalive_s without an event, counted in polls. The stream reads the store when the
+    # app's poller wakes it (a new event of this procedure), and once per keep-alive interval
     quiet_polls = max(1, math.ceil(streams.keepalive_s / poll_s))
     quiet = 0
-    while True:
-        events = await run_in_threadpool(store.events, procedure_id, seq)
-        for e in events:
-            seq = e.seq
-            yield _event(e)
-        row = await run_in_threadpool(store.get, procedure_id)
-        # a done row's pending comparisons come as one more event (docs/service.md)
-        if row.status.finished and not events and comparisons_state(row) != "pending":
-            yield ServerSentEvent(data={"status": row.status.value}, event="end")
-            return
-        quiet = 0 if events else quiet + 1
-        if quiet >= quiet_polls:
-            quiet = 0
-            yield ServerSentEvent(comment="ping")
-        if await streams.wait(poll_s):
-            yield ServerSentEvent(comment="server stopping")
-            return
+    with streams.follow(procedure_id, poll_s, store) as follower:
+        while True:
+            events = await run_in_threadpool(store.events, procedure_id, seq)
+            for e in events:
+                seq = e.seq
+                yield _event(e)
+            row = await run_in_threadpool(store.get, procedure_id)
+            # a done row's pending comparisons come as one more event (docs/service.md)
+            if row.status.finished and comparisons_state(row) != "pending":
+                if not events:
+                    yield ServerSentEvent(data={"status": row.status.value}, event="end")
+                    return
+                continue  # the end comes after a read with nothing more, at once
+            quiet = 0 if events else quiet + 1
+            if quiet >= quiet_polls:
+                quiet = 0
+                yield ServerSentEvent(comment="ping")
+            woken = await follower.wait(poll_s * (quiet_polls - quiet))
+            if streams.closing:
+                yield ServerSentEvent(comment="server stopping")
+                return
+            if not woken:  # quiet until the keep-alive: the next read pings if still quiet
+                quiet = quiet_polls - 1
 
 
 @router.get(
