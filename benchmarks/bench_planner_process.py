@@ -55,7 +55,12 @@ def run(n: int = 50) -> dict[str, Any]:
     ours, theirs = ctx.Pipe()
     worker = ctx.Process(target=_measure, args=(n, theirs))
     worker.start()
-    result: dict[str, Any] = ours.recv()
+    theirs.close()
+    try:
+        result: dict[str, Any] = ours.recv()
+    except EOFError:
+        worker.join()
+        raise RuntimeError(f"the measuring worker ended ({worker.exitcode})") from None
     worker.join()
     return result
 
