@@ -23,6 +23,7 @@ from opsynth.service.api.deps import (
     DispatcherDep,
     EventStreamsDep,
     KnowledgeBasesDep,
+    PlannerSlotsDep,
     SettingsDep,
     StoreDep,
     TokenDep,
@@ -254,26 +255,33 @@ async def procedure_events(
     valid = last_event_id is not None and re.fullmatch(r"[0-9]{1,18}", last_event_id)
     seq = int(last_event_id) if valid and last_event_id else 0
     # a reconnecting EventSource resumes after the last event it saw; a ping after
-    # keepalive_s without an event, counted in polls
+    # keepalive_s without an event, counted in polls. The stream reads the store when the
+    # app's poller wakes it (a new event of this procedure), and once per keep-alive interval
     quiet_polls = max(1, math.ceil(streams.keepalive_s / poll_s))
     quiet = 0
-    while True:
-        events = await run_in_threadpool(store.events, procedure_id, seq)
-        for e in events:
-            seq = e.seq
-            yield _event(e)
-        row = await run_in_threadpool(store.get, procedure_id)
-        # a done row's pending comparisons come as one more event (docs/service.md)
-        if row.status.finished and not events and comparisons_state(row) != "pending":
-            yield ServerSentEvent(data={"status": row.status.value}, event="end")
-            return
-        quiet = 0 if events else quiet + 1
-        if quiet >= quiet_polls:
-            quiet = 0
-            yield ServerSentEvent(comment="ping")
-        if await streams.wait(poll_s):
-            yield ServerSentEvent(comment="server stopping")
-            return
+    with streams.follow(procedure_id, poll_s, store) as follower:
+        while True:
+            events = await run_in_threadpool(store.events, procedure_id, seq)
+            for e in events:
+                seq = e.seq
+                yield _event(e)
+            row = await run_in_threadpool(store.get, procedure_id)
+            # a done row's pending comparisons come as one more event (docs/service.md)
+            if row.status.finished and comparisons_state(row) != "pending":
+                if not events:
+                    yield ServerSentEvent(data={"status": row.status.value}, event="end")
+                    return
+                continue  # the end comes after a read with nothing more, at once
+            quiet = 0 if events else quiet + 1
+            if quiet >= quiet_polls:
+                quiet = 0
+                yield ServerSentEvent(comment="ping")
+            woken = await follower.wait(poll_s * (quiet_polls - quiet))
+            if streams.closing:
+                yield ServerSentEvent(comment="server stopping")
+                return
+            if not woken:  # quiet until the keep-alive: the next read pings if still quiet
+                quiet = quiet_polls - 1
 
 
 @router.get(
@@ -311,9 +319,10 @@ def get_explanation(procedure_id: ProcedureId, store: StoreDep) -> ExplanationPu
     description=(
         "Planned in a child process under one deadline (the base's `planner.timeout_s`, "
         "capped by OPSYNTH_PLANNER_DEADLINE_S) and a memory limit "
-        "(OPSYNTH_PLANNER_MEMORY_MB); past either, a 413 names it."
+        "(OPSYNTH_PLANNER_MEMORY_MB); past either, a 413 names it. At most "
+        "OPSYNTH_MAX_PLANNER_PROCESSES plan at once; one more is a 503 with Retry-After."
     ),
-    responses=error_responses(401, 404, 409, 413, 422),
+    responses=error_responses(401, 404, 409, 413, 422, 503),
 )
 def why_not_element(
     procedure_id: ProcedureId,
@@ -322,6 +331,7 @@ def why_not_element(
     dispatcher: DispatcherDep,
     knowledge_bases: KnowledgeBasesDep,
     settings: SettingsDep,
+    planner_slots: PlannerSlotsDep,
 ) -> WhyNotPublic:
     row = store.get(procedure_id)
     result = stored_result(row)
@@ -350,7 +360,8 @@ def why_not_element(
     # the server never grounds a base itself: the planner runs in a child, killed at the limits
     planner = PlannerProcess(settings.planner_deadline_s, settings.planner_memory_mb)
     try:
-        answer = planner.why_not(make_request(kb, seen.qualified, goals), body.element)
+        with planner_slots.slot():  # a 503 past OPSYNTH_MAX_PLANNER_PROCESSES
+            answer = planner.why_not(make_request(kb, seen.qualified, goals), body.element)
     except InvalidRequestError as exc:
         raise InvalidInputError(("body", "element"), str(exc)) from exc
     except PlanningLimitError:
