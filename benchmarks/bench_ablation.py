@@ -7,7 +7,8 @@ figures) or ``python -m opsynth.benchmarks.bench_ablation [--timesteps N --seeds
 Per malfunction of :data:`SCENARIOS` (at its default parameters), as the pipeline does it: the
 plant is simulated up to when the planner reads it (:func:`opsynth.service.pipeline.observe`),
 the readings are qualified against the ``vam-plant`` base, the planner plans for the objective's
-target (``PC130.PV``, the plant's reward tag) and its moves become the agent's elements
+target (the scenario's own, :meth:`Objective.for_plant` with the scenario, as the pipeline
+uses it; the reward is on the same tag) and its moves become the agent's elements
 (:func:`opsynth.service.pipeline.element_for`). Three variants, each trained with PPO at the same
 budget (``timesteps``) for ``seeds`` seeds on the same fixed scenario:
 
@@ -45,10 +46,13 @@ import torch
 
 from opsynth.agent.baselines import oracle, pid_baseline
 from opsynth.agent.episodes import warm_up
+from opsynth.agent.errors import AgentError
 from opsynth.agent.spec import Element, EnvSpec, Objective, all_elements
 from opsynth.agent.training import TrainingResult, TrainingSpec, train
 from opsynth.knowledge import KnowledgeBase
 from opsynth.planner import Plan, make_request, plan
+from opsynth.planner.errors import PlanningError
+from opsynth.simulator.errors import SimulationError
 from opsynth.simulator.plants import PlantDefinition, get_plant
 
 logger = logging.getLogger(__name__)
@@ -57,11 +61,14 @@ PLANT = "vam-plant"
 SCENARIOS = (
     "mal03",
     "o2_feed_loss",
-    "compressor_degradation",
-    "separator_cw_loss",
-    "vaporizer_liquid_up",
+    "hac_feed_loss",
+    "column_feed_loss",
+    "steam_drum_cooling_loss",
 )
-"""Whole-plant malfunctions whose plan (objective PC130.PV) moves at least one element."""
+"""Whole-plant malfunctions whose plan, for the scenario's own objective target
+(:func:`opsynth.simulator.plants.scenario_target`), moves at least one element: four targets
+(PC130.PV, LC220.PV, LC211.PV, TC140.PV) and three planned elements (PC130.SV, LC220.SV,
+LC211.SV) among them."""
 WRONG_SECTION = ("AC200", "TC205", "TC210", "LC211", "LC212", "LC200")
 """The distillation section's loops (column bottoms, 5th tray, decanter), loops 20-25."""
 WRONG_SIZE = 2
@@ -71,18 +78,26 @@ BAND = 0.1
 """Every element of every variant may move within ±BAND of its settable span around its
 normal value: with the full ranges, PPO's exploration on 26 set values drives the whole plant
 out of its physical states (the integrator refuses the step)."""
+RATE_LIMITS = {"TC205.SV": 0.5}
+"""Rate limits (display unit per one-minute step) tighter than the signal table's, applied to
+that element in every variant (only ``all`` has it). TC205 (column tray 5 by the reboiler duty,
+Kc 20) kicks the reboiler duty on every set-point step: at PPO's initial exploration a plant
+moving TC205.SV alone has its one-minute step rejected and redone in sub-steps 190 times in
+240 steps at the table's 6 degC/min, 98 at 1 and none at 0.5, and those sub-steps were 76 % of
+the 26-MV variant's CPU. At 0.5 degC/min it still crosses its band (±11 degC) in 22 minutes of
+a 30-minute episode."""
 N_ENVS = 16
 """Slots per PPO rollout (16 x 30 min = 480 steps a rollout, so the curve has a point every 480
 timesteps; the default 64 gives one every 1,920)."""
 
 
 def banded(e: Element) -> Element:
-    """``e`` limited to ±BAND of its settable span around the tag's normal value."""
+    """``e`` limited to ±BAND of its settable span around the tag's normal value (and to its
+    :data:`RATE_LIMITS` rate, if it has one)."""
     sig = e.signal
     half = BAND * (e.hi - e.lo)
-    return Element(
-        e.tag, max(e.lo, sig.normal - half), min(e.hi, sig.normal + half), e.max_step, e.plant
-    )
+    step = min(e.max_step, RATE_LIMITS.get(e.tag, e.max_step))
+    return Element(e.tag, max(e.lo, sig.normal - half), min(e.hi, sig.normal + half), step, e.plant)
 
 
 @dataclass(frozen=True)
@@ -104,7 +119,7 @@ def plan_for(name: str, kb: KnowledgeBase, plant: PlantDefinition) -> Plan:
     from opsynth.service.pipeline import observe
 
     values = plant.scenario(name).resolve({})
-    target = Objective.for_plant(plant.id).target
+    target = Objective.for_plant(plant.id, scenario=name).target
     seen = observe(name, values, kb, target, plant)
     return plan(make_request(kb, list(seen.qualified.items()), [target]))
 
@@ -171,13 +186,14 @@ def bench_scenario(
     var = variants_for(plan_for(name, kb, plant), plant.id)
     values = plant.scenario(name).resolve({})
     starts = warm_up(name, [values], plant.id)
-    objective = Objective.for_plant(plant.id)
+    objective = Objective.for_plant(plant.id, scenario=name)
     specs = {
         v: EnvSpec.for_plant(plant.id, name, values, elements=var.of(v), objective=objective)
         for v in VARIANTS
     }
     pid = float(pid_baseline(specs["planner"], starts).total_reward[0])
     out: dict[str, Any] = {
+        "target": objective.target,
         "plan": [m.element for m in var.plan.manipulations],
         "pid_reward": round(pid, 4),
         "variants": {},
@@ -264,8 +280,12 @@ def run(
     timesteps: int = 9_600,
     oracle_max_iter: int = 1,
     all_oracle_max_iter: int = 0,
+    out_path: Path | None = None,
 ) -> dict[str, Any]:
-    """The ablation on ``plant`` (only ``vam-plant`` has the whole-plant base)."""
+    """The ablation on ``plant`` (only ``vam-plant`` has the whole-plant base). With
+    ``out_path`` the result so far is written there (JSON) after each case. A case that fails
+    (e.g. the plant leaves its physical states under a variant's exploration) is recorded as
+    ``{"error": ...}`` and the run goes on."""
     from opsynth.service.pipeline import load_base
 
     definition = get_plant(plant) if isinstance(plant, str) else plant
@@ -279,18 +299,27 @@ def run(
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="opsynth-ablation-") as tmp:
         for name in scenarios:
-            out["cases"][name] = bench_scenario(
-                name,
-                kb,
-                definition,
-                Path(tmp),
-                seeds,
-                timesteps,
-                oracle_max_iter,
-                all_oracle_max_iter,
-            )
+            try:
+                out["cases"][name] = bench_scenario(
+                    name,
+                    kb,
+                    definition,
+                    Path(tmp),
+                    seeds,
+                    timesteps,
+                    oracle_max_iter,
+                    all_oracle_max_iter,
+                )
+            except (SimulationError, AgentError, PlanningError, ValueError) as exc:
+                logger.error("%s: %s", name, exc)
+                out["cases"][name] = {"error": f"{type(exc).__name__}: {exc}"}
+            out["wall_s"] = round(time.perf_counter() - t0, 1)
+            if out_path is not None:
+                out_path.write_text(json.dumps(out, indent=2, allow_nan=False))
     out["summary"] = summary(out["cases"])
     out["wall_s"] = round(time.perf_counter() - t0, 1)
+    if out_path is not None:
+        out_path.write_text(json.dumps(out, indent=2, allow_nan=False))
     return out
 
 
@@ -299,7 +328,7 @@ def summary(cases: dict[str, Any]) -> dict[str, Any]:
     (scenario, seed) runs that reached 0.9 of the planner variant's oracle."""
     out: dict[str, Any] = {}
     for v in VARIANTS:
-        rows = [c["variants"][v] for c in cases.values()]
+        rows = [c["variants"][v] for c in cases.values() if "variants" in c]
         hits = [h for r in rows for h in r[f"reach_{REACH:g}_planner_oracle"]]
         fractions = [f for r in rows if (f := r["ppo_over_oracle_median"]) is not None]
         out[v] = {
@@ -364,6 +393,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("--timesteps", type=int, default=9_600)
     p.add_argument("--oracle-max-iter", type=int, default=1)
     p.add_argument("--all-oracle-max-iter", type=int, default=0, help="0: not run")
+    p.add_argument("--out", type=Path, help="also write the result there, after each case")
     p.add_argument("--figure", nargs=2, metavar=("RESULT_JSON", "OUT_SVG"), help="draw only")
     a = p.parse_args(argv)
     if a.figure:
@@ -378,6 +408,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         a.timesteps,
         a.oracle_max_iter,
         a.all_oracle_max_iter,
+        a.out,
     )
     print(json.dumps(result, indent=2, allow_nan=False))
 

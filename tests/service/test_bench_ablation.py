@@ -47,3 +47,30 @@ def test_every_element_is_banded_around_normal(variants: bench_ablation.Variants
 def test_cli_refuses_another_plant(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "ablation", "--json"]) == 2
     assert "--plant vam-plant only" in capsys.readouterr().err
+
+
+def test_rate_limits_apply_to_their_element_only(variants: bench_ablation.Variants) -> None:
+    limited = {e.tag: e.max_step for e in variants.all if e.tag in bench_ablation.RATE_LIMITS}
+    assert limited == bench_ablation.RATE_LIMITS  # TC205.SV is among the 26, at its limit
+    for e in variants.all:
+        if e.tag not in bench_ablation.RATE_LIMITS:
+            assert e.max_step == e.signal.max_step
+    tc205 = next(e for e in variants.all if e.tag == "TC205.SV")
+    assert tc205.signal.max_step is not None and tc205.max_step < tc205.signal.max_step
+
+
+def test_summary_skips_a_failed_case() -> None:
+    ok = {
+        v: {"ppo_over_oracle_median": f, "reach_0.9_planner_oracle": [100, None]}
+        for v, f in zip(bench_ablation.VARIANTS, (0.5, 1.0, None), strict=True)
+    }
+    out = bench_ablation.summary({"a": {"variants": ok}, "b": {"error": "IntegrationError: x"}})
+    assert out["planner"] == {"ppo_over_oracle_median": 0.5, "reached_runs": 1, "runs": 2}
+    assert out["wrong"]["ppo_over_oracle_median"] is None
+
+
+def test_the_plan_is_for_the_scenarios_own_target() -> None:
+    plant = get_plant(bench_ablation.PLANT)
+    the_plan = bench_ablation.plan_for("hac_feed_loss", load_base(bench_ablation.PLANT), plant)
+    assert "LC220.PV" in {g.tag for g in the_plan.goals}  # not the plant's reward tag PC130.PV
+    assert the_plan.elements == ("LC220.SV",)
