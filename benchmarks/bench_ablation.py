@@ -86,6 +86,9 @@ moving TC205.SV alone has its one-minute step rejected and redone in sub-steps 1
 240 steps at the table's 6 degC/min, 98 at 1 and none at 0.5, and those sub-steps were 76 % of
 the 26-MV variant's CPU. At 0.5 degC/min it still crosses its band (±11 degC) in 22 minutes of
 a 30-minute episode."""
+TIMESTEPS = 1_920
+"""Timesteps per PPO run by default: the budget of the run in docs/ablation.md (4 rollouts of
+16 x 30 min; 5 scenarios x 3 variants x 3 seeds in about an hour on a shared 2-core machine)."""
 N_ENVS = 16
 """Slots per PPO rollout (16 x 30 min = 480 steps a rollout, so the curve has a point every 480
 timesteps; the default 64 gives one every 1,920)."""
@@ -254,7 +257,7 @@ def bench_scenario(
 def budget(
     scenarios: Sequence[str] = SCENARIOS,
     seeds: int = 3,
-    timesteps: int = 9_600,
+    timesteps: int = TIMESTEPS,
     oracle_max_iter: int = 1,
     all_oracle_max_iter: int = 0,
 ) -> dict[str, Any]:
@@ -277,7 +280,7 @@ def run(
     plant: PlantDefinition | str = PLANT,
     scenarios: Sequence[str] = SCENARIOS,
     seeds: int = 3,
-    timesteps: int = 9_600,
+    timesteps: int = TIMESTEPS,
     oracle_max_iter: int = 1,
     all_oracle_max_iter: int = 0,
     out_path: Path | None = None,
@@ -390,7 +393,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenario", action="append", help=f"default: {', '.join(SCENARIOS)}")
     p.add_argument("--seeds", type=int, default=3)
-    p.add_argument("--timesteps", type=int, default=9_600)
+    p.add_argument("--timesteps", type=int, default=TIMESTEPS)
     p.add_argument("--oracle-max-iter", type=int, default=1)
     p.add_argument("--all-oracle-max-iter", type=int, default=0, help="0: not run")
     p.add_argument("--out", type=Path, help="also write the result there, after each case")
