@@ -19,6 +19,10 @@ budget (``timesteps``) for ``seeds`` seeds on the same fixed scenario:
   that belong to the distillation section (column and decanter loops, :data:`WRONG_SECTION`),
   the first :data:`WRONG_SIZE` of them; disjoint from the plan.
 
+Every element of every variant moves within ±:data:`BAND` of its settable span around its
+normal value, at its signal's rate limit or :data:`RATE_LIMITS`' tighter one (TC205.SV: its
+set-point steps make the integrator reject and redo most one-minute steps).
+
 Each variant's reward (the best deterministic evaluation of a run) is divided by that
 variant's oracle (:func:`opsynth.agent.baselines.oracle` with ``max_iter`` capped at
 ``oracle_max_iter``: on 26 elements a batch of the finite-difference search is 781 whole-plant
@@ -349,7 +353,7 @@ def figure_svg(result: dict[str, Any]) -> str:
     """A grouped bar chart (SVG text) of a result of :func:`run`: per scenario and variant the
     median PPO reward as a fraction of that variant's oracle (bars clipped at 2; the number
     is written above each bar)."""
-    cases = result["cases"]
+    cases = {n: c for n, c in result["cases"].items() if "variants" in c}  # not failed ones
     w, h, left, bottom, top = max(560, 120 * len(cases) + 120), 320, 60, 60, 40
     scale = (h - bottom - top) / 2.0
     y0 = h - bottom

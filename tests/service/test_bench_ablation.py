@@ -74,3 +74,17 @@ def test_the_plan_is_for_the_scenarios_own_target() -> None:
     the_plan = bench_ablation.plan_for("hac_feed_loss", load_base(bench_ablation.PLANT), plant)
     assert "LC220.PV" in {g.tag for g in the_plan.goals}  # not the plant's reward tag PC130.PV
     assert the_plan.elements == ("LC220.SV",)
+
+
+def test_figure_leaves_out_a_failed_case() -> None:
+    row = {"ppo_over_oracle_median": 0.5}
+    result = {
+        "budget": {"timesteps_per_run": 480, "seeds": 1},
+        "cases": {
+            "mal03": {"variants": {v: row for v in bench_ablation.VARIANTS}},
+            "o2_feed_loss": {"error": "IntegrationError: x"},
+        },
+    }
+    svg = bench_ablation.figure_svg(result)
+    assert ">mal03</text>" in svg and "o2_feed_loss" not in svg
+    assert svg.count("<rect") == 2 * len(bench_ablation.VARIANTS)  # bars and legend
