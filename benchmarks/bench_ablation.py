@@ -30,7 +30,9 @@ episodes). A capped oracle is only a lower bound of the optimum; since a subset'
 values are feasible on a superset, the ``all`` variant's ceiling is the better of its own capped
 oracle and the ``planner`` variant's (both are reported). ``reach_0.9_planner_oracle`` is, per
 seed, the first timesteps of the training curve whose evaluation reaches 0.9 of the planner
-variant's oracle (None: not within the budget).
+variant's oracle, or the run's last timesteps where only the final evaluation (of the policy
+after the last update, which the curve does not hold) reaches it (None: not within the
+budget); :func:`rescore` recomputes it for a stored result.
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ from opsynth.agent.baselines import oracle, pid_baseline
 from opsynth.agent.episodes import warm_up
 from opsynth.agent.errors import AgentError
 from opsynth.agent.spec import Element, EnvSpec, Objective, all_elements
-from opsynth.agent.training import TrainingResult, TrainingSpec, train
+from opsynth.agent.training import TrainingSpec, train
 from opsynth.knowledge import KnowledgeBase
 from opsynth.planner import Plan, make_request, plan
 from opsynth.planner.errors import PlanningError
@@ -171,11 +173,35 @@ def _fraction(x: float, of: float) -> float | None:
     return round(x / of, 4) if of > 0 else None
 
 
-def _reach(result: TrainingResult, target: float) -> int | None:
-    for p in result.curve:
-        if p.eval_reward is not None and p.eval_reward >= target:
-            return p.timesteps
-    return None
+def _reach(curve: Sequence[Sequence[float]], best: float, target: float) -> int | None:
+    """The first timesteps of ``curve`` ([timesteps, eval reward] per rollout) at ``target`` or
+    above; else, if the run's ``best`` evaluation reaches it, it was the final evaluation, after
+    the last update: the run's last timesteps. None: not reached (or no target)."""
+    if target <= 0:
+        return None
+    for t, reward in curve:
+        if reward >= target:
+            return int(t)
+    return int(curve[-1][0]) if curve and best >= target else None
+
+
+def rescore(case: dict[str, Any]) -> dict[str, Any]:
+    """``case`` (one scenario of :func:`run`'s result) with its reach fields computed from its
+    stored curves and best evaluations (:func:`_reach`); a failed case is returned as it is."""
+    if "variants" not in case:
+        return case
+    target = REACH * case["variants"]["planner"]["oracle"]
+    for row in case["variants"].values():
+        hits = [
+            _reach(c, b, target) for c, b in zip(row["curves"], row["ppo_per_seed"], strict=True)
+        ]
+        row[f"reach_{REACH:g}_planner_oracle"] = hits
+        row[f"reach_{REACH:g}_planner_oracle_median"] = (
+            _median([h for h in hits if h is not None])
+            if all(h is not None for h in hits)
+            else None
+        )
+    return case
 
 
 def bench_scenario(
@@ -241,19 +267,8 @@ def bench_scenario(
                 [[p.timesteps, p.eval_reward] for p in r.curve if p.eval_reward is not None]
                 for r in runs
             ],
-            "_runs": runs,
         }
-    target = REACH * oracles["planner"]
-    for v in VARIANTS:
-        row = out["variants"][v]
-        runs = row.pop("_runs")
-        hits = [_reach(r, target) if target > 0 else None for r in runs]
-        row[f"reach_{REACH:g}_planner_oracle"] = hits
-        row[f"reach_{REACH:g}_planner_oracle_median"] = (
-            _median([h for h in hits if h is not None])
-            if all(h is not None for h in hits)
-            else None
-        )
+    rescore(out)
     out["wall_s"] = round(time.perf_counter() - t0, 1)
     return out
 
@@ -401,8 +416,18 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("--oracle-max-iter", type=int, default=1)
     p.add_argument("--all-oracle-max-iter", type=int, default=0, help="0: not run")
     p.add_argument("--out", type=Path, help="also write the result there, after each case")
+    p.add_argument(
+        "--rescore", metavar="RESULT_JSON", help="recompute its reach and summary in place"
+    )
     p.add_argument("--figure", nargs=2, metavar=("RESULT_JSON", "OUT_SVG"), help="draw only")
     a = p.parse_args(argv)
+    if a.rescore:
+        path = Path(a.rescore)
+        result = json.loads(path.read_text())
+        result["cases"] = {k: rescore(c) for k, c in result["cases"].items()}
+        result["summary"] = summary(result["cases"])
+        path.write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")
+        return
     if a.figure:
         src, dst = a.figure
         Path(dst).write_text(figure_svg(json.loads(Path(src).read_text())))

@@ -88,3 +88,23 @@ def test_figure_leaves_out_a_failed_case() -> None:
     svg = bench_ablation.figure_svg(result)
     assert ">mal03</text>" in svg and "o2_feed_loss" not in svg
     assert svg.count("<rect") == 2 * len(bench_ablation.VARIANTS)  # bars and legend
+
+
+def test_reach_counts_the_final_evaluation_at_the_runs_last_timesteps() -> None:
+    curve = [[480, 1.0], [960, 5.0], [1440, 8.0]]
+    assert bench_ablation._reach(curve, 8.0, 4.5) == 960  # the first curve point at the target
+    assert bench_ablation._reach(curve, 9.5, 9.0) == 1440  # only the final evaluation reached it
+    assert bench_ablation._reach(curve, 8.0, 9.0) is None
+    assert bench_ablation._reach(curve, 8.0, 0.0) is None  # no target: the oracle found nothing
+
+
+def test_rescore_recomputes_reach_against_the_planner_variants_oracle() -> None:
+    def row(oracle: float, best: list[float]) -> dict[str, object]:
+        return {"oracle": oracle, "ppo_per_seed": best, "curves": [[[480, 1.0]]] * len(best)}
+
+    case = {"variants": {"planner": row(10.0, [9.5, 2.0]), "all": row(10.0, [9.0, 9.2])}}
+    out = bench_ablation.rescore(case)["variants"]
+    assert out["planner"]["reach_0.9_planner_oracle"] == [480, None]
+    assert out["planner"]["reach_0.9_planner_oracle_median"] is None
+    assert out["all"]["reach_0.9_planner_oracle_median"] == 480
+    assert bench_ablation.rescore({"error": "x"}) == {"error": "x"}
