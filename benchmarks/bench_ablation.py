@@ -66,10 +66,10 @@ logger = logging.getLogger(__name__)
 PLANT = "vam-plant"
 SCENARIOS = (
     "mal03",
-    "o2_feed_loss",
-    "hac_feed_loss",
-    "column_feed_loss",
     "steam_drum_cooling_loss",
+    "hac_feed_loss",
+    "o2_feed_loss",
+    "column_feed_loss",
 )
 """Whole-plant malfunctions whose plan, for the scenario's own objective target
 (:func:`opsynth.simulator.plants.scenario_target`), moves at least one element: four targets
