@@ -93,10 +93,11 @@ def test_the_planning_stage_fails_a_job_naming_the_memory_limit():
     from opsynth.service.results import Observed
 
     req = SynthesizeCreate.model_validate({"scenario": {"name": "mal03"}})
-    seen = Observed(2.0, dict.fromkeys(MAL03, 1.0), MAL03)
-    vam = load_knowledge_base("vam-feed")
+    seen = Observed(2.0, dict.fromkeys(LEVEL, 1.0), LEVEL)
+    # the limit is on what the child's address space adds: a small plan may fit in the heap
+    # the fork already has, so the plan here needs more than the limit whatever that heap is
     with pytest.raises(PipelineError) as info:
-        plan_stage(req, vam, seen, "PC130.PV", PlannerProcess(30, 8))
+        plan_stage(req, large_base(), seen, "LC1.PV", PlannerProcess(30, 8))
     assert str(info.value).startswith(
         "planning failed: planning stopped at the memory limit of 8 MB "
         "(OPSYNTH_PLANNER_MEMORY_MB=8) during "
@@ -117,8 +118,8 @@ def test_the_servers_children_end_clearly_and_the_server_goes_on(server):
     with pytest.raises(PlannerProcessError) as info:
         PlannerProcess(server=server).call(os._exit, (7,), Deadline(30))
     assert "ended without an answer (exit code 7)" in str(info.value)
-    with pytest.raises(PlanningMemoryError) as memory:
-        PlannerProcess(30, 8, server=server).plan(request)
+    with pytest.raises(PlanningMemoryError) as memory:  # (a plan that needs more than 8 MB)
+        PlannerProcess(30, 8, server=server).plan(make_request(large_base(), LEVEL, ["LC1.PV"]))
     assert memory.value.limit == "OPSYNTH_PLANNER_MEMORY_MB=8"
     child = PlannerProcess(30, 1024, server=server)
     assert child.plan(request) == bounded.plan(request)
