@@ -89,9 +89,12 @@ logger = logging.getLogger(__name__)
 
 # A malfunction shows no symptom at its onset. The planner reads the plant at the procedure
 # start, but not before OBSERVE_AFTER_MIN after the onset (the seed's MAL03 case starts at
-# 0); if the objective's target is still inside its band then, it keeps watching minute by
-# minute, up to WATCH_MIN more, until the target leaves it (a slow ramp shows late; a sensor
-# fault never moves it). The elements chosen then are moved from the procedure start.
+# 0); if the objective's target and every other reading are still inside their bands then, it
+# keeps watching minute by minute, up to WATCH_MIN more, until one leaves it (a slow ramp
+# shows late; a sensor fault may never move the target): the first symptom, as an operator
+# reads the first alarm (on the whole plant, read later, a malfunction has travelled through
+# the recycles and its diagnosis over 20 moved tags ran past the time limit). The elements
+# chosen then are moved from the procedure start.
 OBSERVE_AFTER_MIN = 2.0
 WATCH_MIN = 15
 # If the target is still inside its band at the end of the watch, "nothing to do" is decided
@@ -177,7 +180,8 @@ def observe(
             normal.append({tag: float(v[0]) for tag, v in reference.read().items()})
         qualified = qualify_readings(readings, kb)
         inside = qualified.get(target, Direction.NORMAL) is Direction.NORMAL
-        if k == WATCH_MIN or not inside:
+        symptom = any(d is not Direction.NORMAL for d in qualified.values())
+        if k == WATCH_MIN or not inside or symptom:
             seen = {t: readings[t] for t in qualified}
             frozen = (
                 frozen_tags(trend, kb, live=moving_tags(normal)) if reference is not None else ()
