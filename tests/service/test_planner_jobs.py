@@ -118,8 +118,11 @@ def test_the_servers_children_end_clearly_and_the_server_goes_on(server):
     with pytest.raises(PlannerProcessError) as info:
         PlannerProcess(server=server).call(os._exit, (7,), Deadline(30))
     assert "ended without an answer (exit code 7)" in str(info.value)
-    with pytest.raises(PlanningMemoryError) as memory:  # (a plan that needs more than 8 MB)
-        PlannerProcess(30, 8, server=server).plan(make_request(large_base(), LEVEL, ["LC1.PV"]))
+    # the limit is on what a child adds to the address space it was forked with; this server
+    # is forked from the test process, whose heap may hold tens of MB free after other tests
+    # (a plan can fit in them), so the child here asks for more than any such heap: 1 GB
+    with pytest.raises(PlanningMemoryError) as memory:
+        PlannerProcess(30, 8, server=server).call(bytearray, (2**30,), Deadline(30))
     assert memory.value.limit == "OPSYNTH_PLANNER_MEMORY_MB=8"
     child = PlannerProcess(30, 1024, server=server)
     assert child.plan(request) == bounded.plan(request)
