@@ -211,17 +211,25 @@ def _end_steps(
         v = last[e.tag]
         if abs(v - normal) < 1e-9:
             continue
-        n = int(np.ceil(abs(normal - v) / e.max_step - 1e-9))
+        # each value of the ramp one rate limit from the one before, rounded (6 decimals)
+        # towards it: rounded away, a step could exceed the rate limit (by < 1e-6)
+        goal, sign = round(float(normal), 6), float(np.sign(normal - v))
+        toward = np.floor if sign > 0 else np.ceil
+        ramp: list[float] = []
+        prev = v
+        while abs(goal - prev) > e.max_step:
+            nv = float(toward((prev + sign * e.max_step) * 1e6) / 1e6)
+            ramp.append(nv if nv != prev else prev + sign * e.max_step)
+            prev = ramp[-1]
+        ramp.append(goal)
+        n = len(ramp)
         if t_end + n > spec.episode_minutes:
             return None
-        for i in range(1, n + 1):
-            nv = round(float(normal if i == n else v + np.sign(normal - v) * e.max_step * i), 6)
-            prev = v if i == 1 else out[-1].value
-            assert prev is not None
+        for i, (before, nv) in enumerate(zip([v, *ramp], ramp, strict=False), start=1):
             note = f"{e.tag} {to}: {band_note}" if i == n else ""
             out.append(
                 ProcedureStep(
-                    t_end + i - 1, e.tag, nv, round(nv - prev, 6), e.unit, "end", None, note
+                    t_end + i - 1, e.tag, nv, round(nv - before, 6), e.unit, "end", None, note
                 )
             )
         ramp_end = max(ramp_end, t_end + n - 1)

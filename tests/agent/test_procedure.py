@@ -3,6 +3,7 @@ complete step list (switches, moves, end state) replayed on the simulator; the v
 
 import json
 from dataclasses import replace
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -237,3 +238,17 @@ def test_the_end_state_ramps_within_the_rate_limit_and_stops_at_the_plans_range(
     ]
     assert "end of its range (normal 0.784)" in end[-1].note and not end[0].note
     assert _end_steps(spec, moves, {"PC130.SV": 0.784}, 29, "") is None  # no room to ramp
+
+
+def test_the_end_ramps_values_are_rounded_towards_the_one_before_within_the_rate_limit():
+    # vam-plant o2_feed_loss and mal03 (the whole-plant table): PC130.SV's rate limit is
+    # 0.0689476 MPaG/min; 0.645204 + 0.0689476 rounded to 0.714152 was 4e-7 beyond it
+    from opsynth.agent.steps import _end_steps
+
+    el = Element.for_tag("PC130.SV", max_step=0.06894757293168362)
+    spec = spec_for(MAL03_STEP_ID).with_elements((el,))
+    moves = [ProcedureStep(1, "PC130.SV", 0.645204, -0.068, "MPaG")]
+    end = _end_steps(spec, moves, {"PC130.SV": 0.784}, 2, "")
+    assert [s.value for s in end] == [0.714151, 0.783098, 0.784]
+    values = [0.645204, *(s.value for s in end)]
+    assert all(abs(b - a) <= el.max_step for a, b in pairwise(values))

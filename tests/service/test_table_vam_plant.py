@@ -1,0 +1,90 @@
+"""The whole-plant table's own code (benchmarks/table_vam_plant.py): a row from a recorded job,
+its markdown line, and a partial rerun merged into the table. No service is started."""
+
+import json
+
+from opsynth.benchmarks import table_vam_plant as table
+
+
+def _body(status="done", manipulations=None, kpis=None, error=None, plan=True):
+    return {
+        "id": "p-1",
+        "status": status,
+        "plan": None
+        if not plan
+        else {
+            "status": "planned" if manipulations else "satisfied",
+            "manipulations": manipulations or [],
+            "diagnosis": [{"rank": 1, "malfunctions": ["from_plan"]}],
+        },
+        "procedure": {"steps": [{}, {}, {}], "note": ""} if status == "done" else None,
+        "kpis": kpis,
+        "error": error,
+    }
+
+
+KPIS = {
+    "proposed": {"reward": 13.4361, "settle_min": 12},
+    "oracle": {"reward": 17.2712, "settle_min": 8},
+    "pid": {"reward": 11.2339, "settle_min": None},
+}
+MOVES = [
+    {"element": "PC130", "action": "switch_mode", "mode": "MAN", "direction": None},
+    {"element": "PC130.MV", "action": "move", "mode": None, "direction": "down"},
+    {"element": "FC130.SV", "action": "move", "mode": None, "direction": "up"},
+]
+EXPLANATION = {"diagnosis": [{"rank": 1, "malfunctions": ["vaporizer_level_up", "x"]}]}
+
+
+def test_a_recorded_job_becomes_its_row_and_markdown_line():
+    row = table.row_from(
+        "vaporizer_liquid_up", "LC200.PV", _body("done", MOVES, KPIS), EXPLANATION, 83.26
+    )
+    assert row["elements"] == "PC130 → MAN, PC130.MV down, FC130.SV up"
+    assert row["diagnosis"] == "vaporizer_level_up + x"  # the explanation's, before the plan's
+    assert row["reward"] == {"ppo": 13.44, "oracle": 17.27, "pid": 11.23}
+    assert row["settle_min"] == {"ppo": 12, "pid": None}
+    assert (row["steps"], row["wall_s"]) == (3, 83.3)
+    assert table.markdown_row(row) == (
+        "| vaporizer_liquid_up | LC200.PV | vaporizer_level_up + x | PC130 → MAN, PC130.MV down, "
+        "FC130.SV up | 13.44 / 17.27 / 11.23 | 12 / not settled | 83.3 |"
+    )
+
+
+def test_no_move_and_no_plan_are_named_with_the_reason():
+    held = table.row_from("normal", "PC130.PV", _body("done", [], KPIS), None, 5.0)
+    assert held["elements"] == "none: PID holds"
+    assert held["diagnosis"] == "from_plan"
+    failed = table.row_from(
+        "pcv101_stuck",
+        "PC130.PV",
+        _body("failed", error="no plan: PCV101 | stuck", plan=False),
+        {},
+        2.0,
+    )
+    assert failed["elements"] == "no plan: PCV101 | stuck"
+    assert failed["reward"] == {"ppo": None, "oracle": None, "pid": None}
+    line = table.markdown_row(failed)
+    assert "PCV101 \\| stuck" in line and "– / – / –" in line and line.count(" | ") == 6
+    broke = table.row_from(
+        "mal03", "PC130.PV", _body("failed", MOVES[1:], error="internal"), {}, 1.0
+    )
+    assert broke["elements"] == "PC130.MV down, FC130.SV up (job failed: internal)"
+
+
+def test_a_partial_rerun_replaces_its_rows_and_keeps_the_others_in_order():
+    def row(name, reward):
+        return {"scenario": name, "reward": {"ppo": reward}}
+
+    old = {"budget": {"timesteps": 960}, "rows": [row("a", 1.0), row("b", 2.0), row("c", 3.0)]}
+    new = {"budget": {"timesteps": 1920}, "rows": [row("b", 20.0), row("d", 4.0)]}
+    merged = table.merge(old, new)
+    assert [(r["scenario"], r["reward"]["ppo"]) for r in merged["rows"]] == [
+        ("a", 1.0),
+        ("b", 20.0),
+        ("c", 3.0),
+        ("d", 4.0),
+    ]
+    assert merged["budget"] == {"timesteps": 1920}
+    assert table.merge(None, new) == new
+    json.dumps(merged)  # still the JSON the file holds
