@@ -184,7 +184,7 @@ def row_from(
     plan = body.get("plan") or {}
     expl = explanation or {}
     diagnoses = expl.get("diagnosis") or plan.get("diagnosis") or []
-    diagnosis = " + ".join(diagnoses[0]["malfunctions"]) if diagnoses else None
+    diagnosis = " + ".join(diagnoses[0]["malfunctions"]) if diagnoses else ""
     manipulations = plan.get("manipulations") or []
     error = str(body.get("error") or status)
     if status != "done" and manipulations:
@@ -208,7 +208,7 @@ def row_from(
         "id": body["id"],
         "status": status,
         "target": target,
-        "diagnosis": diagnosis,
+        "diagnosis": diagnosis or None,  # None: no diagnosis, or one with no malfunction
         "plan_status": plan.get("status"),
         "elements": elements,
         "steps": len(procedure.get("steps") or []),
@@ -251,12 +251,19 @@ def _settle(x: float | None) -> str:
     return "not settled" if x is None else f"{x:g}"
 
 
+MAX_CELL = 110
+"""Characters of a plan-elements cell in the markdown (a planner's reason can be long)."""
+
+
 def markdown_row(row: Mapping[str, Any]) -> str:
     """One line of the README table for a recorded row."""
     r, s = row["reward"], row["settle_min"]
     rewards = f"{_cell(r['ppo'])} / {_cell(r['oracle'])} / {_cell(r['pid'])}"
-    settle = f"{_settle(s['ppo'])} / {_settle(s['pid'])}"
-    elements = str(row["elements"]).replace("|", "\\|")
+    settle = f"{_settle(s['ppo'])} / {_settle(s['pid'])}" if row["status"] == "done" else "–"
+    elements = str(row["elements"])
+    if len(elements) > MAX_CELL:  # the JSON keeps the whole text
+        elements = elements[: MAX_CELL - 1].rstrip() + "…"
+    elements = elements.replace("|", "\\|")
     diagnosis = row["diagnosis"] or "–"
     return (
         f"| {row['scenario']} | {row['target']} | {diagnosis} | {elements} | {rewards} | "

@@ -66,6 +66,9 @@ def test_no_move_and_no_plan_are_named_with_the_reason():
     assert failed["reward"] == {"ppo": None, "oracle": None, "pid": None}
     line = table.markdown_row(failed)
     assert "PCV101 \\| stuck" in line and "– / – / –" in line and line.count(" | ") == 6
+    assert line.endswith("| – / – / – | – | 2 |")
+    long = {**failed, "elements": "no plan: " + "x" * 200}
+    assert len(table.markdown_row(long)) < 200 and "…" in table.markdown_row(long)
     broke = table.row_from(
         "mal03", "PC130.PV", _body("failed", MOVES[1:], error="internal"), {}, 1.0
     )
