@@ -19,6 +19,7 @@ import threading
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 from clingo import Symbol
 
@@ -265,16 +266,24 @@ def _program(
         request.causes_limit,
         frozen=sorted(frozen),
     )
-    program = GroundProgram(
+    program = _diagnosis_program(GroundProgram, facts)
+    assumptions = [(atom("obs_on", q, s), True) for q, s in observed.items()]
+    assumptions += [(atom("frozen_on", q), True) for q in sorted(frozen)]
+    return program, threading.Lock(), True, assumptions
+
+
+_P = TypeVar("_P", bound=GroundProgram)
+
+
+def _diagnosis_program(cls: type[_P], facts: list[Symbol]) -> _P:
+    """``diagnose.lp`` ground on ``facts`` as ``cls``: all optimal answers, three levels."""
+    return cls(
         DIAGNOSIS_ENCODINGS,
         facts,
         options=["--opt-mode=optN", "0"],
         stage="diagnosis",
         levels=(3, 2, 1),
     )
-    assumptions = [(atom("obs_on", q, s), True) for q, s in observed.items()]
-    assumptions += [(atom("frozen_on", q), True) for q in sorted(frozen)]
-    return program, threading.Lock(), True, assumptions
 
 
 class _DiagnosisProgram(GroundProgram):
@@ -329,13 +338,7 @@ def _ground(kb: KnowledgeBase, modes: dict[str, str], max_causes: int) -> _Diagn
         kb, {}, modes, kb.planner.max_path_length, max_causes, frozen=holdable
     )
     facts += [atom("obs", q, d) for q in observable for d in (-1, 0, 1)]
-    program = _DiagnosisProgram(
-        DIAGNOSIS_ENCODINGS,
-        facts,
-        options=["--opt-mode=optN", "0"],
-        stage="diagnosis",
-        levels=(3, 2, 1),
-    )
+    program = _diagnosis_program(_DiagnosisProgram, facts)
     program.observable, program.holdable = observable, holdable
     # reused by later calls: each solve draws on the deadline of its own call, never on the
     # one this grounding ran under
