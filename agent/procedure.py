@@ -498,16 +498,16 @@ def hold_procedure(
     oracle_iterations: int = 40,
     note: str = HOLD_NOTE,
     oracle_cache: OracleCache | None = None,
+    with_oracle: bool = True,
 ) -> Procedure:
     """The procedure "change nothing": no steps, the plant under PID alone as "proposed",
-    with the oracle on ``spec``'s elements beside it (how much better any procedure could do)."""
+    with the oracle on ``spec``'s elements beside it (how much better any procedure could
+    do); without ``with_oracle`` it has none (:func:`add_oracle` adds it later)."""
     values = spec.scenario.definition().resolve(params)
     starts = warm_up(spec.scenario.name, [values], spec.plant)
     pid = Trajectory.from_rollout("pid", run_pid(spec, starts), spec.elements)
-    orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations, cache=oracle_cache)
-    trajectories = {
-        "proposed": replace(pid, label="proposed"),
-        "pid": pid,
-        "oracle": Trajectory.from_rollout("oracle", orc.rollout, spec.elements),
-    }
+    trajectories = {"proposed": replace(pid, label="proposed"), "pid": pid}
+    if with_oracle:
+        orc = oracle_result or oracle(spec, starts, max_iter=oracle_iterations, cache=oracle_cache)
+        trajectories["oracle"] = Trajectory.from_rollout("oracle", orc.rollout, spec.elements)
     return _procedure(spec, values, (), default_tolerance(spec.elements), trajectories, None, note)

@@ -267,39 +267,50 @@ def _execute(spec: JobSpec) -> None:
         kdir = Path(spec.knowledge_dir) if spec.knowledge_dir else None
         cache = Path(spec.cache_dir) if spec.cache_dir else None
         ctx = JobContext(workdir, kdir, store, pid, cache, on_ray=spec.backend == "ray")
-        result = load_pipeline(spec.pipeline)(spec.request, reporter, ctx)
-    except (AlreadyFinishedError, LeaseLostError) as exc:
-        logger.info("procedure %s: no longer this worker's (%s)", pid, exc)
-        return
-    except PipelineError as exc:
-        _finish(store, pid, Status.FAILED, attempt, error=str(exc), result=_json(exc.partial))
-        return
-    except Exception as exc:  # the worker boundary: record the failure, never lose the row
-        logger.exception("procedure %s: pipeline raised", pid)
-        error = f"internal error: {type(exc).__name__}: {exc}"
-        _finish(store, pid, Status.FAILED, attempt, error=error)
-        return
+        try:
+            result = load_pipeline(spec.pipeline)(spec.request, reporter, ctx)
+        except (AlreadyFinishedError, LeaseLostError) as exc:
+            logger.info("procedure %s: no longer this worker's (%s)", pid, exc)
+            return
+        except PipelineError as exc:
+            error = str(exc)
+            _finish(store, pid, Status.FAILED, attempt, error=error, result=_json(exc.partial))
+            return
+        except Exception as exc:  # the worker boundary: record the failure, never lose the row
+            logger.exception("procedure %s: pipeline raised", pid)
+            error = f"internal error: {type(exc).__name__}: {exc}"
+            _finish(store, pid, Status.FAILED, attempt, error=error)
+            return
+        pending = getattr(result, "comparisons", None) == "pending"
+        # the answer first; a dispatched worker then holds a lease on the comparisons it
+        # goes on to compute (the heartbeat keeps it), so readers see them pending meanwhile
+        lease = spec.lease_s if pending and heartbeat is not None else None
+        written = _finish(store, pid, Status.DONE, attempt, result=_json(result), lease_s=lease)
+        if pending and written:
+            later = _comparisons(pid, result, ctx)
+            if heartbeat is not None:
+                heartbeat.stop()  # before the patch ends the lease it beats
+            _write_comparisons(store, pid, attempt, later)
     finally:
         if heartbeat is not None:
             heartbeat.stop()
-    _finish(store, pid, Status.DONE, attempt, result=_json(result))
-    if getattr(result, "comparisons", None) == "pending":
-        _complete_comparisons(store, pid, attempt, result, ctx)
 
 
-def _complete_comparisons(
-    store: Store, pid: str, attempt: int | None, result: Any, ctx: JobContext
-) -> None:
-    """The later update of a done procedure answered from a stored policy: its oracle
-    comparison, written as a fenced patch of the stored result (a failure leaves the
-    procedure as it is, with its comparisons unavailable)."""
+def _comparisons(pid: str, result: Any, ctx: JobContext) -> Any:
+    """The later update of a done procedure whose answer came first (a stored policy's, or
+    any whose training did not stop near the oracle): ``result`` with its oracle comparison,
+    or with its comparisons unavailable if that fails (the procedure stands as it is)."""
     from opsynth.service.pipeline import complete_comparisons
 
     try:
-        later = complete_comparisons(result, ctx)
+        return complete_comparisons(result, ctx)
     except Exception:  # the procedure is out already; only its comparison is lost
         logger.exception("procedure %s: oracle comparison failed", pid)
-        later = replace(result, comparisons="unavailable")
+        return replace(result, comparisons="unavailable")
+
+
+def _write_comparisons(store: Store, pid: str, attempt: int | None, later: Any) -> None:
+    """``later`` written as a fenced patch of the stored result."""
     try:
         if not store.complete_comparisons(pid, attempt, _json(later)):
             logger.info("procedure %s: comparisons dropped (the row changed)", pid)
@@ -307,11 +318,14 @@ def _complete_comparisons(
         logger.exception("procedure %s: comparisons not written", pid)
 
 
-def _finish(store: Store, pid: str, status: Status, attempt: int | None, **kw: Any) -> None:
+def _finish(store: Store, pid: str, status: Status, attempt: int | None, **kw: Any) -> bool:
+    """Write the job's outcome; False when it was dropped (the row moved on meanwhile)."""
     try:
         store.update(pid, status, attempt=attempt, **kw)
     except (AlreadyFinishedError, LeaseLostError) as exc:
         logger.info("procedure %s: %s result dropped (%s)", pid, status.value, exc)
+        return False
+    return True
 
 
 def _stopped(pid: int) -> bool:

@@ -246,8 +246,14 @@ class TrainingRequest(BaseModel):
     timesteps: int = Field(200_000, ge=64, le=5_000_000, description="PPO timestep budget")
     seed: int = Field(0, ge=0, le=2**31 - 1)
     wall_time_s: float = Field(60.0, gt=0, le=24 * 3600, description="training wall-time budget")
-    stop_at: float = Field(
-        0.99, ge=0, le=1, description="stop when the policy reaches this fraction of the oracle"
+    stop_at: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="stop when the policy reaches this fraction of the oracle, which then runs "
+        "before training; 0: no such stop, the oracle follows the answer as its comparisons. "
+        "Default: 0.99 on the feed section (vam-feed), 0 on the whole plant (its oracle takes "
+        "minutes)",
     )
     candidates: int = Field(
         1, ge=1, le=4, description="train the planner's top-k plans and keep the best by KPIs"

@@ -104,8 +104,19 @@ WATCH_MIN = 15
 # given to the planner as the side of its forecast peak deviation, so a procedure is made.
 HORIZON_MIN = EnvSpec.episode_minutes  # the objective's horizon: the episode it is summed over
 ACT_THRESHOLD = 0.02  # the default of OPSYNTH_ACT_THRESHOLD and a request's act_threshold
-# the oracle's iterations for a stored policy's comparison (synthesize_procedure's default)
+# the oracle's iterations for a comparison that follows the answer (synthesize_procedure's
+# default)
 ORACLE_ITERATIONS = 40
+# A training stops at a request's ``stop_at`` of the oracle, which must then run before it.
+# Where the request leaves it out: 0.99 on the feed section (its oracle takes seconds) and 0
+# elsewhere: on the whole plant the oracle takes 1-30 min (docs/vam-plant-table.json), far
+# more than the 1,920 timesteps that training there gets, so the answer comes first and the
+# oracle follows as the result's comparisons.
+STOP_AT = {DEFAULT_PLANT: 0.99}
+
+# one candidate plan's outcome: its procedure, the training (None: a stored policy's), the
+# stored policy used (if any) and the spec its oracle is left to run on (None: it ran)
+CandidateRun = tuple[Procedure, TrainingResult | None, Reused | None, EnvSpec | None]
 
 
 class Report(Protocol):
@@ -334,12 +345,18 @@ def run_pipeline(
     )
 
     if not the_plan.elements:
-        # the goal already holds: the procedure is to change nothing; the oracle (on the
-        # base's default element) says how much better any procedure could do
+        # the goal already holds: the procedure is to change nothing, answered at once; the
+        # oracle (on the base's default element) follows: how much better any procedure
+        # could do
         env = EnvSpec.for_plant(plant.id, name, values, objective=objective)
-        held = hold_procedure(env, values, oracle_cache=oracle_cache(ctx))
+        held = hold_procedure(env, values, with_oracle=False)
         return SynthesisResult(
-            the_plan, held, explanation(the_plan, held, seen), seen, training=None, reused=None
+            the_plan,
+            held,
+            explanation(the_plan, held, seen),
+            seen,
+            comparisons="pending",
+            oracle_spec=env,
         )
 
     # 4-5. for each candidate plan: env from the plan, PPO (or a stored policy), procedure
@@ -374,7 +391,7 @@ def run_pipeline(
     if others is not None:
         runs += others()
     best = max(range(len(runs)), key=lambda i: runs[i][0].kpis["proposed"].reward)
-    chosen_plan, (procedure, training, reused) = plans[best], runs[best]
+    chosen_plan, (procedure, training, reused, oracle_spec) = plans[best], runs[best]
     candidates = None
     if len(plans) > 1:
         candidates = tuple(
@@ -389,21 +406,37 @@ def run_pipeline(
         training=training,
         reused=reused,
         candidates=candidates,
-        # a stored policy's procedure comes first; its oracle follows (complete_comparisons)
+        # a procedure without its oracle comes first; the oracle follows (complete_comparisons)
         comparisons="done" if "oracle" in procedure.kpis else "pending",
+        oracle_spec=oracle_spec,
     )
 
 
 def complete_comparisons(result: SynthesisResult, ctx: JobContext) -> SynthesisResult:
-    """``result`` with what a stored policy's first answer left out, when its comparisons are
-    pending: the oracle of the request's parameters (through the job's oracle cache) and, if
-    the full variant was shown, the search for the shorter ones, as the procedure had them
-    before (same policy, same rollout, so the same steps). ``comparisons`` is ``done``, or
-    ``unavailable`` if the policy's run folder is gone. A result not pending is returned as it
-    is."""
-    if result.comparisons != "pending" or result.reused is None:
+    """``result`` with what its first answer left out, when its comparisons are pending: the
+    oracle of the request's parameters (through the job's oracle cache) on the procedure's
+    ``oracle_spec``; for a stored policy's answer, also, if the full variant was shown, the
+    search for the shorter ones, as the procedure had them before (same policy, same rollout,
+    so the same steps). ``comparisons`` is ``done``, or ``unavailable`` if the policy's run
+    folder is gone. A result not pending is returned as it is."""
+    if result.comparisons != "pending":
         return result
     first = result.procedure
+    if result.reused is None:
+        if result.oracle_spec is None:
+            return replace(result, comparisons="unavailable")
+        spec, values = result.oracle_spec, dict(first.scenario.params)
+        starts = warm_up(spec.scenario.name, [values], spec.plant)
+        orc = oracle(spec, starts, max_iter=ORACLE_ITERATIONS, cache=oracle_cache(ctx))
+        done = add_oracle(first, orc)
+        return replace(
+            result,
+            procedure=done,
+            explanation=explanation(
+                result.plan, done, result.observations, result.candidates or ()
+            ),
+            comparisons="done",
+        )
     stored = ctx.store.policy(result.reused.policy_id) if ctx.store is not None else None
     try:
         if stored is None:
@@ -464,7 +497,7 @@ class _Quiet:
         pass
 
 
-def train_candidate(job: CandidateJob) -> tuple[Procedure, TrainingResult | None, Reused | None]:
+def train_candidate(job: CandidateJob) -> CandidateRun:
     """Train one candidate plan from scratch in this process (a Ray task's body): the base,
     plant, scenario and objective are resolved again from the request, as the job did."""
 
@@ -559,7 +592,10 @@ def _procedure_for(
     ctx: JobContext,
     workdir: Path,
     report: Report,
-) -> tuple[Procedure, TrainingResult | None, Reused | None]:
+) -> CandidateRun:
+    """The procedure of ``the_plan``: from a stored policy, or trained. The oracle runs
+    before training when the training stops near it (``stop_at``), else it is left to
+    :func:`complete_comparisons` on the spec returned last (None: the procedure has it)."""
     elements = tuple(element_for(m, plant.id) for m in the_plan.manipulations if m.action == "move")
     t = req.training
     family = family_key(kb, name, elements, objective, plant.id)
@@ -580,7 +616,7 @@ def _procedure_for(
         )
         logger.info("procedure for %s %s from stored policy %s", name, values, stored.id)
         reused = Reused(stored.id, dict(stored.ranges), stored.trained_by)
-        return procedure, None, reused
+        return procedure, None, reused, None
 
     ranges = {k: (float(lo), float(hi)) for k, (lo, hi) in (t.ranges or {}).items()}
     fixed = {k: v for k, v in values.items() if k not in ranges}
@@ -594,22 +630,24 @@ def _procedure_for(
         time_feature=any(hi > lo for lo, hi in ranges.values()),
     )
     space = env.scenario
-    # the oracle first: the ceiling the training curve is drawn against and stops near
-    ceiling: OracleResult = oracle(
-        replace(env, scenario=ScenarioSpace(name, params=values, plant=plant.id)),
-        warm_up(name, [values], plant.id),
-        cache=oracle_cache(ctx),
-    )
-    best = float(ceiling.total_reward[0])
-    tags = tuple(e.tag for e in elements)
-    report.progress(OracleProgress(best, tags, ceiling.cached), force=True)
+    here = replace(env, scenario=ScenarioSpace(name, params=values, plant=plant.id))
+    # a family policy is judged on many scenarios, not against this one's oracle
+    stop_at = 0.0 if space.randomized else stop_at_for(req, plant)
+    ceiling: OracleResult | None = None
+    threshold = None
+    if stop_at > 0:
+        # the oracle first: the ceiling the training curve is drawn against and stops near
+        ceiling = oracle(here, warm_up(name, [values], plant.id), cache=oracle_cache(ctx))
+        best = float(ceiling.total_reward[0])
+        tags = tuple(e.tag for e in elements)
+        report.progress(OracleProgress(best, tags, ceiling.cached), force=True)
+        threshold = stop_at * best
     spec = TrainingSpec(
         env=env,
         run_dir=str(workdir / "run"),
         timesteps=t.timesteps,
         seed=t.seed,
-        # a family policy is judged on many scenarios, not against this one's oracle
-        reward_threshold=t.stop_at * best if t.stop_at > 0 and not space.randomized else None,
+        reward_threshold=threshold,
         wall_time_s=t.wall_time_s,
     )
     first = [True]  # each candidate's first point is always sent (the throttle is shared)
@@ -624,7 +662,12 @@ def _procedure_for(
     report.progress(StageProgress("extracting"), force=True)
     policy = load_run(trained.run_dir)
     procedure = synthesize_procedure(
-        env, values, policy.act, oracle_result=ceiling, variant=variant
+        env,
+        values,
+        policy.act,
+        oracle_result=ceiling,
+        variant=variant,
+        with_oracle=ceiling is not None,
     )
     if space.randomized and ctx.store is not None:
         ctx.store.add_policy(
@@ -636,7 +679,7 @@ def _procedure_for(
             ctx.procedure_id,
             {"best_eval_reward": trained.best_eval_reward, "timesteps": trained.timesteps},
         )
-    return procedure, trained, None
+    return procedure, trained, None, None if ceiling is not None else here
 
 
 def _setting(name: str) -> Any:
@@ -654,6 +697,15 @@ def variant_for(req: SynthesizeCreate) -> str:
     """The variant whose steps are the procedure's: the request's, else the setting
     ``OPSYNTH_DEFAULT_VARIANT``."""
     return req.variant if req.variant is not None else str(_setting("default_variant"))
+
+
+def stop_at_for(req: SynthesizeCreate, plant: PlantDefinition) -> float:
+    """The fraction of the oracle a fixed scenario's training stops at: the request's
+    ``training.stop_at``, else the plant's default (:data:`STOP_AT`; 0: the oracle follows
+    the answer)."""
+    if req.training.stop_at is not None:
+        return req.training.stop_at
+    return STOP_AT.get(plant.id, 0.0)
 
 
 def act_for(req: SynthesizeCreate) -> float:

@@ -9,9 +9,13 @@ leave the process: the database, the API, ``--json``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
+
+from pydantic import Field
 
 from opsynth.agent.procedure import Kpis, Procedure
 from opsynth.agent.runs import CurvePoint, TrainingResult
+from opsynth.agent.spec import EnvSpec
 from opsynth.knowledge.model import Direction
 from opsynth.planner import Plan
 from opsynth.planner.explanation import (
@@ -154,9 +158,11 @@ class SynthesisResult:
     done) and, with several candidates, each one's figures.
 
     ``comparisons`` is ``done`` when the oracle's run is beside the procedure; ``pending``
-    when a stored policy answered and the oracle follows as a later update of the same
-    result (:func:`opsynth.service.pipeline.complete_comparisons`); ``unavailable`` when it
-    could not be computed (the procedure stands without it)."""
+    when the answer came first (a stored policy's, a procedure to change nothing, a training
+    that did not stop near the oracle) and the oracle follows as a later update of the same
+    result (:func:`opsynth.service.pipeline.complete_comparisons`, on ``oracle_spec``, which
+    is not part of the stored result); ``unavailable`` when it could not be computed (the
+    procedure stands without it)."""
 
     plan: Plan
     procedure: Procedure
@@ -166,6 +172,7 @@ class SynthesisResult:
     reused: Reused | None = None
     candidates: tuple[Candidate, ...] | None = None
     comparisons: str = "done"
+    oracle_spec: Annotated[EnvSpec | None, Field(exclude=True)] = None
 
     @property
     def kpis(self) -> dict[str, Kpis]:

@@ -48,7 +48,9 @@ logger = logging.getLogger(__name__)
 MAX_ATTEMPTS = 3  # a job whose worker or server died this often is failed, not run again
 DEFAULT_LEASE_S = 60.0  # how long a claim holds without a heartbeat, in seconds
 # a done row's comparisons still pending this long after it was written are unavailable (the
-# worker that was computing them died): the procedure stands without them
+# worker that was computing them died): the procedure stands without them. A dispatched job's
+# worker holds a lease on its pending comparisons instead, heartbeat by heartbeat (the whole
+# plant's oracle takes minutes), and they are unavailable once that lease lapses.
 COMPARISONS_PENDING_S = DEFAULT_LEASE_S
 COMPARISONS_FINAL = ("done", "unavailable")
 
@@ -135,13 +137,20 @@ def comparisons_state(
     row: ProcedureRecord, now: datetime | None = None, pending_s: float = COMPARISONS_PENDING_S
 ) -> str | None:
     """A done row's comparisons (``done``, ``pending``, ``unavailable``; None for a row with
-    no result): ``pending`` turns ``unavailable`` once ``pending_s`` have passed since the row
-    was written, as its worker would have patched it by then."""
+    no result): ``pending`` turns ``unavailable`` once the lease its worker holds on them
+    lapses (no heartbeat: the worker died) or, for a row with no such lease (a job run by
+    hand), once ``pending_s`` have passed since the row was written."""
     if row.status is not Status.DONE or not row.result:
         return None
     state = str(row.result.get("comparisons", "done"))
-    if state == "pending" and (now or _now()) - row.updated_at > timedelta(seconds=pending_s):
-        return "unavailable"
+    now = now or _now()
+    if state == "pending":
+        if row.lease_expires_at is not None:
+            lapsed = row.lease_expires_at < now
+        else:
+            lapsed = now - row.updated_at > timedelta(seconds=pending_s)
+        if lapsed:
+            return "unavailable"
     return state
 
 
@@ -384,8 +393,9 @@ class Store:
             return claimed
 
     def heartbeat(self, procedure_id: str, attempt: int, lease_s: float) -> bool:
-        """Extend the lease of ``attempt`` by ``lease_s`` seconds from now; False when that
-        attempt no longer holds the row (requeued, finished, or another attempt runs)."""
+        """Extend the lease of ``attempt`` by ``lease_s`` seconds from now, while it runs the
+        job or, done, computes its pending comparisons; False when that attempt no longer
+        holds the row (requeued, finished, or another attempt runs)."""
         now = _now()
         with self._session() as s:
             res = s.execute(
@@ -393,7 +403,11 @@ class Store:
                 .where(
                     ProcedureRow.id == procedure_id,
                     ProcedureRow.attempts == attempt,
-                    ProcedureRow.status.in_(RUNNING),
+                    or_(
+                        ProcedureRow.status.in_(RUNNING),
+                        (ProcedureRow.status == Status.DONE.value)
+                        & ProcedureRow.lease_expires_at.is_not(None),
+                    ),
                 )
                 .values(heartbeat_at=now, lease_expires_at=now + timedelta(seconds=lease_s))
             )
@@ -615,7 +629,11 @@ class Store:
                 ProcedureRow.status == Status.DONE.value,
                 ProcedureRow.attempts == row.attempts,
             ]
-            s.execute(update(ProcedureRow).where(*cond).values(result=result, updated_at=_now()))
+            s.execute(
+                update(ProcedureRow)
+                .where(*cond)
+                .values(result=result, updated_at=_now(), lease_expires_at=None)
+            )
             kpis = (result.get("procedure") or {}).get("kpis") or {}
             oracle = (kpis.get("oracle") or {}).get("reward")
             data = {"comparisons": state, "oracle_reward": oracle}
@@ -658,10 +676,13 @@ class Store:
         result: dict[str, Any] | None = None,
         error: str | None = None,
         attempt: int | None = None,
+        lease_s: float | None = None,
     ) -> ProcedureRecord:
         """Move a procedure to ``status``; raises AlreadyFinishedError on a finished one and,
         when a worker names its ``attempt``, LeaseLostError once that attempt is not the
-        row's (its lease expired and the job was requeued).
+        row's (its lease expired and the job was requeued). A finished row keeps no lease,
+        but a done one whose worker goes on to its pending comparisons (``lease_s``: it holds
+        them that long, and heartbeats).
 
         The write is conditional on the row not being finished (one UPDATE ... WHERE), so two
         processes racing (a worker's result and a cancel) cannot both win, on SQLite too.
@@ -672,7 +693,8 @@ class Store:
         if error is not None:
             values["error"] = error
         if status.finished:
-            values["lease_expires_at"] = None
+            keep = lease_s if status is Status.DONE else None
+            values["lease_expires_at"] = None if keep is None else _now() + timedelta(seconds=keep)
         cond = [ProcedureRow.id == procedure_id, ProcedureRow.status.not_in(FINISHED)]
         if attempt is not None:
             cond += [ProcedureRow.attempts == attempt, ProcedureRow.status.in_(RUNNING)]

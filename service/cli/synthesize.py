@@ -195,7 +195,7 @@ def _request(args: argparse.Namespace) -> dict[str, Any]:
 
 def synthesize(args: argparse.Namespace) -> dict[str, Any]:
     """The whole result object, in the shape of GET /procedures/{id}."""
-    from opsynth.service.pipeline import run_pipeline
+    from opsynth.service.pipeline import complete_comparisons, run_pipeline
     from opsynth.service.settings import get_settings
 
     request = _request(args)
@@ -209,6 +209,8 @@ def synthesize(args: argparse.Namespace) -> dict[str, Any]:
         cache_dir = Path(os.environ.get("OPSYNTH_CACHE_DIR") or data_dir / "cache")
         ctx = JobContext(workdir, get_settings().knowledge_dir, cache_dir=cache_dir)
         result = run_pipeline(request, report, ctx)
+        # a procedure answered first gets its oracle here (the service patches it later)
+        result = complete_comparisons(result, ctx)
     except PipelineError as exc:
         partial = dump(exc.partial) if exc.partial is not None else {}
         return {

@@ -98,11 +98,13 @@ def pipeline_client(tmp_path_factory):
         yield c
 
 
-def _finished(client, pid, timeout=240.0):
+def _finished(client, pid, timeout=240.0, comparisons=True):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         body = client.get(f"/procedures/{pid}").json()
-        if body["status"] in ("done", "failed", "cancelled"):
+        # a procedure answered first is read once its oracle is beside it (unless asked not)
+        pending = comparisons and body.get("comparisons") == "pending"
+        if body["status"] in ("done", "failed", "cancelled") and not pending:
             return body
         time.sleep(0.2)
     raise AssertionError(body)
@@ -121,7 +123,8 @@ def _submit(client, name, params=None, timesteps=1024, **extra):
 
 @pytest.fixture(scope="session")
 def finished():
-    """``finished(client, id)``: the procedure's body once it is done, failed or cancelled."""
+    """``finished(client, id)``: the procedure's body once it is done (and its comparisons are
+    no longer pending), failed or cancelled."""
     return _finished
 
 

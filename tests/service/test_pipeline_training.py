@@ -41,7 +41,7 @@ def test_a_family_policy_is_stored_and_reused_inside_its_ranges(client, submit, 
     body = finished(client, first)
     assert body["status"] == "done", body["error"] and body["reused"] is None
     inside = submit(client, "mal03", {"magnitude": 1.15, "ramp_min": 2})
-    again = finished(client, inside)
+    again = finished(client, inside, comparisons=False)
     assert again["status"] == "done" and again["reused"]["trained_by"] == first
     assert again["reused"]["ranges"] == {"magnitude": [1.0, 1.2], "ramp_min": [0.0, 10.0]}
     assert again["procedure"]["steps"]

@@ -11,7 +11,7 @@ def test_json_output_mirrors_the_procedure_resource(tmp_path, capsys, monkeypatc
     monkeypatch.setenv("OPSYNTH_DATA_DIR", str(tmp_path))
     code = main([
         "synthesize", "--scenario", "mal03", "--param", "magnitude=1.2", "--timesteps", "256",
-        "--seed", "1", "--run-dir", str(tmp_path / "run"), "--json",
+        "--seed", "1", "--run-dir", str(tmp_path / "run"), "--json", "--stop-at", "0",
     ])  # fmt: skip
     captured = capsys.readouterr()
     assert code == 0, captured.err
@@ -21,8 +21,10 @@ def test_json_output_mirrors_the_procedure_resource(tmp_path, capsys, monkeypatc
     assert out["plan"]["diagnosis"][0]["malfunctions"] == ["mal03"]  # the planner's choice
     assert [m["element"] for m in out["plan"]["manipulations"]] == ["PC130.SV"]
     assert out["procedure"]["elements"][0]["tag"] == "PC130.SV"
-    assert set(out["kpis"]) == {"proposed", "pid", "oracle"}
+    # no stop near the oracle: the answer came first and the CLI added the oracle after it
+    assert set(out["kpis"]) == {"proposed", "pid", "oracle"} and out["comparisons"] == "done"
     assert out["kpis"]["oracle"]["reward"] > 28
+    assert all(v["of_oracle"] is not None for v in out["procedure"]["variants"])
     for step in out["procedure"]["steps"]:
         assert {"t_min", "element", "value", "change"} <= set(step)
     assert "planning" in captured.err and "training" in captured.err  # stages and the bar

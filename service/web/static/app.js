@@ -1435,8 +1435,8 @@ function renderReused(p) {
     const ranges = Object.entries(r.ranges || {}).map(([k, [lo, hi]]) => `${k} ${num(lo)}–${num(hi)}`).join(", ");
     if (ranges) parts.push(`It was trained for ${ranges}.`);
   }
-  // the oracle follows a stored policy's procedure (ProcedurePublic.comparisons)
-  if (p.comparisons === "pending") parts.push("Oracle comparison pending: it is added here in a few seconds.");
+  // the oracle follows a procedure answered first (ProcedurePublic.comparisons)
+  if (p.comparisons === "pending") parts.push("Oracle comparison pending: it is added here once the oracle has run (seconds on the feed section, minutes on the whole plant).");
   if (p.comparisons === "unavailable") parts.push("Oracle comparison unavailable (its worker stopped first); the procedure stands.");
   fill(box, el("strong", { text: parts[0] }), " ", parts.slice(1).join(" "),
     typeof r === "object" && r.trained_by

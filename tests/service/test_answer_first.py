@@ -1,0 +1,77 @@
+"""Answer first: a done procedure whose oracle follows is held pending by its worker's lease.
+
+On the whole plant the oracle takes minutes, so the procedure is written first and the
+worker that wrote it goes on to the comparisons, heartbeating a lease on them; a reader sees
+them pending while it beats and unavailable once it stops (the worker died).
+"""
+
+from datetime import UTC, datetime, timedelta
+
+import pytest
+
+from opsynth.service.models import SynthesizeCreate
+from opsynth.service.pipeline import stop_at_for
+from opsynth.service.settings import Settings
+from opsynth.service.storage import Status, Store, comparisons_state
+from opsynth.simulator.plants import get_plant
+
+
+@pytest.fixture
+def store(tmp_path):
+    return Store(Settings(data_dir=tmp_path).resolved_database_url)
+
+
+def _pending():
+    return {"comparisons": "pending", "procedure": {"steps": ["t+0 PC130.SV"], "kpis": {}}}
+
+
+def test_a_worker_holds_its_pending_comparisons_by_heartbeat_past_the_fixed_wait(store):
+    row = store.create({})
+    assert store.claim(row.id, lease_s=60.0)
+    attempt = store.get(row.id).attempts
+    store.update(row.id, Status.DONE, result=_pending(), attempt=attempt, lease_s=60.0)
+    done = store.get(row.id)
+    assert done.status == "done" and done.lease_expires_at is not None
+    # long after the fixed 60 s wait, the comparisons are pending while the lease holds...
+    in_10_min = datetime.now(UTC) + timedelta(minutes=10)
+    assert comparisons_state(done, now=in_10_min) == "unavailable"
+    assert store.heartbeat(row.id, attempt, lease_s=900.0)  # a done row's lease beats on
+    assert not store.heartbeat(row.id, attempt + 1, lease_s=900.0)  # only for its attempt
+    beaten = store.get(row.id)
+    assert comparisons_state(beaten, now=in_10_min) == "pending"
+    # ... a done row is never requeued for its lapsed lease ...
+    assert store.requeue_expired(now=in_10_min + timedelta(hours=1)) == []
+    # ... and the patch ends the lease: nothing left to beat
+    result = {**_pending(), "comparisons": "done"}
+    assert store.complete_comparisons(row.id, attempt, result)
+    patched = store.get(row.id)
+    assert patched.lease_expires_at is None and comparisons_state(patched) == "done"
+    assert not store.heartbeat(row.id, attempt, lease_s=60.0)
+
+
+def test_a_finished_row_keeps_no_lease_unless_done_with_comparisons_to_follow(store):
+    failed = store.create({})
+    assert store.claim(failed.id)
+    store.update(failed.id, Status.FAILED, error="no plan", attempt=1, lease_s=60.0)
+    assert store.get(failed.id).lease_expires_at is None
+    assert not store.heartbeat(failed.id, 1, lease_s=60.0)
+    plain = store.create({})
+    assert store.claim(plain.id)
+    store.update(plain.id, Status.DONE, result={"comparisons": "done"}, attempt=1)
+    assert store.get(plain.id).lease_expires_at is None
+
+
+def test_training_stops_near_the_oracle_by_default_on_the_feed_section_only():
+    feed, whole = get_plant("vam-feed-section"), get_plant("vam-plant")
+    req = SynthesizeCreate.model_validate({"scenario": {"name": "mal03"}})
+    assert req.training.stop_at is None
+    assert stop_at_for(req, feed) == 0.99  # its oracle takes seconds: it runs first
+    assert stop_at_for(req, whole) == 0.0  # minutes: the answer first, the oracle after
+    asked = SynthesizeCreate.model_validate(
+        {"scenario": {"name": "mal03"}, "training": {"stop_at": 0.9}}
+    )
+    assert stop_at_for(asked, whole) == 0.9
+    none = SynthesizeCreate.model_validate(
+        {"scenario": {"name": "mal03"}, "training": {"stop_at": 0}}
+    )
+    assert stop_at_for(none, feed) == 0.0
