@@ -15,15 +15,19 @@ scenario's default target, ``scenario_target``), the request is
 
 (``wall_time_s`` is raised above the default 60 s so that the timestep budget, not the clock
 of a shared machine, ends the training; ``reuse`` is off so that every row is its own
-training). At most ``N`` jobs are in flight; each is followed to its end, then
+training; ``stop_at`` is left to the plant's default, 0 on the whole plant: the procedure is
+answered first and the oracle follows as its comparisons). At most ``N`` jobs are in flight;
+each is followed to its end and, if answered first, on to its comparisons, then
 ``GET /procedures/{id}`` and ``GET /procedures/{id}/explanation`` are recorded as a row
 (:func:`row_from`): status, the first diagnosis, the plan's elements (or "none: PID holds",
 or "no plan" with the reason), the PPO / oracle / PID rewards and settle times of the
-procedure's KPIs, and the job's wall time from submission to its end.
+procedure's KPIs, and the wall times from submission to the answer (``wall_s``) and to the
+comparisons (``comparisons_s``).
 
 The JSON (stdout and ``docs/vam-plant-table.json``) is ``{"budget": ..., "rows": [...]}``;
 with ``--scenario`` only those scenarios run and their rows replace the ones of the existing
-file (:func:`merge`). ``--markdown`` prints the table (:func:`markdown`) instead of the JSON.
+file, whose budget stays, the rerun's listed under ``budget.reruns`` (:func:`merge`).
+``--markdown`` prints the table (:func:`markdown`) instead of the JSON.
 """
 
 from __future__ import annotations
@@ -54,7 +58,8 @@ WALL_TIME_S = 1800.0
 """The training's wall-time cap per job: far above what ``DEFAULT_TIMESTEPS`` takes, so the
 timestep budget is what ends a training."""
 JOB_TIMEOUT_S = 1800.0
-"""A job not finished after this long is cancelled and recorded as such."""
+"""A job not finished after this long is cancelled and recorded as such; one answered first
+whose comparisons are still pending after this long is recorded as it stands."""
 POLL_S = 1.0
 OUT = Path(__file__).resolve().parents[1] / "docs" / "vam-plant-table.json"
 OPSYNTH = Path(sys.executable).parent / "opsynth"
@@ -175,11 +180,13 @@ def row_from(
     body: Mapping[str, Any],
     explanation: Mapping[str, Any] | None,
     wall_s: float,
+    comparisons_s: float | None = None,
 ) -> dict[str, Any]:
     """One row of the table from a finished job's ``GET /procedures/{id}`` (``body``) and
     ``GET /procedures/{id}/explanation``: rewards are of the objective's target, over the
     procedure's episode; settle times in minutes from the procedure start (None: not settled
-    within the episode)."""
+    within the episode); ``wall_s`` to the answer, ``comparisons_s`` to its oracle (None: it
+    came with the answer, or never)."""
     status = body["status"]
     plan = body.get("plan") or {}
     expl = explanation or {}
@@ -220,7 +227,9 @@ def row_from(
         "settle_min": {"ppo": k("proposed", "settle_min", 0), "pid": k("pid", "settle_min", 0)},
         "note": procedure.get("note") or "",
         "error": body.get("error"),
+        "comparisons": body.get("comparisons"),
         "wall_s": round(wall_s, 1),
+        "comparisons_s": _rounded(comparisons_s, 1),
     }
 
 
@@ -239,7 +248,9 @@ def not_run(scenario: str, target: str) -> dict[str, Any]:
         "settle_min": {"ppo": None, "pid": None},
         "note": "",
         "error": None,
+        "comparisons": None,
         "wall_s": None,
+        "comparisons_s": None,
     }
 
 
@@ -265,15 +276,18 @@ def markdown_row(row: Mapping[str, Any]) -> str:
         elements = elements[: MAX_CELL - 1].rstrip() + "…"
     elements = elements.replace("|", "\\|")
     diagnosis = row["diagnosis"] or "–"
+    wall = _cell(row["wall_s"])
+    if row.get("comparisons_s") is not None:
+        wall += f" / {_cell(row['comparisons_s'])}"
     return (
         f"| {row['scenario']} | {row['target']} | {diagnosis} | {elements} | {rewards} | "
-        f"{settle} | {_cell(row['wall_s'])} |"
+        f"{settle} | {wall} |"
     )
 
 
 HEADER = (
     "| scenario | target | diagnosis (first) | plan elements | reward PPO / oracle / PID "
-    "| settle min PPO / PID | job wall s |\n|---|---|---|---|---|---|---|"
+    "| settle min PPO / PID | s to answer / oracle |\n|---|---|---|---|---|---|---|"
 )
 
 
@@ -284,13 +298,17 @@ def markdown(table: Mapping[str, Any]) -> str:
 
 def merge(old: Mapping[str, Any] | None, new: Mapping[str, Any]) -> dict[str, Any]:
     """``new``'s rows over ``old``'s, by scenario, in ``old``'s order (new scenarios after);
-    ``new``'s budget, with each row keeping the budget it ran under."""
+    ``old``'s budget, with ``new``'s appended to its ``reruns`` (each row keeps the timesteps
+    and date it ran under)."""
     if not old:
         return dict(new)
     by_name = {r["scenario"]: r for r in new["rows"]}
     rows = [by_name.pop(r["scenario"], r) for r in old["rows"]]
     rows += list(by_name.values())
-    return {**new, "rows": rows}
+    budget = dict(old["budget"])
+    rerun = {**new["budget"], "rows": [r["scenario"] for r in new["rows"]]}
+    budget["reruns"] = [*budget.get("reruns", []), rerun]
+    return {"budget": budget, "rows": rows}
 
 
 def _stamp(rows: Sequence[dict[str, Any]], budget: Mapping[str, Any]) -> None:
@@ -327,7 +345,7 @@ def run(
             "timesteps": timesteps,
             "seed": SEED,
             "wall_time_s": WALL_TIME_S,
-            "stop_at": 0.99,
+            "stop_at": None,  # the plant's default: 0, the oracle follows the answer
             "workers": workers,
             "start_method": start_method,
             "max_wall_min": max_wall_min,
@@ -337,8 +355,8 @@ def run(
         }
         print(
             f"budget: {len(names)} scenarios of {PLANT} x {timesteps} PPO timesteps "
-            f"(seed {SEED}, training wall cap {WALL_TIME_S:g} s, stop at 0.99 of the "
-            f"oracle), {workers} worker(s), through POST /synthesize on {svc.base}",
+            f"(seed {SEED}, training wall cap {WALL_TIME_S:g} s, the oracle after the "
+            f"answer), {workers} worker(s), through POST /synthesize on {svc.base}",
             file=sys.stderr,
             flush=True,
         )
@@ -359,12 +377,15 @@ def _run_jobs(
 ) -> list[dict[str, Any]]:
     todo = list(names)
     running: dict[str, tuple[str, float]] = {}  # id -> (scenario, submitted at)
+    answered: dict[str, float] = {}  # id -> seconds to the answer, while its oracle runs
     done: dict[str, dict[str, Any]] = {}
     while todo or running:
         if todo and stop_at is not None and time.monotonic() > stop_at:
             for name in todo:
                 done[name] = not_run(name, known[name]["target"])
             todo = []
+        # a job past its answer computes its oracle in its worker, which is not free for
+        # the next job yet
         while todo and len(running) < workers:
             name = todo.pop(0)
             pid = svc.post("/synthesize", request_for(name, timesteps))["id"]
@@ -378,11 +399,19 @@ def _run_jobs(
                 body = {**body, "status": "cancelled", "error": f"timeout {JOB_TIMEOUT_S:g} s"}
             elif body["status"] not in FINISHED:
                 continue
+            if body["status"] == "done" and body.get("comparisons") == "pending":
+                if pid not in answered:
+                    answered[pid] = elapsed
+                    print(f"{name}: answered in {elapsed:.1f} s", file=sys.stderr, flush=True)
+                if elapsed <= JOB_TIMEOUT_S:
+                    continue
             explanation = svc.get(f"/procedures/{pid}/explanation")
-            row = row_from(name, known[name]["target"], body, explanation, elapsed)
+            first = answered.pop(pid, None)
+            wall, later = (elapsed, None) if first is None else (first, elapsed)
+            row = row_from(name, known[name]["target"], body, explanation, wall, later)
             print(
-                f"{name}: {row['status']} in {row['wall_s']:g} s, {row['elements']}, "
-                f"reward {row['reward']}",
+                f"{name}: {row['status']} in {row['wall_s']:g} s (oracle at "
+                f"{row['comparisons_s']} s), {row['elements']}, reward {row['reward']}",
                 file=sys.stderr,
                 flush=True,
             )

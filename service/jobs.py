@@ -30,7 +30,7 @@ import sys
 import threading
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import asdict, dataclass, replace
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
@@ -287,6 +287,8 @@ def _execute(spec: JobSpec) -> None:
         lease = spec.lease_s if pending and heartbeat is not None else None
         written = _finish(store, pid, Status.DONE, attempt, result=_json(result), lease_s=lease)
         if pending and written:
+            if _OWN_PROCESS:  # the next job's worker goes first (Dispatcher.tick)
+                _lower_priority()
             later = _comparisons(pid, result, ctx)
             if heartbeat is not None:
                 heartbeat.stop()  # before the patch ends the lease it beats
@@ -294,6 +296,34 @@ def _execute(spec: JobSpec) -> None:
     finally:
         if heartbeat is not None:
             heartbeat.stop()
+
+
+def free_slots(
+    capacity: int, active: Collection[str], comparing: Collection[str], overlaps: bool
+) -> int:
+    """How many more jobs may start on a backend of ``capacity`` running ``active``: the
+    capacity less the workers running a job. Where the backend ``overlaps`` them, a worker
+    past its answer, computing its ``comparing`` at low priority, does not count (a new
+    malfunction's procedure does not wait for an old one's oracle), up to one such worker
+    per slot."""
+    if not overlaps:
+        return capacity - len(active)
+    busy = [pid for pid in active if pid not in comparing]
+    return min(capacity - len(busy), 2 * capacity - len(active))
+
+
+# Whether this process is a job's own worker (LocalProcessBackend), which ends with the job:
+# only then may the job lower the process's priority for good.
+_OWN_PROCESS = False
+# os.nice increment of a worker past its answer, computing its comparisons
+COMPARISONS_NICE = 10
+
+
+def _lower_priority() -> None:
+    try:
+        os.nice(COMPARISONS_NICE)
+    except OSError as exc:  # not permitted here: the comparisons run at the job's priority
+        logger.info("comparisons at normal priority (%s)", exc)
 
 
 def _comparisons(pid: str, result: Any, ctx: JobContext) -> Any:
@@ -388,6 +418,8 @@ def _process_entry(spec: dict[str, Any], parent: int) -> None:
     # job's planning stage runs in them, under the memory limit; planner/bounded.py)
     from opsynth.planner.bounded import start_server
 
+    global _OWN_PROCESS
+    _OWN_PROCESS = True
     start_server()
     _configure_worker_logging()
     _exit_with_parent(parent)
@@ -422,13 +454,17 @@ FORKSERVER_PRELOAD = ("opsynth.service.pipeline", "torch._dynamo")
 
 
 class LocalProcessBackend:
-    """One worker process per job, at most ``capacity`` at once.
+    """One worker process per job, at most ``capacity`` jobs at once (and beside them as many
+    workers past their answer, finishing its comparisons: :func:`free_slots`).
 
     ``forkserver`` (the default) starts a fork server that imports the pipeline once; each
     job is a fresh fork of it (no state is shared between jobs: the fork server itself runs
     nothing). ``spawn`` starts each job from a new interpreter."""
 
     name = "local"
+    # a worker past its answer, computing its comparisons at low priority, does not hold its
+    # slot: up to ``capacity`` of them run beside ``capacity`` jobs (Dispatcher.tick)
+    overlaps_comparisons = True
 
     def __init__(self, capacity: int, start_method: str = "forkserver") -> None:
         self.capacity = capacity
@@ -716,12 +752,12 @@ class Dispatcher:
                 if attempt is not None:  # ended without a result: a no-op if it finished
                     reason = f"worker ended without a result (exit code {code})"
                     self.store.requeue(pid, attempt, reason, live.max_attempts)
-            self._watch_leases()
+            comparing = self._watch_leases()
             if time.monotonic() >= self._next_sweep:  # other servers' leases: per heartbeat
                 self._next_sweep = time.monotonic() + live.heartbeat_s
                 self.store.requeue_expired(live.max_attempts, skip=set(self._running))
             self._collect_garbage()
-            free = self.backend.capacity - len(self.backend.active())
+            free = self._free(comparing)
             if free <= 0:
                 return
             for pid in self.store.next_queued(free):
@@ -747,10 +783,16 @@ class Dispatcher:
                 # still importing torch, seconds) longer than a lease
                 self.store.heartbeat(pid, row.attempts, live.lease_s)
 
-    def _watch_leases(self) -> None:
+    def _free(self, comparing: set[str]) -> int:
+        overlaps = bool(getattr(self.backend, "overlaps_comparisons", False))
+        return free_slots(self.backend.capacity, self.backend.active(), comparing, overlaps)
+
+    def _watch_leases(self) -> set[str]:
         """Kill the workers here whose lease lapsed (then requeue or fail their job) or whose
-        row has moved on without them (cancelled or requeued by another server)."""
+        row has moved on without them (cancelled or requeued by another server). The workers
+        computing the comparisons of their done job are returned."""
         now = datetime.now(UTC)
+        comparing: set[str] = set()
         for pid in self.backend.active():
             attempt = self._running.get(pid)
             if attempt is None:
@@ -761,7 +803,8 @@ class Dispatcher:
             if mine and not expired:
                 continue
             if row.attempts == attempt and comparisons_state(row, now) == "pending":
-                continue  # done, its worker computing the comparisons (bounded by their wait)
+                comparing.add(pid)  # done, its worker computing the comparisons (their lease)
+                continue
             self.backend.cancel(pid)
             self._running.pop(pid, None)
             if mine:
@@ -770,6 +813,7 @@ class Dispatcher:
                 self.store.requeue(pid, attempt, lapse, self.liveness.max_attempts, expired_at=now)
             else:
                 logger.info("procedure %s moved on (%s); its worker here stopped", pid, row.status)
+        return comparing
 
     def _collect_garbage(self) -> None:
         if self.retention.days <= 0 or time.monotonic() < self._next_gc:

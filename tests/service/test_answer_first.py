@@ -9,6 +9,7 @@ from datetime import UTC, datetime, timedelta
 
 import pytest
 
+from opsynth.service.jobs import free_slots
 from opsynth.service.models import SynthesizeCreate
 from opsynth.service.pipeline import stop_at_for
 from opsynth.service.settings import Settings
@@ -75,3 +76,15 @@ def test_training_stops_near_the_oracle_by_default_on_the_feed_section_only():
         {"scenario": {"name": "mal03"}, "training": {"stop_at": 0}}
     )
     assert stop_at_for(none, feed) == 0.0
+
+
+def test_a_worker_finishing_its_oracle_does_not_hold_the_next_jobs_slot():
+    # local workers: the job past its answer ("a") frees its slot, one such per slot
+    assert free_slots(2, ["a", "b"], {"a"}, overlaps=True) == 1
+    assert free_slots(2, ["a", "b"], {"a", "b"}, overlaps=True) == 2
+    assert free_slots(2, ["a", "b", "c", "d"], {"a", "b"}, overlaps=True) == 0
+    assert free_slots(1, ["a", "c"], {"a"}, overlaps=True) == 0  # c runs a job
+    assert free_slots(2, ["a", "b", "c"], {"a", "b", "c"}, overlaps=True) == 1  # 4 at most
+    # a backend that queues its own tasks (Ray) counts every worker
+    assert free_slots(2, ["a", "b"], {"a"}, overlaps=False) == 0
+    assert free_slots(2, [], set(), overlaps=False) == 2

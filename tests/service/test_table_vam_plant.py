@@ -44,11 +44,15 @@ def test_a_recorded_job_becomes_its_row_and_markdown_line():
     assert row["diagnosis"] == "vaporizer_level_up + x"  # the explanation's, before the plan's
     assert row["reward"] == {"ppo": 13.44, "oracle": 17.27, "pid": 11.23}
     assert row["settle_min"] == {"ppo": 12, "pid": None}
-    assert (row["steps"], row["wall_s"]) == (3, 83.3)
+    assert (row["steps"], row["wall_s"], row["comparisons_s"]) == (3, 83.3, None)
     assert table.markdown_row(row) == (
         "| vaporizer_liquid_up | LC200.PV | vaporizer_level_up + x | PC130 → MAN, PC130.MV down, "
         "FC130.SV up | 13.44 / 17.27 / 11.23 | 12 / not settled | 83.3 |"
     )
+    # answered first: the seconds to the answer, then to its oracle
+    first = table.row_from("mal03", "PC130.PV", _body("done", MOVES, KPIS), {}, 61.04, 300.0)
+    assert (first["wall_s"], first["comparisons_s"]) == (61.0, 300.0)
+    assert table.markdown_row(first).endswith("| 12 / not settled | 61 / 300 |")
 
 
 def test_no_move_and_no_plan_are_named_with_the_reason():
@@ -88,6 +92,12 @@ def test_a_partial_rerun_replaces_its_rows_and_keeps_the_others_in_order():
         ("c", 3.0),
         ("d", 4.0),
     ]
-    assert merged["budget"] == {"timesteps": 1920}
+    # the table's budget stays; the rerun's is listed with the rows it ran
+    assert merged["budget"] == {
+        "timesteps": 960,
+        "reruns": [{"timesteps": 1920, "rows": ["b", "d"]}],
+    }
+    again = table.merge(merged, {"budget": {"timesteps": 64}, "rows": [row("a", 9.0)]})
+    assert [r["rows"] for r in again["budget"]["reruns"]] == [["b", "d"], ["a"]]
     assert table.merge(None, new) == new
     json.dumps(merged)  # still the JSON the file holds
