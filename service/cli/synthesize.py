@@ -55,9 +55,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--stop-at",
         type=float,
-        default=0.99,
+        default=None,
         metavar="FRACTION",
-        help="stop training at this fraction of the oracle's reward (0: never)",
+        help="stop training at this fraction of the oracle's reward, which then runs first (0: "
+        "never, the oracle follows the answer; default 0.99 on the feed section, 0 on the "
+        "whole plant)",
     )
     p.add_argument(
         "--range",
