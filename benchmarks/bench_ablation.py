@@ -130,7 +130,9 @@ def plan_for(name: str, kb: KnowledgeBase, plant: PlantDefinition) -> Plan:
     values = plant.scenario(name).resolve({})
     target = Objective.for_plant(plant.id, scenario=name).target
     seen = observe(name, values, kb, target, plant)
-    return plan(make_request(kb, list(seen.qualified.items()), [target]))
+    return plan(
+        make_request(kb, list(seen.qualified.items()), [target], forecast=seen.forecast_goals())
+    )
 
 
 def variants_for(the_plan: Plan, plant: str = PLANT) -> Variants:

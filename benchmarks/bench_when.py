@@ -59,8 +59,11 @@ class _Case:
         )
         self.oracles: dict[tuple[str, ...], float] = {}
 
-    def score(self, qualified: dict[str, Direction]) -> tuple[str, tuple[str, ...], float]:
-        the_plan = plan(make_request(self.kb, list(qualified.items()), [self.objective.target]))
+    def score(
+        self, qualified: dict[str, Direction], forecast: dict[str, Direction]
+    ) -> tuple[str, tuple[str, ...], float]:
+        target = self.objective.target
+        the_plan = plan(make_request(self.kb, list(qualified.items()), [target], forecast=forecast))
         moves = [m for m in the_plan.manipulations if m.action == "move"]
         elements = tuple(element_for(m, DEFAULT_PLANT) for m in moves)
         tags = tuple(e.tag for e in elements)
@@ -94,17 +97,15 @@ def run(scenarios: int = 20, seed: int = 0, act_threshold: float = ACT_THRESHOLD
             SCENARIO, values, kb, target, plant, objective=objective, act_threshold=act_threshold
         )
         observe_cpu.append(time.process_time() - cpu)
-        new = dict(seen.qualified)
-        old = dict(new)
-        if seen.forecast is not None:  # the band said normal; the forecast decided
-            old[target] = Direction.NORMAL
+        # the band alone: the readings; the new decision adds the forecast's goal, if any
+        qualified = dict(seen.qualified)
         starts = warm_up(SCENARIO, [values], plant.id)
         hold = EnvSpec.for_plant(plant.id, SCENARIO, values, objective=objective)
         pid = float(run_pid(hold, starts).total_reward[0])
 
         case = _Case(kb, values, starts, objective, pid)
-        old_decision, _, old_total = case.score(old)
-        new_decision, tags, new_total = case.score(new)
+        old_decision, _, old_total = case.score(qualified, {})
+        new_decision, tags, new_total = case.score(qualified, seen.forecast_goals())
         row: dict[str, Any] = {
             "params": params,
             "observed_at_min": seen.at_min,

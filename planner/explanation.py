@@ -178,11 +178,14 @@ class RoutedAround:
 
 @dataclass(frozen=True)
 class GoalState:
-    """A goal tag, its deviation now, and where that deviation is known from."""
+    """A goal tag, its deviation now (for a ``forecast`` goal: the one forecast, the reading is
+    still normal), and where that deviation is known from."""
 
     tag: str
     current: Direction
-    source: str  # "observed", "predicted" (by the top diagnosis) or "assumed normal"
+    # "observed", "forecast" (reads normal, forecast to leave normal: PlanRequest.forecast),
+    # "predicted" (by the top diagnosis) or "assumed normal"
+    source: str
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,10 @@ class PlanRequest:
     controllers whose mode must not change. ``max_steps``/``timeout_s``/``max_causes`` default
     to the base's planner settings. ``frozen``: observed tags whose reading is frozen (flat
     while the plant moves, ``planner.qualify.frozen_tags``): a malfunction that holds one
-    (``holds``) must be part of the diagnosis.
+    (``holds``) must be part of the diagnosis. ``forecast``: goal tags with the direction a
+    forecast (PID alone run on, ``service.pipeline.forecast``) says they will leave normal in,
+    while their reading is still normal or missing: the goal's deviation to correct, never an
+    observation (the diagnosis does not see it; ``observations`` keep the reading).
     """
 
     kb: KnowledgeBase
@@ -54,6 +57,7 @@ class PlanRequest:
     auto_goals: bool = True
     restrictions: tuple[Restriction, ...] = ()
     frozen: tuple[str, ...] = ()
+    forecast: tuple[tuple[str, Direction], ...] = ()
 
     @property
     def timeout(self) -> float:
@@ -74,6 +78,10 @@ class PlanRequest:
 
     def observed(self) -> dict[str, Direction]:
         return dict(self.observations)
+
+    def forecast_of(self) -> dict[str, Direction]:
+        """Goal tag -> the direction it is forecast to leave normal in (not observed)."""
+        return dict(self.forecast)
 
 
 def _direction(value: ObservationValue, field_name: str, tag: str) -> Direction:
@@ -136,6 +144,7 @@ def make_request(
     equipment: Mapping[str, EquipmentState | str] | None = None,
     auto_goals: bool = True,
     frozen: Iterable[str] = (),
+    forecast: Mapping[str, Direction | str] | Iterable[tuple[str, Direction | str]] = (),
 ) -> PlanRequest:
     """Validate and build a request; bad input raises ``InvalidRequestError`` naming the field.
 
@@ -144,7 +153,11 @@ def make_request(
     mapping tag -> "normal" (the only goal direction). ``equipment``: element -> in-service /
     out-of-service / locked. With no goal given and ``auto_goals``, every protected tag (of the
     base or ``protect``) observed off-normal is a goal. ``frozen``: tags whose reading is frozen
-    (each must be observed too).
+    (each must be observed too). ``forecast``: tag -> up / down, a goal whose reading is still
+    normal (or not given) but is forecast to leave normal that way: the tag is a goal, its
+    deviation to correct is the forecast's, and it is not an observation (the diagnosis sees
+    the reading, if any, not the forecast); a forecast against an off-normal reading of the
+    same tag is an error naming it.
     """
     readings: dict[str, Reading] = {}
     for tag, raw in _pairs(observations):
@@ -214,7 +227,33 @@ def make_request(
             raise InvalidRequestError(
                 "frozen", tag, "a frozen reading must be among the observations"
             )
-    if not goal_tags and auto_goals:
+    observed_now = dict(obs)
+    ahead: dict[str, Direction] = {}
+    for tag, raw in _pairs(forecast):
+        if tag not in kb.tags_by_name:
+            raise InvalidRequestError("forecast", tag, _unknown(kb, tag))
+        direction = _direction(raw, "forecast", tag)
+        if direction is Direction.NORMAL:
+            raise InvalidRequestError(
+                "forecast", f"{tag}={raw}", "a forecast goal must be up or down (off normal)"
+            )
+        if ahead.get(tag, direction) is not direction:
+            raise InvalidRequestError(
+                "forecast",
+                tag,
+                f"contradictory forecasts of {tag}: {ahead[tag].value} and {direction.value}",
+            )
+        now = observed_now.get(tag, Direction.NORMAL)
+        if now not in (Direction.NORMAL, direction):
+            raise InvalidRequestError(
+                "forecast",
+                f"{tag}={direction.value}",
+                f"{tag} reads {now.value}: a forecast is for a goal still reading normal",
+            )
+        ahead[tag] = direction
+    given_goals = bool(goal_tags) or bool(ahead)
+    goal_tags.extend(ahead)
+    if not given_goals and auto_goals:
         protected = [t.tag for t in kb.tags if t.protected] + list(protect)
         forbidden = {c.tag: c.must_not for c in kb.constraints}
         for tag, direction in obs:
@@ -240,6 +279,7 @@ def make_request(
         auto_goals=auto_goals,
         restrictions=restrictions_of(kb, reading_items, state_items),
         frozen=tuple(dict.fromkeys(frozen)),
+        forecast=tuple(ahead.items()),
     )
 
 

@@ -69,6 +69,7 @@ class _Context:
     disabled: dict[str, str]  # rule id -> malfunction that breaks it
     restrictions: dict[str, Restriction]  # restriction id -> what cannot act
     one_sided: dict[str, int]  # quantity -> the direction it must not move
+    forecast: tuple[str, ...] = ()  # goal quantities whose deviation is a forecast's, not read
 
 
 def plan(request: PlanRequest) -> Plan:
@@ -149,16 +150,24 @@ def _context(request: PlanRequest, result: DiagnosisResult) -> _Context:
     protected_tags = [t.tag for t in kb.tags if t.protected] + list(request.protect)
     protected = tuple(dict.fromkeys(kb.tag(t).quantity for t in protected_tags))
     current: dict[str, int] = {}
+    forecast: list[str] = []
     states: dict[str, GoalState] = {}
+    ahead = request.forecast_of()
     for tag in list(request.goals) + protected_tags:
         quantity = kb.tag(tag).quantity
-        if tag in observed:
+        if observed.get(tag, Direction.NORMAL) is not Direction.NORMAL:
+            direction, source = observed[tag], "observed"
+        elif tag in ahead:  # reads normal (or is not read): the forecast's deviation to correct
+            direction, source = ahead[tag], "forecast"
+        elif tag in observed:
             direction, source = observed[tag], "observed"
         elif tag in predicted:
             direction, source = predicted[tag], "predicted"
         else:
             direction, source = Direction.NORMAL, "assumed normal"
         current[quantity] = direction.sign
+        if source == "forecast":
+            forecast.append(quantity)
         if tag in request.goals:
             states[tag] = GoalState(tag, direction, source)
     disabled: dict[str, str] = {}
@@ -176,6 +185,7 @@ def _context(request: PlanRequest, result: DiagnosisResult) -> _Context:
         disabled=disabled,
         restrictions={r.id: r for r in request.restrictions},
         one_sided={kb.tag(c.tag).quantity: c.must_not.sign for c in kb.constraints},
+        forecast=tuple(forecast),
     )
 
 
@@ -489,6 +499,8 @@ def _fields(
         if kind is Arg.GOAL or kind is Arg.QUANTITY:
             out[name] = kb.label(str(v))
             d = Direction.from_sign(context.current.get(str(v), 0)).value
+            if str(v) in context.forecast:
+                d += ", forecast"
             out[f"{name}_now"] = f"{out[name]} ({d})"
         elif kind is Arg.SIGN:
             out[name] = Direction.from_sign(int(str(v))).value
@@ -642,6 +654,12 @@ def _step_text(m: Manipulation) -> str:
     return f"step {m.step}: move {m.element} {direction}"
 
 
+def _reading_now(request: PlanRequest, tag: str) -> str:
+    """How the diagnosis sees a forecast goal's tag: its reading, or that it is not read."""
+    now = request.observed().get(tag)
+    return f"{tag} as it reads ({now.value})" if now is not None else f"{tag} unobserved"
+
+
 def _rules(chains: Iterable[RuleStep]) -> str:
     return ", ".join(dict.fromkeys(s.rule for s in chains))
 
@@ -663,6 +681,13 @@ def _reasoning(
             diag += f", explaining the deviations through rules {used}"
     else:
         diag = "no deviation observed; no malfunction assumed"
+    ahead = [g for g in context.goals if g.source == "forecast"]
+    forecast = ", ".join(f"{g.tag} {g.current.value}" for g in ahead)
+    if ahead:
+        diag += (
+            f"; the forecast ({forecast}) is a goal, not evidence: the diagnosis reads "
+            + ", ".join(_reading_now(context.request, g.tag) for g in ahead)
+        )
     moves = [m for m in manipulations if m.action == "move"]
     if moves:
         selected = "; ".join(
@@ -672,6 +697,11 @@ def _reasoning(
         )
     else:
         selected = "every goal is already normal; no manipulation is needed"
+    if ahead:
+        selected = (
+            f"acting on a forecast: PID alone is forecast to take {forecast} while the reading "
+            f"is still normal; {selected}"
+        )
     observed = context.request.observed()
     for element in reverting:
         tag = context.request.kb.manipulables_by_id[element].tag or element

@@ -101,7 +101,10 @@ WATCH_MIN = 15
 # on a forecast: the running plant as observed is run on (snapshot, run, restore) under PID
 # alone for the objective's horizon, the disturbance going on as the plant has it; when PID
 # alone is forecast to lose more than ACT_THRESHOLD of the objective's maximum, the target is
-# given to the planner as the side of its forecast peak deviation, so a procedure is made.
+# given to the planner as a goal to correct on the side of its forecast peak deviation
+# (Observed.forecast_goals), so a procedure is made. A forecast is not a reading: the
+# diagnosis still reads the target as it reads (normal), and abduces the cause from the
+# readings alone.
 HORIZON_MIN = EnvSpec.episode_minutes  # the objective's horizon: the episode it is summed over
 ACT_THRESHOLD = 0.02  # the default of OPSYNTH_ACT_THRESHOLD and a request's act_threshold
 # the oracle's iterations for a stored policy's comparison (synthesize_procedure's default)
@@ -157,9 +160,11 @@ def observe(
     """When the planner reads ``plant`` (minutes after onset; default the feed section), the
     readings of the tags ``kb`` qualifies and their qualification (see OBSERVE_AFTER_MIN).
 
-    A ``target`` inside its band at the end of the watch is qualified by the forecast of PID
-    alone over HORIZON_MIN (:func:`forecast`, on ``objective``, default the plant's seed-style
-    objective on ``target``): off-normal when it loses more than ``act_threshold``.
+    A ``target`` inside its band at the end of the watch stays qualified as it reads (normal);
+    the forecast of PID alone over HORIZON_MIN (:func:`forecast`, on ``objective``, default
+    the plant's seed-style objective on ``target``) comes beside it (``Observed.forecast``),
+    and when it loses more than ``act_threshold`` the target is a goal to correct on the
+    forecast's side (``Observed.forecast_goals``), not an observation.
 
     Where a malfunction of ``kb`` holds a reading (``holds``), the watch's trend is also read
     for frozen measurements (``planner.frozen_tags``: flat for FROZEN_MIN minutes while the
@@ -193,8 +198,6 @@ def observe(
                 definition.id, target=target, normal=definition.signal(target).normal
             )
             ahead = forecast(running, goal, at + k, act_threshold, definition.signal(target).unit)
-            if ahead.act and target in qualified:
-                qualified[target] = ahead.direction
             return Observed(at + k, seen, dict(qualified), ahead, frozen)
         running.advance(1.0)
         if reference is not None:
@@ -255,7 +258,8 @@ def forecast(
             else f"{target} stays at normal"
         )
         + (
-            f". {target}, inside its band now, is given to the planner as {direction.value}: act."
+            f". {target}, inside its band now, is given to the planner as a goal forecast "
+            f"{direction.value} (not as a reading): act."
             if act
             else ": nothing to do."
         )
@@ -505,6 +509,9 @@ def plan_stage(
             [target],
             equipment=req.equipment,
             frozen=[t for t in seen.frozen if t not in given],
+            # a forecast is a goal's deviation to correct, not a reading (an operator's reading
+            # of the tag comes first)
+            forecast={t: d for t, d in seen.forecast_goals().items() if t not in given},
         )
         deadline = planner.deadline(plan_request)
         if req.force_element:

@@ -34,8 +34,9 @@ class Forecast:
     ``threshold`` is the fraction of ``maximum`` PID alone may lose with nothing done;
     ``peak_deviation`` (target's unit, signed) is the target's largest forecast deviation from
     normal, at ``peak_min`` after the onset, ``direction`` its side. ``act``: the loss is above
-    the threshold, so the target was given to the planner as ``direction`` although it was
-    inside its band. ``text`` says it in one sentence."""
+    the threshold, so the target was given to the planner as a goal forecast ``direction``
+    although it was inside its band (``Observed.forecast_goals``; not as a reading). ``text``
+    says it in one sentence."""
 
     at_min: float
     minutes: int
@@ -64,6 +65,16 @@ class Observed:
     qualified: dict[str, Direction]
     forecast: Forecast | None = None
     frozen: tuple[str, ...] = ()
+
+    def forecast_goals(self) -> dict[str, Direction]:
+        """The goal the forecast sets when it says act: the target (a tag the base qualifies,
+        still reading normal) with the side PID alone is forecast to take it to; else none.
+        For ``make_request(..., forecast=...)``: a deviation to correct, never an observation
+        (the diagnosis reads ``qualified``, the readings, only)."""
+        ahead = self.forecast
+        if ahead is None or not ahead.act or ahead.target not in self.qualified:
+            return {}
+        return {ahead.target: ahead.direction}
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,12 @@ from opsynth.planner import InvalidRequestError, PlanningTimeoutError, make_requ
         ({"exclude": ["PC130.MODE"]}, "exclude"),
         ({"protect": ["Q.PV"]}, "protect"),
         ({"frozen": ["PC130.PV"]}, "frozen"),  # a frozen reading must be observed
+        ({"forecast": {"NOPE.PV": "up"}}, "forecast"),
+        ({"forecast": {"PC130.PV": "normal"}}, "forecast"),  # a forecast goal is off normal
+        ({"forecast": {"PC130.PV": "high-limit"}}, "forecast"),
+        # a forecast is for a goal still reading normal, not against its reading
+        ({"observations": {"PC130.PV": "down"}, "forecast": {"PC130.PV": "up"}}, "forecast"),
+        ({"forecast": [("PC130.PV", "up"), ("PC130.PV", "down")]}, "forecast"),
     ],
 )
 def test_invalid_requests_name_the_field(vam, kwargs, field) -> None:
@@ -78,3 +84,33 @@ def test_generated_bases_plan(topology: str) -> None:
     result = plan(make_request(kb, obs, ["LC3.PV"]))
     assert result.diagnosis[0].malfunctions == ("feed3",)
     assert result.elements == ("LC3.SV",)
+
+
+def test_a_forecast_is_a_goal_to_correct_not_evidence_for_the_diagnosis(vam) -> None:
+    readings = {"FI101.PV": "up", "PC130.PV": "normal", "PC130.MV": "normal"}
+    ahead = plan(make_request(vam, readings, ["PC130.PV"], forecast={"PC130.PV": "up"}))
+    as_read = plan(make_request(vam, readings, ["PC130.PV"]))
+    # what the forecast would have made of the diagnosis as an observation
+    as_reading = plan(make_request(vam, {**readings, "PC130.PV": "up"}, ["PC130.PV"]))
+    assert as_reading.diagnosis[0].malfunctions == ("mal03",)
+
+    # the diagnosis reads the readings only; the goal is corrected from the forecast
+    assert ahead.diagnosis == as_read.diagnosis
+    assert [d.malfunctions for d in ahead.diagnosis] == [("fi101_bias",)]
+    assert ahead.observations["PC130.PV"] == "normal"
+    assert [(g.tag, g.current, g.source) for g in ahead.goals] == [("PC130.PV", "up", "forecast")]
+    assert [(m.element, m.direction) for m in ahead.manipulations] == [("PC130.SV", "down")]
+    assert as_read.status == "satisfied" and as_read.elements == ()
+    steps = {s.step: s.summary for s in ahead.reasoning}
+    assert "the forecast (PC130.PV up) is a goal, not evidence" in steps["diagnosis"]
+    assert "PC130.PV as it reads (normal)" in steps["diagnosis"]
+    assert steps["selection"].startswith("acting on a forecast: PID alone is forecast to take")
+
+
+def test_a_forecast_names_its_goal_and_stays_out_of_the_observations(vam) -> None:
+    request = make_request(vam, {"FI101.PV": "up"}, [], forecast={"PC130.PV": "up"})
+    assert request.goals == ("PC130.PV",) and request.forecast_of() == {"PC130.PV": "up"}
+    assert request.observed() == {"FI101.PV": "up"}
+    # an off-normal reading the same way: the reading is the goal's deviation
+    read = make_request(vam, {"PC130.PV": "up"}, ["PC130.PV"], forecast={"PC130.PV": "up"})
+    assert [(g.source, g.current) for g in plan(read).goals] == [("observed", "up")]

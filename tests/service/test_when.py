@@ -1,5 +1,6 @@
-"""When to act: a target still inside its band is qualified by the forecast of PID alone over
-the objective's horizon (service.pipeline.observe / forecast), planner only, no training."""
+"""When to act: a target still inside its band is decided on the forecast of PID alone over
+the objective's horizon (service.pipeline.observe / forecast): a goal forecast off normal, not a
+reading (Observed.forecast_goals); planner only, no training."""
 
 import pytest
 from pydantic import ValidationError
@@ -42,14 +43,18 @@ def test_a_small_ramp_inside_the_band_is_forecast_off_normal_and_gets_a_plan(kb)
     assert ahead.at_min == seen.at_min and ahead.minutes == HORIZON_MIN
     assert ahead.loss > ahead.threshold * ahead.maximum and ahead.peak_deviation < 0
     assert ahead.loss == pytest.approx(ahead.maximum - ahead.pid_reward)
-    assert seen.qualified["PC130.PV"] == "down"
+    # the reading stays as read; the forecast is the goal's deviation to correct
+    assert seen.qualified["PC130.PV"] == "normal"
+    assert seen.forecast_goals() == {"PC130.PV": "down"}
     assert "act" in ahead.text and f"{ahead.pid_reward:.2f} of 30" in ahead.text
-    the_plan = plan(make_request(kb, seen.qualified, ["PC130.PV"]))
+    the_plan = plan(make_request(kb, seen.qualified, ["PC130.PV"], forecast=seen.forecast_goals()))
     assert the_plan.elements == ("PC130.SV",)
+    assert the_plan.goals[0].source == "forecast" and the_plan.goals[0].current == "down"
 
     # the same plant with a threshold no loss reaches: nothing to do, as before
     lenient = _seen(kb, "mal03", {"magnitude": 0.99, "ramp_min": 10}, act_threshold=1.0)
     assert lenient.qualified["PC130.PV"] == "normal" and not lenient.forecast.act
+    assert lenient.forecast_goals() == {}
     assert lenient.forecast.pid_reward == pytest.approx(ahead.pid_reward)
     assert plan(make_request(kb, lenient.qualified, ["PC130.PV"])).elements == ()
 
@@ -61,6 +66,7 @@ def test_an_instrument_fault_still_needs_nothing_and_names_its_forecast(kb):
     assert ahead is not None and not ahead.act and ahead.direction == "normal"
     assert ahead.loss < 1e-9 and ahead.pid_reward == pytest.approx(HORIZON_MIN)
     assert ahead.text.endswith("nothing to do.") and "threshold 0.60 (2% of" in ahead.text
+    assert seen.forecast_goals() == {}
     the_plan = plan(make_request(kb, seen.qualified, ["PC130.PV"]))
     assert the_plan.elements == () and the_plan.status == "satisfied"
 

@@ -361,7 +361,8 @@ def why_not_element(
     planner = PlannerProcess(settings.planner_deadline_s, settings.planner_memory_mb)
     try:
         with planner_slots.slot():  # a 503 past OPSYNTH_MAX_PLANNER_PROCESSES
-            answer = planner.why_not(make_request(kb, seen.qualified, goals), body.element)
+            asked = make_request(kb, seen.qualified, goals, forecast=seen.forecast_goals())
+            answer = planner.why_not(asked, body.element)
     except InvalidRequestError as exc:
         raise InvalidInputError(("body", "element"), str(exc)) from exc
     except PlanningLimitError:
