@@ -25,8 +25,12 @@ and forks each child from it: a call costs a fork and the pickling of the reques
 answer, not an interpreter start. In the API server the fork server is the job backend's (it
 has imported the whole pipeline; the memory limit counts from what the child starts with);
 a process with none starts one that imports just the planner (:meth:`PlannerProcess.warm`,
-before any deadline starts). A child ends itself if its caller ends, or is stopped well past
-the deadline.
+before any deadline starts). A process has one fork server for every user, and it reads its
+list of imports once, when it starts: :func:`preload_forkserver` keeps that one list (the
+planner plus what the job backend asks for) and replaces a running server that lacks a module
+(the planner's, started before the backend asked for the pipeline; else every job forked from
+it would import torch and SB3 itself). A child ends itself if its caller ends, or is stopped
+well past the deadline.
 
 A job's worker has a :class:`PlannerServer` of its own instead (:func:`start_server`, called
 as the worker starts, while it has one thread): a child forked from it at once, which stays
@@ -53,7 +57,7 @@ import struct
 import threading
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from typing import Any, TypeVar
 
@@ -497,6 +501,44 @@ class PlannerServer:
 _server: PlannerServer | None = None
 # the multiprocessing fork server known to have finished its imports (its pid)
 _ready_forkserver: int | None = None
+# What every fork server of this process imports before it forks a child ("__main__",
+# multiprocessing's default, which Python 3.11 skips: each child runs the main module's top
+# level, as spawned ones do).
+PLANNER_PRELOAD = ("__main__", "opsynth.planner")
+# the running fork server started by preload_forkserver, and the modules it imports
+_preloaded: tuple[int | None, tuple[str, ...]] = (None, ())
+
+
+def preload_forkserver(modules: Sequence[str] = (), *, replace: bool = False) -> None:
+    """Start this process's fork server, if none runs, importing the planner, ``modules`` and
+    what earlier calls asked for: one list for every user of the server. With ``replace``, a
+    server that runs without one of them is stopped (once the children it forked have ended,
+    as multiprocessing's own ``_stop`` waits) and a new one started with the whole list; the
+    job backend asks so as it starts, for a fork server started by the planner alone would
+    have every job import the pipeline (torch, SB3: seconds of CPU) by itself."""
+    from multiprocessing import forkserver
+
+    global _preloaded
+    # its private fields (typeshed lists none): the running server's pid, the list it was given
+    server: Any = forkserver._forkserver
+    known_pid, known = _preloaded
+    running = server._forkserver_pid
+    wanted = tuple(dict.fromkeys((*PLANNER_PRELOAD, *known, *modules)))
+    if running is not None:
+        # a server started elsewhere imports what its context was told when it started
+        started_with = known if running == known_pid else tuple(server._preload_modules)
+        if not replace or set(wanted) <= set(started_with):
+            return
+        logger.info(
+            "fork server %d imports %s, not %s: starting another",
+            running,
+            ", ".join(started_with),
+            ", ".join(m for m in wanted if m not in started_with),
+        )
+        server._stop()
+    multiprocessing.get_context("forkserver").set_forkserver_preload(list(wanted))
+    forkserver.ensure_running()
+    _preloaded = (server._forkserver_pid, wanted)
 
 
 def start_server() -> PlannerServer | None:
@@ -553,11 +595,8 @@ class PlannerProcess:
         if running is not None and running == _ready_forkserver:
             return
         if running is None:
-            # a new one imports the planner (and "__main__", multiprocessing's default, which
-            # Python 3.11 skips: each child runs the main module's top level, as spawned
-            # ones do)
-            self._ctx.set_forkserver_preload(["__main__", "opsynth.planner"])
-            forkserver.ensure_running()
+            # a new one imports the planner and whatever the job backend asked for
+            preload_forkserver()
         # else it keeps its preload (the job backend's has imported the whole pipeline, the
         # planner with it), which it may still be importing; either way one child waits for
         # the imports to finish
@@ -673,11 +712,13 @@ class PlannerProcess:
 __all__ = [
     "DEADLINE_SETTING",
     "MEMORY_SETTING",
+    "PLANNER_PRELOAD",
     "PlannerProcess",
     "PlannerServer",
     "deadline_for",
     "next_plans",
     "plan",
+    "preload_forkserver",
     "start_server",
     "this_server",
     "why_not",

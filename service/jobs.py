@@ -421,11 +421,11 @@ class LocalProcessBackend:
         self._ctx = multiprocessing.get_context(start_method)
         self._procs: dict[str, multiprocessing.process.BaseProcess] = {}
         if start_method == "forkserver":
-            from multiprocessing import forkserver
+            from opsynth.planner.bounded import preload_forkserver
 
-            self._ctx.set_forkserver_preload(list(FORKSERVER_PRELOAD))
-            # start it now, so that its imports run while the server waits for its first job
-            forkserver.ensure_running()
+            # start it now, so that its imports run while the server waits for its first job;
+            # one the planner started alone (without the pipeline) is replaced
+            preload_forkserver(FORKSERVER_PRELOAD, replace=True)
 
     def submit(self, spec: JobSpec) -> None:
         proc = self._ctx.Process(  # type: ignore[attr-defined]

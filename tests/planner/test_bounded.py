@@ -173,3 +173,58 @@ def test_a_reused_diagnosis_does_not_inherit_an_earlier_calls_deadline(vam) -> N
     assert diagnosis.diagnose(request).diagnoses == first.diagnoses
     with within(Deadline(30.0, at=time.monotonic() - 1)), pytest.raises(PlanningTimeoutError):
         diagnosis.diagnose(request)
+
+
+# A process that plans first and starts the job backend later (a test run, a benchmark): the
+# backend's fork server must import what its jobs need, whoever started the server first.
+FORKSERVER_ORDER = """
+import multiprocessing, sys
+from opsynth.knowledge import load_knowledge_base
+from opsynth.planner import PlannerProcess, make_request, bounded
+
+def imported(conn):
+    conn.send(sorted(m for m in ("colorsys", "opsynth.planner") if m in sys.modules))
+
+def child_imports():
+    ctx = multiprocessing.get_context("forkserver")
+    ours, theirs = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=imported, args=(theirs,))
+    proc.start()
+    got = ours.recv()
+    proc.join()
+    return got
+
+if __name__ == "__main__":
+    planner = PlannerProcess(60)
+    planner.warm()  # the planner starts the fork server alone
+    print(child_imports())
+    # what LocalProcessBackend does with the pipeline: colorsys stands for it (cheap, unused)
+    bounded.preload_forkserver(["colorsys"], replace=True)
+    print(child_imports())
+    bounded.preload_forkserver(["colorsys"], replace=True)  # covered: the server stays
+    planner.warm()
+    kb = load_knowledge_base("vam-feed")
+    request = make_request(kb, {"FI101.PV": "up", "PC130.PV": "up"}, ["PC130.PV"])
+    print(planner.plan(request).manipulations[0].element)
+"""
+
+
+def test_a_fork_server_started_by_the_planner_is_replaced_by_one_with_the_backends_imports(
+    tmp_path,
+) -> None:
+    import subprocess
+    import sys
+
+    script = tmp_path / "order.py"  # a file: the children find `imported` in the main module
+    script.write_text(FORKSERVER_ORDER)
+    out = subprocess.run(
+        [sys.executable, str(script)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert out.returncode == 0, out.stderr
+    before, after, element = out.stdout.split("\n")[:3]
+    assert before == "['opsynth.planner']"  # the planner's own server lacks the module
+    assert after == "['colorsys', 'opsynth.planner']"
+    assert element == "PC130.SV"  # the planner still plans from the new server
