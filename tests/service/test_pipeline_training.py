@@ -55,7 +55,8 @@ def test_a_family_policy_is_stored_and_reused_inside_its_ranges(client, submit, 
     assert later["comparisons"] == "done" and later["kpis"]["oracle"]["reward"] > 0
     assert later["procedure"]["steps"] == again["procedure"]["steps"]
     assert all(v["of_oracle"] is not None for v in later["procedure"]["variants"])
-    outside = submit(client, "mal03", {"magnitude": 0.95}, timesteps=256)
+    # below the range (its oracle takes 2 s of CPU; at 0.95 it took 12 s)
+    outside = submit(client, "mal03", {"magnitude": 0.98}, timesteps=256)
     assert finished(client, outside)["reused"] is None
 
 
