@@ -1,6 +1,6 @@
 """Job liveness: a stopped (SIGSTOP) worker loses its lease, is killed and its job requeued; a
 worker killed from outside is retried; a stale attempt cannot write; cancelling a stopped
-worker kills it at once; two servers on one database run 10 jobs, each done exactly once,
+worker kills it at once; two servers on one database run 6 jobs, each done exactly once,
 though one server is killed mid-run.
 
 Workers fork straight from the test process (or from the server scripts below), so no fork
@@ -257,12 +257,17 @@ def shared(request, tmp_path):
     return s
 
 
+# more than the four workers of the two servers hold at once, so that some wait in the queue
+# while A dies and B claims both them and A's requeued jobs (10 took three more waves of 2 s)
+JOBS = 6
+
+
 def test_two_servers_share_one_database_and_survive_one_being_killed(shared, tmp_path):
     store = shared
     url = store.engine.url.render_as_string(hide_password=False)
     a, b = start_servers(url, tmp_path)
     try:
-        ids = [store.create({"n": n}).id for n in range(10)]
+        ids = [store.create({"n": n}).id for n in range(JOBS)]
         end = time.monotonic() + 60
         while not any(
             r.status == "training" and r.owner and r.owner.split(":")[1] == str(a.pid)
@@ -283,7 +288,7 @@ def test_two_servers_share_one_database_and_survive_one_being_killed(shared, tmp
             p.join(10)
     rows = [store.get(i) for i in ids]
     assert all(r.status == "done" for r in rows), [(r.status, r.error) for r in rows]
-    assert [r.result["n"] for r in rows] == list(range(10))
+    assert [r.result["n"] for r in rows] == list(range(JOBS))
     for r in rows:
         done = [e for e in store.events(r.id) if e.data.get("status") == "done"]
         assert len(done) == 1  # each finished exactly once
