@@ -61,12 +61,16 @@ def test_a_non_numeric_parameter_is_named(capsys):
 
 def test_range_option_trains_a_family_policy(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("OPSYNTH_DATA_DIR", str(tmp_path))
+    # the family of test_pipeline_training.py's policy test: in one run (one oracle cache) the
+    # second of the two replays the first one's oracle
     code = main([
-        "synthesize", "--scenario", "mal03", "--param", "magnitude=1.1", "--range",
-        "magnitude=1.0:1.2", "--timesteps", "256", "--no-progress", "--json",
+        "synthesize", "--scenario", "mal03", "--param", "magnitude=1.1", "--param", "ramp_min=5",
+        "--range", "magnitude=1.0:1.2", "--range", "ramp_min=0:10", "--timesteps", "256",
+        "--no-progress", "--json",
     ])  # fmt: skip
     out = json.loads(capsys.readouterr().out)
-    assert code == 0 and out["request"]["training"]["ranges"] == {"magnitude": [1.0, 1.2]}
+    ranges = {"magnitude": [1.0, 1.2], "ramp_min": [0.0, 10.0]}
+    assert code == 0 and out["request"]["training"]["ranges"] == ranges
     assert out["training"]["timesteps"] >= 256
 
 
