@@ -491,6 +491,76 @@ def add_oracle(procedure: Procedure, orc: OracleResult) -> Procedure:
     )
 
 
+ORACLE_VARIANT = "oracle"
+ORACLE_LABEL = "Open-loop optimum (the oracle's steps)"
+
+
+def add_oracle_variant(
+    spec: EnvSpec,
+    procedure: Procedure,
+    orc: OracleResult,
+    merge_fractions: Sequence[float] = MERGE_FRACTIONS,
+) -> Procedure:
+    """``procedure`` (with its oracle, :func:`add_oracle`) with the oracle's own values as
+    steps too, when they beat every variant: the variant ``oracle``, appended. Its values
+    are merged and put on the operator's grid as a policy's are (each of ``merge_fractions``,
+    the one with the most reward kept), completed with their switches and end state and
+    replayed. The procedure's steps and shown variant do not change; ``of_best`` of every
+    variant is then against the best of all. A procedure with no variants (to change
+    nothing) is returned as it is.
+
+    On the whole plant one PPO update in a minute often does no better than PID alone, while
+    the oracle, which follows the answer, finds a procedure for the same scenario: the
+    operator gets its steps as soon as it has run."""
+    if not procedure.variants:
+        return procedure
+    values = dict(procedure.scenario.params)
+    starts: StartStates = warm_up(spec.scenario.name, [values], spec.plant)
+    initial = np.array([orc.rollout.signals[e.tag][0, 0] for e in spec.elements])
+    at_start = {e.tag: float(initial[j]) for j, e in enumerate(spec.elements)}
+    tolerances = [{e.tag: f * (e.hi - e.lo) for e in spec.elements} for f in merge_fractions]
+    lists = [
+        on_grid(spec, extract_steps(orc.values[0], initial, spec.elements, t)[0], at_start)
+        for t in tolerances
+    ]
+    unique = list(dict.fromkeys(m for m in lists if m))
+    if not unique:
+        return procedure
+    completed, rollout = complete(spec, starts, unique)
+    rewards = rollout.total_reward
+    i = max(range(len(unique)), key=lambda j: (float(rewards[j]), -len(completed[j].steps)))
+    reward = float(rewards[i])
+    if reward <= max(v.kpis.reward for v in procedure.variants):
+        return procedure
+    traj = Trajectory.from_rollout("proposed", rollout, spec.elements, row=i)
+    oracle_reward = float(orc.total_reward[0])
+    found = Variant(
+        name=ORACLE_VARIANT,
+        label=ORACLE_LABEL,
+        steps=completed[i].steps,
+        actions=len(completed[i].steps),
+        kpis=compute_kpis(spec.objective, traj),
+        trajectory=traj,
+        end_min=completed[i].end_min,
+        settled=completed[i].settled,
+        of_best=1.0,
+        of_oracle=reward / oracle_reward if oracle_reward > 0 else None,
+        limit_check=check_limits({"proposed": traj}, spec.plant),
+    )
+    variants = tuple(
+        replace(v, of_best=v.kpis.reward / reward if reward > 0 else 1.0)
+        for v in procedure.variants
+    )
+    logger.info(
+        "oracle variant for %s: %d actions, reward %.3f (shown %.3f)",
+        spec.scenario.name,
+        found.actions,
+        reward,
+        procedure.kpis["proposed"].reward,
+    )
+    return replace(procedure, variants=(*variants, found))
+
+
 def hold_procedure(
     spec: EnvSpec,
     params: Mapping[str, Any] | None,

@@ -21,8 +21,9 @@ each is followed to its end and, if answered first, on to its comparisons, then
 ``GET /procedures/{id}`` and ``GET /procedures/{id}/explanation`` are recorded as a row
 (:func:`row_from`): status, the first diagnosis, the plan's elements (or "none: PID holds",
 or "no plan" with the reason), the PPO / oracle / PID rewards and settle times of the
-procedure's KPIs, and the wall times from submission to the answer (``wall_s``) and to the
-comparisons (``comparisons_s``).
+procedure's KPIs, the reward and actions of the oracle's own steps where they were offered as
+a variant (``oracle_steps``), and the wall times from submission to the answer (``wall_s``)
+and to the comparisons (``comparisons_s``).
 
 The JSON (stdout and ``docs/vam-plant-table.json``) is ``{"budget": ..., "rows": [...]}``;
 with ``--scenario`` only those scenarios run and their rows replace the ones of the existing
@@ -210,6 +211,13 @@ def row_from(
         return _rounded(v, digits)
 
     procedure = body.get("procedure") or {}
+    # the oracle's own steps, offered with the comparisons where they beat every variant
+    found = next((v for v in procedure.get("variants") or [] if v.get("name") == "oracle"), None)
+    oracle_steps = (
+        None
+        if found is None
+        else {"reward": _rounded(found["kpis"]["reward"]), "actions": found["actions"]}
+    )
     return {
         "scenario": scenario,
         "id": body["id"],
@@ -225,6 +233,7 @@ def row_from(
             "pid": k("pid", "reward"),
         },
         "settle_min": {"ppo": k("proposed", "settle_min", 0), "pid": k("pid", "settle_min", 0)},
+        "oracle_steps": oracle_steps,
         "note": procedure.get("note") or "",
         "error": body.get("error"),
         "comparisons": body.get("comparisons"),
@@ -246,6 +255,7 @@ def not_run(scenario: str, target: str) -> dict[str, Any]:
         "steps": 0,
         "reward": {"ppo": None, "oracle": None, "pid": None},
         "settle_min": {"ppo": None, "pid": None},
+        "oracle_steps": None,
         "note": "",
         "error": None,
         "comparisons": None,
@@ -279,15 +289,18 @@ def markdown_row(row: Mapping[str, Any]) -> str:
     wall = _cell(row["wall_s"])
     if row.get("comparisons_s") is not None:
         wall += f" / {_cell(row['comparisons_s'])}"
+    found = row.get("oracle_steps")
+    steps = "–" if not found else f"{_cell(found['reward'])} ({found['actions']} actions)"
     return (
         f"| {row['scenario']} | {row['target']} | {diagnosis} | {elements} | {rewards} | "
-        f"{settle} | {wall} |"
+        f"{steps} | {settle} | {wall} |"
     )
 
 
 HEADER = (
     "| scenario | target | diagnosis (first) | plan elements | reward PPO / oracle / PID "
-    "| settle min PPO / PID | s to answer / oracle |\n|---|---|---|---|---|---|---|"
+    "| oracle's steps | settle min PPO / PID | s to answer / oracle |\n"
+    "|---|---|---|---|---|---|---|---|"
 )
 
 

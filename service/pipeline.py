@@ -27,7 +27,13 @@ from opsynth.agent.baselines import OracleCache, OracleResult, oracle
 from opsynth.agent.config import dump
 from opsynth.agent.episodes import warm_up
 from opsynth.agent.errors import AgentError
-from opsynth.agent.procedure import Procedure, add_oracle, hold_procedure, synthesize_procedure
+from opsynth.agent.procedure import (
+    Procedure,
+    add_oracle,
+    add_oracle_variant,
+    hold_procedure,
+    synthesize_procedure,
+)
 from opsynth.agent.runs import CurvePoint
 from opsynth.agent.spec import Element, EnvSpec, Objective, ScenarioSpace
 from opsynth.agent.training import TrainingResult, TrainingSpec, load_run, train
@@ -421,8 +427,10 @@ def complete_comparisons(result: SynthesisResult, ctx: JobContext) -> SynthesisR
     oracle of the request's parameters (through the job's oracle cache) on the procedure's
     ``oracle_spec``; for a stored policy's answer, also, if the full variant was shown, the
     search for the shorter ones, as the procedure had them before (same policy, same rollout,
-    so the same steps). ``comparisons`` is ``done``, or ``unavailable`` if the policy's run
-    folder is gone. A result not pending is returned as it is."""
+    so the same steps); and the oracle's own steps as the variant ``oracle`` where they beat
+    every variant (:func:`~opsynth.agent.procedure.add_oracle_variant`; the procedure's steps
+    stay). ``comparisons`` is ``done``, or ``unavailable`` if the policy's run folder is
+    gone. A result not pending is returned as it is."""
     if result.comparisons != "pending":
         return result
     first = result.procedure
@@ -432,7 +440,7 @@ def complete_comparisons(result: SynthesisResult, ctx: JobContext) -> SynthesisR
         spec, values = result.oracle_spec, dict(first.scenario.params)
         starts = warm_up(spec.scenario.name, [values], spec.plant)
         orc = oracle(spec, starts, max_iter=ORACLE_ITERATIONS, cache=oracle_cache(ctx))
-        done = add_oracle(first, orc)
+        done = add_oracle_variant(spec, add_oracle(first, orc), orc)
         return replace(
             result,
             procedure=done,
@@ -461,6 +469,7 @@ def complete_comparisons(result: SynthesisResult, ctx: JobContext) -> SynthesisR
             done = again
         else:  # not expected (the same rollout); the steps an operator has keep
             logger.warning("variants of %s: steps differ from the first answer's", values)
+    done = add_oracle_variant(spec, done, orc)
     return replace(
         result,
         procedure=done,

@@ -14,9 +14,11 @@ from opsynth.agent.baselines import oracle
 from opsynth.agent.episodes import warm_up
 from opsynth.agent.procedure import (
     HOLD_NOTE,
+    ORACLE_VARIANT,
     Procedure,
     RewardSeries,
     Trajectory,
+    add_oracle_variant,
     check_limits,
     compute_kpis,
     extract_steps,
@@ -209,6 +211,38 @@ def test_a_controller_output_is_moved_in_man_and_handed_back_to_auto():
     pv = rollout.signals["PC130.PV"][0]
     assert np.all(np.abs(pv[done.end_min + 1 :] - 0.784) < spec.objective.settle_band)
     assert [s.action for s in done.steps[1:-1]] == ["move"] * (len(done.steps) - 2)
+
+
+def _still(obs):  # PC130.SV held at normal, whatever the plant does: PID alone
+    return np.full((len(obs), 1), 2 * (0.784 - 0.5) / 0.36 - 1)
+
+
+def test_the_oracles_own_steps_are_offered_where_they_beat_every_variant(mal03_rule):
+    spec, orc, _ = mal03_rule
+    weak = synthesize_procedure(spec, {"magnitude": 1.2}, _still, oracle_result=orc)
+    more = add_oracle_variant(spec, weak, orc)
+    # the procedure an operator may already be carrying out does not change
+    assert more.steps == weak.steps and more.default_variant == weak.default_variant
+    assert more.kpis == weak.kpis and more.variants[:-1] == tuple(
+        replace(v, of_best=v.kpis.reward / more.variants[-1].kpis.reward) for v in weak.variants
+    )
+    found = more.variants[-1]
+    assert found.name == ORACLE_VARIANT and not found.default
+    assert found.kpis.reward > max(v.kpis.reward for v in weak.variants) + 10
+    assert found.of_best == 1.0
+    assert found.of_oracle == pytest.approx(found.kpis.reward / orc.total_reward[0])
+    # complete steps (MAN is not needed for a set value; the end state back to normal), each
+    # move within the rate limit, and the reward is that of these steps replayed alone
+    assert found.steps[-1].action == "end" and found.actions == len(found.steps)
+    changes = [abs(s.change) for s in found.steps if s.change is not None]
+    assert max(changes) <= spec.elements[0].max_step + 1e-9
+    starts = warm_up("mal03", [spec.scenario.definition().resolve({"magnitude": 1.2})])
+    again = replay(spec, starts, [found.steps])
+    assert found.kpis.reward == pytest.approx(float(again.total_reward[0]))
+    # nothing to add where a variant is as good, or where there is nothing to do
+    assert add_oracle_variant(spec, more, orc) is more
+    held = hold_procedure(spec, {"magnitude": 1.02}, with_oracle=False)
+    assert add_oracle_variant(spec, held, orc) is held
 
 
 def test_hold_procedure_has_the_same_shape_and_pid_as_the_proposed_run():

@@ -47,12 +47,18 @@ def test_a_recorded_job_becomes_its_row_and_markdown_line():
     assert (row["steps"], row["wall_s"], row["comparisons_s"]) == (3, 83.3, None)
     assert table.markdown_row(row) == (
         "| vaporizer_liquid_up | LC200.PV | vaporizer_level_up + x | PC130 → MAN, PC130.MV down, "
-        "FC130.SV up | 13.44 / 17.27 / 11.23 | 12 / not settled | 83.3 |"
+        "FC130.SV up | 13.44 / 17.27 / 11.23 | – | 12 / not settled | 83.3 |"
     )
     # answered first: the seconds to the answer, then to its oracle
-    first = table.row_from("mal03", "PC130.PV", _body("done", MOVES, KPIS), {}, 61.04, 300.0)
+    body = _body("done", MOVES, KPIS)
+    body["procedure"]["variants"] = [
+        {"name": "full", "actions": 3, "kpis": {"reward": 13.4361}},
+        {"name": "oracle", "actions": 7, "kpis": {"reward": 17.0049}},
+    ]
+    first = table.row_from("mal03", "PC130.PV", body, {}, 61.04, 300.0)
     assert (first["wall_s"], first["comparisons_s"]) == (61.0, 300.0)
-    assert table.markdown_row(first).endswith("| 12 / not settled | 61 / 300 |")
+    assert first["oracle_steps"] == {"reward": 17.0, "actions": 7}
+    assert table.markdown_row(first).endswith("| 17 (7 actions) | 12 / not settled | 61 / 300 |")
 
 
 def test_no_move_and_no_plan_are_named_with_the_reason():
@@ -69,8 +75,8 @@ def test_no_move_and_no_plan_are_named_with_the_reason():
     assert failed["elements"] == "no plan: PCV101 | stuck"
     assert failed["reward"] == {"ppo": None, "oracle": None, "pid": None}
     line = table.markdown_row(failed)
-    assert "PCV101 \\| stuck" in line and "– / – / –" in line and line.count(" | ") == 6
-    assert line.endswith("| – / – / – | – | 2 |")
+    assert "PCV101 \\| stuck" in line and "– / – / –" in line and line.count(" | ") == 7
+    assert line.endswith("| – / – / – | – | – | 2 |")
     long = {**failed, "elements": "no plan: " + "x" * 200}
     assert len(table.markdown_row(long)) < 200 and "…" in table.markdown_row(long)
     broke = table.row_from(
