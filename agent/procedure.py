@@ -42,6 +42,7 @@ from opsynth.agent.variants import (
     polish,
     shorter_moves,
 )
+from opsynth.agent.variants import shown as shown_variant
 from opsynth.simulator.plants import DEFAULT_PLANT
 from opsynth.simulator.run import RewardSeries, ScenarioValues
 from opsynth.simulator.signals import Signal
@@ -367,6 +368,7 @@ def synthesize_procedure(
     search_variants: bool = True,
     oracle_cache: OracleCache | None = None,
     with_oracle: bool = True,
+    keep_dominated: bool = True,
 ) -> Procedure:
     """Roll ``policy`` out on scenario ``params`` and build the operator's :class:`Procedure`.
 
@@ -381,8 +383,10 @@ def synthesize_procedure(
     in one batch. The full variant is the merge with the most reward (``tolerance`` of the
     procedure is its tolerance); short and middle come from the Pareto set of actions against
     reward. The procedure's steps, "proposed" run and KPIs are those of ``variant`` (full if
-    that one is not in the set). Without ``with_oracle`` the oracle is not run: the procedure
-    has no "oracle" run and its variants no ``of_oracle`` (:func:`add_oracle` adds them later).
+    that one is not in the set; without ``keep_dominated``, the best of the variants that
+    dominate it, if any: :func:`opsynth.agent.variants.shown`). Without ``with_oracle`` the
+    oracle is not run: the procedure has no "oracle" run and its variants no ``of_oracle``
+    (:func:`add_oracle` adds them later).
     """
     if variant not in VARIANT_NAMES:
         raise ValueError(f"variant must be one of {', '.join(VARIANT_NAMES)}, got {variant!r}")
@@ -423,7 +427,7 @@ def synthesize_procedure(
     merged = [unique.index(m) for m in lists]
     full = max(merged, key=lambda i: (float(rewards[i]), -len(completed[i].steps)))
     picked = pick(scored, full) if search_variants else {"full": scored[full]}
-    shown = variant if variant in picked else "full"
+    shown = shown_variant(picked, variant, keep_dominated)
     best = max(float(r) for r in rewards)
     oracle_reward = float(orc.total_reward[0]) if orc is not None else 0.0
     variants = []

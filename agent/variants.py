@@ -249,3 +249,23 @@ def pick(scored: Sequence[Scored], full: int) -> dict[str, Scored]:
         if name in out and fewer and all(out[name].index != s.index for s in kept.values()):
             kept[name] = out[name]
     return {name: kept[name] for name in VARIANT_NAMES if name in kept}
+
+
+def shown(picked: dict[str, Scored], variant: str, keep_dominated: bool = True) -> str:
+    """The variant whose steps are the procedure's: ``variant`` (``full`` if it is not among
+    ``picked``). Without ``keep_dominated`` (the request named no variant, the setting's
+    default stands) a variant that another dominates, as few actions or fewer and more
+    reward, gives way to the one of those with the most reward: no operator is shown a
+    procedure that is both longer and worse than one beside it."""
+    name = variant if variant in picked else "full"
+    if keep_dominated:
+        return name
+    mine = picked[name]
+    better = [
+        n
+        for n, sc in picked.items()
+        if sc.actions <= mine.actions and sc.reward > mine.reward + 1e-9
+    ]
+    if not better:
+        return name
+    return max(better, key=lambda n: (picked[n].reward, -picked[n].actions))

@@ -684,6 +684,8 @@ def _procedure_for(
         oracle_result=ceiling,
         variant=variant,
         with_oracle=ceiling is not None,
+        # the setting's default gives way to a variant that dominates it; a request's own not
+        keep_dominated=req.variant is not None,
     )
     if space.randomized and ctx.store is not None:
         ctx.store.add_policy(

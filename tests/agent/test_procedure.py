@@ -27,7 +27,7 @@ from opsynth.agent.procedure import (
 )
 from opsynth.agent.rollout import run_values
 from opsynth.agent.steps import AUTO, ProcedureStep, complete, mode_step, replay
-from opsynth.agent.variants import Scored, pick
+from opsynth.agent.variants import Scored, pick, shown
 
 
 def _traj(pv, label="proposed"):
@@ -169,6 +169,24 @@ def _minutes(spec, minutes):
 def _starts(params):
     spec = spec_for(MAL03_STEP_ID)
     return warm_up("mal03", [spec.scenario.definition().resolve(params)])
+
+
+def test_the_default_variant_gives_way_to_one_shorter_and_better_unless_asked_for():
+    # whole-plant mal03 at one PPO update: the policy's own moves (full) score 8.95, the
+    # search's two-move list 21.06
+    picked = {
+        "short": Scored(1, 5, 21.06),
+        "middle": Scored(2, 7, 21.5),
+        "full": Scored(0, 12, 8.95),
+    }
+    assert shown(picked, "full") == "full"  # asked for by name: kept
+    assert shown(picked, "full", keep_dominated=False) == "middle"  # the most reward of those
+    assert shown(picked, "short", keep_dominated=False) == "short"  # nothing dominates it
+    assert shown(picked, "tiny", keep_dominated=False) == "middle"  # not in the set: full's
+    fine = {"short": Scored(1, 5, 28.2), "full": Scored(0, 12, 29.3)}
+    assert shown(fine, "full", keep_dominated=False) == "full"  # longer, but better
+    tie = {"short": Scored(1, 5, 29.3), "full": Scored(0, 12, 29.3)}
+    assert shown(tie, "full", keep_dominated=False) == "full"  # no more reward: no change
 
 
 def test_replay_of_moves_is_the_open_loop_run_of_the_values_in_force():

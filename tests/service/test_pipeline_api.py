@@ -30,14 +30,18 @@ def test_mal03_gives_a_procedure_on_pc130_sv_better_than_pid(mal03):
     assert steps[0]["t_min"] == 0 and steps[0]["value"] < 0.784  # lower the SV against the rise
     k = body["kpis"]
     assert k["proposed"]["reward"] > k["pid"]["reward"] + 5
-    # the full variant by default: the merge of small changes with the most reward, complete
+    # the full variant by default (the merge of small changes with the most reward, complete)
+    # unless a variant dominates it: as few actions or fewer and more reward
     proc = body["procedure"]
     frac = proc["tolerance"]["PC130.SV"] / (0.86 - 0.50)
     assert any(abs(frac - f) < 1e-9 for f in (0.05, 0.02, 0.01, 0.005))
     variants = {v["name"]: v for v in proc["variants"]}
-    assert proc["default_variant"] == "full" and variants["full"]["steps"] == steps
-    assert variants["full"]["kpis"] == k["proposed"]
-    assert all(v["actions"] <= variants["full"]["actions"] for v in variants.values())
+    full, shown = variants["full"], variants[proc["default_variant"]]
+    better = [v for v in variants.values() if v["kpis"]["reward"] > full["kpis"]["reward"] + 1e-9]
+    assert (shown is full) == (not better)
+    assert shown["kpis"]["reward"] == max(v["kpis"]["reward"] for v in [full, *better])
+    assert shown["steps"] == steps and shown["kpis"] == k["proposed"] and shown["default"]
+    assert all(v["actions"] <= full["actions"] for v in variants.values())
     # ending with the set value back to normal, at the minute the end state is safe
     assert steps[-1]["action"] == "end" and steps[-1]["value"] == 0.784
     end = [s for s in steps if s["action"] == "end"]
