@@ -20,8 +20,9 @@ answered first and the oracle follows as its comparisons). At most ``N`` jobs ar
 each is followed to its end and, if answered first, on to its comparisons, then
 ``GET /procedures/{id}`` and ``GET /procedures/{id}/explanation`` are recorded as a row
 (:func:`row_from`): status, the first diagnosis, the plan's elements (or "none: PID holds",
-or "no plan" with the reason), the PPO / oracle / PID rewards and settle times of the
-procedure's KPIs, the reward and actions of the oracle's own steps where they were offered as
+or "no plan" with the reason), the variant shown (the PPO policy's procedure: its steps and
+KPIs), the procedure's / oracle's / PID's rewards and settle times (``reward.ppo`` is the
+procedure shown), the reward and actions of the oracle's own steps where they were offered as
 a variant (``oracle_steps``), and the wall times from submission to the answer (``wall_s``)
 and to the comparisons (``comparisons_s``).
 
@@ -227,6 +228,7 @@ def row_from(
         "plan_status": plan.get("status"),
         "elements": elements,
         "steps": len(procedure.get("steps") or []),
+        "variant": procedure.get("default_variant"),  # the variant shown: its steps, its KPIs
         "reward": {
             "ppo": k("proposed", "reward"),
             "oracle": k("oracle", "reward"),
@@ -253,6 +255,7 @@ def not_run(scenario: str, target: str) -> dict[str, Any]:
         "plan_status": None,
         "elements": "not run: the run's wall budget ended",
         "steps": 0,
+        "variant": None,
         "reward": {"ppo": None, "oracle": None, "pid": None},
         "settle_min": {"ppo": None, "pid": None},
         "oracle_steps": None,
@@ -291,16 +294,17 @@ def markdown_row(row: Mapping[str, Any]) -> str:
         wall += f" / {_cell(row['comparisons_s'])}"
     found = row.get("oracle_steps")
     steps = "–" if not found else f"{_cell(found['reward'])} ({found['actions']} actions)"
+    variant = "–" if not row.get("variant") else f"{row['variant']}, {row['steps']} actions"
     return (
-        f"| {row['scenario']} | {row['target']} | {diagnosis} | {elements} | {rewards} | "
-        f"{steps} | {settle} | {wall} |"
+        f"| {row['scenario']} | {row['target']} | {diagnosis} | {elements} | {variant} | "
+        f"{rewards} | {steps} | {settle} | {wall} |"
     )
 
 
 HEADER = (
-    "| scenario | target | diagnosis (first) | plan elements | reward PPO / oracle / PID "
-    "| oracle's steps | settle min PPO / PID | s to answer / oracle |\n"
-    "|---|---|---|---|---|---|---|---|"
+    "| scenario | target | diagnosis (first) | plan elements | procedure shown "
+    "| reward procedure / oracle / PID | oracle's steps | settle min procedure / PID "
+    "| s to answer / oracle |\n|---|---|---|---|---|---|---|---|---|"
 )
 
 

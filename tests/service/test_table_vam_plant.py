@@ -17,7 +17,9 @@ def _body(status="done", manipulations=None, kpis=None, error=None, plan=True):
             "manipulations": manipulations or [],
             "diagnosis": [{"rank": 1, "malfunctions": ["from_plan"]}],
         },
-        "procedure": {"steps": [{}, {}, {}], "note": ""} if status == "done" else None,
+        "procedure": {"steps": [{}, {}, {}], "note": "", "default_variant": "full"}
+        if status == "done"
+        else None,
         "kpis": kpis,
         "error": error,
     }
@@ -47,7 +49,7 @@ def test_a_recorded_job_becomes_its_row_and_markdown_line():
     assert (row["steps"], row["wall_s"], row["comparisons_s"]) == (3, 83.3, None)
     assert table.markdown_row(row) == (
         "| vaporizer_liquid_up | LC200.PV | vaporizer_level_up + x | PC130 → MAN, PC130.MV down, "
-        "FC130.SV up | 13.44 / 17.27 / 11.23 | – | 12 / not settled | 83.3 |"
+        "FC130.SV up | full, 3 actions | 13.44 / 17.27 / 11.23 | – | 12 / not settled | 83.3 |"
     )
     # answered first: the seconds to the answer, then to its oracle
     body = _body("done", MOVES, KPIS)
@@ -75,8 +77,8 @@ def test_no_move_and_no_plan_are_named_with_the_reason():
     assert failed["elements"] == "no plan: PCV101 | stuck"
     assert failed["reward"] == {"ppo": None, "oracle": None, "pid": None}
     line = table.markdown_row(failed)
-    assert "PCV101 \\| stuck" in line and "– / – / –" in line and line.count(" | ") == 7
-    assert line.endswith("| – / – / – | – | – | 2 |")
+    assert "PCV101 \\| stuck" in line and "– / – / –" in line and line.count(" | ") == 8
+    assert line.endswith("| – | – / – / – | – | – | 2 |")
     long = {**failed, "elements": "no plan: " + "x" * 200}
     assert len(table.markdown_row(long)) < 200 and "…" in table.markdown_row(long)
     broke = table.row_from(
