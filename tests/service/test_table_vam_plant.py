@@ -2,6 +2,7 @@
 its markdown line, and a partial rerun merged into the table. No service is started."""
 
 import json
+from pathlib import Path
 
 from opsynth.benchmarks import table_vam_plant as table
 
@@ -109,3 +110,12 @@ def test_a_partial_rerun_replaces_its_rows_and_keeps_the_others_in_order():
     assert [r["rows"] for r in again["budget"]["reruns"]] == [["b", "d"], ["a"]]
     assert table.merge(None, new) == new
     json.dumps(merged)  # still the JSON the file holds
+
+
+def test_the_readme_table_is_the_recorded_json():
+    root = Path(__file__).resolve().parents[2]
+    recorded = json.loads((root / "docs" / "vam-plant-table.json").read_text())
+    readme = (root / "README.md").read_text()
+    section = readme[readme.index("## Whole plant, end to end") :]
+    assert table.markdown(recorded) in section  # regenerate: --from-json --markdown
+    assert {r["status"] for r in recorded["rows"]} == {"done"}
