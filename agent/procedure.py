@@ -532,9 +532,13 @@ def add_oracle_variant(
         return procedure
     completed, rollout = complete(spec, starts, unique)
     rewards = rollout.total_reward
-    i = max(range(len(unique)), key=lambda j: (float(rewards[j]), -len(completed[j].steps)))
+    finite = [j for j in range(len(unique)) if np.isfinite(rewards[j])]
+    if not finite:
+        return procedure
+    i = max(finite, key=lambda j: (float(rewards[j]), -len(completed[j].steps)))
     reward = float(rewards[i])
-    if reward <= max(v.kpis.reward for v in procedure.variants):
+    shown = [v.kpis.reward for v in procedure.variants if np.isfinite(v.kpis.reward)]
+    if shown and reward <= max(shown):
         return procedure
     traj = Trajectory.from_rollout("proposed", rollout, spec.elements, row=i)
     oracle_reward = float(orc.total_reward[0])

@@ -401,8 +401,9 @@ def _run_jobs(
             for name in todo:
                 done[name] = not_run(name, known[name]["target"])
             todo = []
-        # a job past its answer computes its oracle in its worker, which is not free for
-        # the next job yet
+        # a job counts until its comparisons are done (the service's local workers would start
+        # the next job beside a worker computing its oracle; the table runs one at a time per
+        # worker, so that each job's times are its own)
         while todo and len(running) < workers:
             name = todo.pop(0)
             pid = svc.post("/synthesize", request_for(name, timesteps))["id"]

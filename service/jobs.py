@@ -47,6 +47,7 @@ from opsynth.service.storage import (
     MAX_ATTEMPTS,
     AlreadyFinishedError,
     LeaseLostError,
+    ProcedureRecord,
     Status,
     Store,
     comparisons_state,
@@ -312,6 +313,22 @@ def free_slots(
     return min(capacity - len(busy), 2 * capacity - len(active))
 
 
+def comparisons_lost(
+    store: Store, pid: str, attempt: int, row: ProcedureRecord | None = None
+) -> bool:
+    """A done procedure whose worker ended (or was stopped) before its comparisons: they are
+    written ``unavailable``, with their event, so that a stream and the web client waiting
+    for them end. False (nothing written) for any other row."""
+    row = row or store.get(pid)
+    result = row.result or {}
+    if row.status is not Status.DONE or result.get("comparisons") != "pending":
+        return False
+    if not store.complete_comparisons(pid, attempt, {**result, "comparisons": "unavailable"}):
+        return False
+    logger.warning("procedure %s: its worker ended before the comparisons", pid)
+    return True
+
+
 # Whether this process is a job's own worker (LocalProcessBackend), which ends with the job:
 # only then may the job lower the process's priority for good.
 _OWN_PROCESS = False
@@ -320,10 +337,18 @@ COMPARISONS_NICE = 10
 
 
 def _lower_priority() -> None:
+    """Every thread of this worker at COMPARISONS_NICE (on Linux a nice value is a thread's:
+    the BLAS and torch pools started before keep theirs otherwise; threads started after
+    inherit it)."""
     try:
-        os.nice(COMPARISONS_NICE)
-    except OSError as exc:  # not permitted here: the comparisons run at the job's priority
-        logger.info("comparisons at normal priority (%s)", exc)
+        tasks = [int(t) for t in os.listdir("/proc/self/task")]
+    except OSError:
+        tasks = [0]  # no /proc: the calling thread
+    for tid in tasks:
+        try:
+            os.setpriority(os.PRIO_PROCESS, tid, COMPARISONS_NICE)
+        except OSError as exc:  # gone, or not permitted: that thread keeps its priority
+            logger.debug("thread %d keeps its priority (%s)", tid, exc)
 
 
 def _comparisons(pid: str, result: Any, ctx: JobContext) -> Any:
@@ -752,6 +777,7 @@ class Dispatcher:
                 if attempt is not None:  # ended without a result: a no-op if it finished
                     reason = f"worker ended without a result (exit code {code})"
                     self.store.requeue(pid, attempt, reason, live.max_attempts)
+                    comparisons_lost(self.store, pid, attempt)
             comparing = self._watch_leases()
             if time.monotonic() >= self._next_sweep:  # other servers' leases: per heartbeat
                 self._next_sweep = time.monotonic() + live.heartbeat_s
@@ -807,6 +833,8 @@ class Dispatcher:
                 continue
             self.backend.cancel(pid)
             self._running.pop(pid, None)
+            if row.attempts == attempt:  # done, its comparisons' lease lapsed: say so
+                comparisons_lost(self.store, pid, attempt, row)
             if mine:
                 lapse = f"its lease expired (no heartbeat for {self.liveness.lease_s:g} s)"
                 logger.warning("procedure %s attempt %d: %s; worker killed", pid, attempt, lapse)

@@ -113,12 +113,12 @@ WATCH_MIN = 15
 # readings alone.
 HORIZON_MIN = EnvSpec.episode_minutes  # the objective's horizon: the episode it is summed over
 ACT_THRESHOLD = 0.02  # the default of OPSYNTH_ACT_THRESHOLD and a request's act_threshold
-# the oracle's iterations for a comparison that follows the answer (synthesize_procedure's
-# default)
+# the oracle's iterations, before the training or after the answer alike (so that a result's
+# oracle does not depend on when it ran; synthesize_procedure's default)
 ORACLE_ITERATIONS = 40
 # A training stops at a request's ``stop_at`` of the oracle, which must then run before it.
 # Where the request leaves it out: 0.99 on the feed section (its oracle takes seconds) and 0
-# elsewhere: on the whole plant the oracle takes 1-30 min (docs/vam-plant-table.json), far
+# elsewhere: on the whole plant the oracle takes 0.4-17 min (docs/vam-plant-table.json), far
 # more than the 1,920 timesteps that training there gets, so the answer comes first and the
 # oracle follows as the result's comparisons.
 STOP_AT = {DEFAULT_PLANT: 0.99}
@@ -653,7 +653,12 @@ def _procedure_for(
     threshold = None
     if stop_at > 0:
         # the oracle first: the ceiling the training curve is drawn against and stops near
-        ceiling = oracle(here, warm_up(name, [values], plant.id), cache=oracle_cache(ctx))
+        ceiling = oracle(
+            here,
+            warm_up(name, [values], plant.id),
+            max_iter=ORACLE_ITERATIONS,
+            cache=oracle_cache(ctx),
+        )
         best = float(ceiling.total_reward[0])
         tags = tuple(e.tag for e in elements)
         report.progress(OracleProgress(best, tags, ceiling.cached), force=True)

@@ -52,6 +52,9 @@ DEFAULT_LEASE_S = 60.0  # how long a claim holds without a heartbeat, in seconds
 # worker holds a lease on its pending comparisons instead, heartbeat by heartbeat (the whole
 # plant's oracle takes minutes), and they are unavailable once that lease lapses.
 COMPARISONS_PENDING_S = DEFAULT_LEASE_S
+# ... but not for ever: a done row's lease is extended for at most this long after the answer
+# (the whole plant's slowest oracle took 17 min), so a hung worker's comparisons lapse
+COMPARISONS_MAX_S = 3600.0
 COMPARISONS_FINAL = ("done", "unavailable")
 
 
@@ -394,8 +397,9 @@ class Store:
 
     def heartbeat(self, procedure_id: str, attempt: int, lease_s: float) -> bool:
         """Extend the lease of ``attempt`` by ``lease_s`` seconds from now, while it runs the
-        job or, done, computes its pending comparisons; False when that attempt no longer
-        holds the row (requeued, finished, or another attempt runs)."""
+        job or, done, computes its pending comparisons (for at most COMPARISONS_MAX_S after
+        the answer); False when that attempt no longer holds the row (requeued, finished, or
+        another attempt runs)."""
         now = _now()
         with self._session() as s:
             res = s.execute(
@@ -406,7 +410,8 @@ class Store:
                     or_(
                         ProcedureRow.status.in_(RUNNING),
                         (ProcedureRow.status == Status.DONE.value)
-                        & ProcedureRow.lease_expires_at.is_not(None),
+                        & ProcedureRow.lease_expires_at.is_not(None)
+                        & (ProcedureRow.updated_at > now - timedelta(seconds=COMPARISONS_MAX_S)),
                     ),
                 )
                 .values(heartbeat_at=now, lease_expires_at=now + timedelta(seconds=lease_s))

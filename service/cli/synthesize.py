@@ -7,6 +7,7 @@ import argparse
 import os
 import sys
 import uuid
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -211,8 +212,13 @@ def synthesize(args: argparse.Namespace) -> dict[str, Any]:
         cache_dir = Path(os.environ.get("OPSYNTH_CACHE_DIR") or data_dir / "cache")
         ctx = JobContext(workdir, get_settings().knowledge_dir, cache_dir=cache_dir)
         result = run_pipeline(request, report, ctx)
-        # a procedure answered first gets its oracle here (the service patches it later)
-        result = complete_comparisons(result, ctx)
+        # a procedure answered first gets its oracle here (the service patches it later);
+        # if that fails, the procedure stands without it, as in the service
+        try:
+            result = complete_comparisons(result, ctx)
+        except (AgentError, SimulationError) as exc:
+            print(f"oracle comparison unavailable: {exc}", file=sys.stderr)
+            result = replace(result, comparisons="unavailable")
     except PipelineError as exc:
         partial = dump(exc.partial) if exc.partial is not None else {}
         return {

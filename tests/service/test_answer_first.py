@@ -5,11 +5,15 @@ worker that wrote it goes on to the comparisons, heartbeating a lease on them; a
 them pending while it beats and unavailable once it stops (the worker died).
 """
 
+import os
+import subprocess
+import sys
 from datetime import UTC, datetime, timedelta
 
 import pytest
 
-from opsynth.service.jobs import free_slots
+from opsynth.service import storage
+from opsynth.service.jobs import comparisons_lost, free_slots
 from opsynth.service.models import SynthesizeCreate
 from opsynth.service.pipeline import stop_at_for
 from opsynth.service.settings import Settings
@@ -88,3 +92,47 @@ def test_a_worker_finishing_its_oracle_does_not_hold_the_next_jobs_slot():
     # a backend that queues its own tasks (Ray) counts every worker
     assert free_slots(2, ["a", "b"], {"a"}, overlaps=False) == 0
     assert free_slots(2, [], set(), overlaps=False) == 2
+
+
+def test_comparisons_whose_worker_ended_are_written_unavailable_with_their_event(store):
+    row = store.create({})
+    assert store.claim(row.id)
+    store.update(row.id, Status.DONE, result=_pending(), attempt=1, lease_s=60.0)
+    assert not comparisons_lost(store, row.id, attempt=2)  # not that attempt's
+    assert comparisons_lost(store, row.id, attempt=1)
+    got = store.get(row.id)
+    assert got.result["comparisons"] == "unavailable" and got.lease_expires_at is None
+    last = store.events(row.id)[-1]
+    assert (last.kind, last.data["comparisons"]) == ("comparisons", "unavailable")
+    assert not comparisons_lost(store, row.id, attempt=1)  # once
+    failed = store.create({})
+    store.update(failed.id, Status.FAILED, error="no plan")
+    assert not comparisons_lost(store, failed.id, attempt=0)
+
+
+def test_a_done_rows_lease_is_not_extended_past_the_cap(store, monkeypatch):
+    row = store.create({})
+    assert store.claim(row.id)
+    store.update(row.id, Status.DONE, result=_pending(), attempt=1, lease_s=60.0)
+    assert store.heartbeat(row.id, 1, lease_s=60.0)
+    monkeypatch.setattr(storage, "COMPARISONS_MAX_S", 0.0)  # the answer is older than the cap
+    assert not store.heartbeat(row.id, 1, lease_s=60.0)
+
+
+def test_a_worker_past_its_answer_lowers_every_thread_it_has(tmp_path):
+    script = (
+        "import os, threading\n"
+        "from opsynth.service.jobs import COMPARISONS_NICE, _lower_priority\n"
+        "started, stop, tids = threading.Event(), threading.Event(), []\n"
+        "def pool():\n"
+        "    tids.append(threading.get_native_id()); started.set(); stop.wait()\n"
+        "t = threading.Thread(target=pool); t.start(); started.wait()\n"
+        "_lower_priority()\n"
+        "me = threading.get_native_id()\n"
+        "print(os.getpriority(os.PRIO_PROCESS, me), os.getpriority(os.PRIO_PROCESS, tids[0]),"
+        " COMPARISONS_NICE)\n"
+        "stop.set(); t.join()\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    main, other, nice = (int(x) for x in out.stdout.split())
+    assert main == other == max(nice, os.getpriority(os.PRIO_PROCESS, 0))

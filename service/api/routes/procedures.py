@@ -204,9 +204,10 @@ id: <seq>
   `failed`, `cancelled`), with `data.error` when it failed.
 - `progress`: what the pipeline reports while it runs, e.g. `{"oracle_reward", "elements"}`,
   a training point (`timesteps`, `episode_reward_mean`, ...) or `{"stage": "extracting"}`.
-- `comparisons`: after `done`, when a stored policy answered (`comparisons: "pending"`):
-  the oracle comparison was added to the result, `{"comparisons": "done" | "unavailable",
-  "oracle_reward"}`; GET the procedure for its KPIs.
+- `comparisons`: after `done`, when the answer came first (`comparisons: "pending"`: a
+  stored policy's, a procedure to change nothing, one whose training did not stop near the
+  oracle): the oracle comparison was added to the result (or its worker ended first),
+  `{"comparisons": "done" | "unavailable", "oracle_reward"}`; GET the procedure for its KPIs.
 
 When the procedure has finished and every event has been sent, one last
 `event: end` with `data: {"status": "<final status>"}` closes the stream. A client that

@@ -916,7 +916,7 @@ function loadExec(id) {
     const raw = localStorage.getItem(EXEC_KEY(id));
     if (!raw) return null;
     const e = JSON.parse(raw);
-    return finite(e.start) ? { id, variant: Number(e.variant) || 0, start: Number(e.start), checked: new Set(e.checked || []) } : null;
+    return finite(e.start) ? { id, variant: Number(e.variant) || 0, variantName: e.variantName ?? null, start: Number(e.start), checked: new Set(e.checked || []) } : null;
   } catch {
     return null;
   }
@@ -925,7 +925,7 @@ function loadExec(id) {
 function saveExec() {
   const e = state.exec;
   if (!e) return;
-  localStorage.setItem(EXEC_KEY(e.id), JSON.stringify({ variant: e.variant, start: e.start, checked: [...e.checked] }));
+  localStorage.setItem(EXEC_KEY(e.id), JSON.stringify({ variant: e.variant, variantName: e.variantName, start: e.start, checked: [...e.checked] }));
 }
 
 const dueAt = (s) => state.exec.start + Number(s.t_min) * 60000;
@@ -977,7 +977,7 @@ function startExecution(p) {
     localStorage.removeItem(EXEC_KEY(p.id));
     state.exec = null;
   } else {
-    state.exec = { id: p.id, variant: state.variant, start: Date.now(), checked: new Set() };
+    state.exec = { id: p.id, variant: state.variant, variantName: variantsOf(p)[state.variant]?.name ?? null, start: Date.now(), checked: new Set() };
     saveExec();
   }
   renderExecution(p);
@@ -1446,14 +1446,29 @@ function renderReused(p) {
 }
 
 // Draw a finished procedure: the action card first, then the steps, the trends, the figures.
+// A variant is kept by its name across redraws: the comparisons that follow an answer may
+// reorder and extend the list (a reused policy's search, the oracle's own steps).
+function variantIndex(p, name, fallback) {
+  const i = name == null ? -1 : variantsOf(p).findIndex((v) => v.name === name);
+  return i >= 0 ? i : fallback;
+}
+
 function renderResult(p, { keepVariant = false } = {}) {
-  const fresh = state.shownProcedure?.id !== p.id;
+  const before = state.shownProcedure;
+  const fresh = before?.id !== p.id;
+  const shownName = fresh ? null : variantsOf(before)[state.variant]?.name;
   state.shownProcedure = p;
   if (fresh) {
     state.exec = loadExec(p.id);
-    state.variant = state.exec ? state.exec.variant : defaultVariant(variantsOf(p));
+    state.variant = state.exec ? variantIndex(p, state.exec.variantName, state.exec.variant) : defaultVariant(variantsOf(p));
   } else if (!keepVariant && state.exec) {
-    state.variant = state.exec.variant;
+    state.variant = variantIndex(p, state.exec.variantName, state.exec.variant);
+  } else {
+    state.variant = variantIndex(p, shownName, state.variant);
+  }
+  if (state.exec && state.exec.variant !== state.variant) {
+    state.exec.variant = state.variant;
+    saveExec();
   }
   renderReused(p);
   renderVariants(p);
