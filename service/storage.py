@@ -612,7 +612,8 @@ class Store:
         """Patch a done row's result with its comparisons (the one rewrite of a finished row):
         only while the stored result's ``comparisons`` is ``pending``, only by the attempt
         that finished it (``attempt`` None: a job run by hand) and only if the procedure's
-        steps are those stored (an operator's procedure never changes under them). Adds a
+        steps are those stored (an operator's procedure never changes under them); a row whose
+        worker holds its comparisons is patched once, by whichever patch comes first. Adds a
         ``comparisons`` event. False (nothing written) if any of that does not hold."""
         state = result.get("comparisons")
         if state not in COMPARISONS_FINAL:
@@ -634,11 +635,17 @@ class Store:
                 ProcedureRow.status == Status.DONE.value,
                 ProcedureRow.attempts == row.attempts,
             ]
-            s.execute(
+            if row.lease_expires_at is not None:
+                # held by its worker: the first patch ends the lease, so of two racing patches
+                # (the worker's and the dispatcher's "unavailable") only one is written
+                cond.append(ProcedureRow.lease_expires_at.is_not(None))
+            res = s.execute(
                 update(ProcedureRow)
                 .where(*cond)
                 .values(result=result, updated_at=_now(), lease_expires_at=None)
             )
+            if not getattr(res, "rowcount", 0):
+                return False
             kpis = (result.get("procedure") or {}).get("kpis") or {}
             oracle = (kpis.get("oracle") or {}).get("reward")
             data = {"comparisons": state, "oracle_reward": oracle}
