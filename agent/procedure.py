@@ -32,7 +32,7 @@ from opsynth.agent.baselines import OracleCache, OracleResult, oracle
 from opsynth.agent.episodes import StartStates, warm_up
 from opsynth.agent.rollout import BatchPolicy, BatchRollout, run_pid, run_policy
 from opsynth.agent.spec import Element, EnvSpec, Objective, plant_definition
-from opsynth.agent.steps import ProcedureStep, complete
+from opsynth.agent.steps import Completed, ProcedureStep, complete
 from opsynth.agent.variants import (
     LABELS,
     VARIANT_NAMES,
@@ -345,6 +345,51 @@ def _procedure(
     )
 
 
+def _merges(
+    spec: EnvSpec,
+    values: FloatArray,
+    initial: FloatArray,
+    tolerances: Sequence[Mapping[str, float]],
+) -> list[tuple[ProcedureStep, ...]]:
+    """Per tolerance, the moves of the per-minute ``values`` (T, k) from ``initial``, smaller
+    changes merged, put on the operator's grid."""
+    at_start = {e.tag: float(initial[j]) for j, e in enumerate(spec.elements)}
+    return [
+        on_grid(spec, extract_steps(values, initial, spec.elements, t)[0], at_start)
+        for t in tolerances
+    ]
+
+
+def _variant(
+    spec: EnvSpec,
+    name: str,
+    label: str,
+    completed: Completed,
+    rollout: BatchRollout,
+    row: int,
+    best: float,
+    oracle_reward: float,
+    default: bool = False,
+) -> Variant:
+    """The variant of the completed list replayed in ``rollout``'s ``row``."""
+    traj = Trajectory.from_rollout("proposed", rollout, spec.elements, row=row)
+    reward = float(rollout.total_reward[row])
+    return Variant(
+        name=name,
+        label=label,
+        steps=completed.steps,
+        actions=len(completed.steps),
+        kpis=compute_kpis(spec.objective, traj),
+        trajectory=traj,
+        end_min=completed.end_min,
+        settled=completed.settled,
+        of_best=reward / best if best > 0 else 1.0,
+        of_oracle=reward / oracle_reward if oracle_reward > 0 else None,
+        default=default,
+        limit_check=check_limits({"proposed": traj}, spec.plant),
+    )
+
+
 def _chain_start(lists: Sequence[tuple[ProcedureStep, ...]]) -> tuple[ProcedureStep, ...]:
     """Where the search for shorter lists starts: the coarsest merge with at least
     ``CHAIN_FROM_MOVES`` moves (else the finest), thinned to its ``CHAIN_MAX_MOVES`` largest
@@ -411,10 +456,7 @@ def synthesize_procedure(
         ]
     if not tolerances:
         raise ValueError("merge_fractions must not be empty")
-    lists = [
-        on_grid(spec, extract_steps(closed.values[0], initial, spec.elements, t)[0], at_start)
-        for t in tolerances
-    ]
+    lists = _merges(spec, closed.values[0], initial, tolerances)
     candidates = list(lists)
     if search_variants and any(lists):
         chain = shorter_moves(spec, starts, _chain_start(lists), at_start)
@@ -430,25 +472,20 @@ def synthesize_procedure(
     shown = shown_variant(picked, variant, keep_dominated)
     best = max(float(r) for r in rewards)
     oracle_reward = float(orc.total_reward[0]) if orc is not None else 0.0
-    variants = []
-    for name, sc in picked.items():
-        traj = Trajectory.from_rollout("proposed", rollout, spec.elements, row=sc.index)
-        variants.append(
-            Variant(
-                name=name,
-                label=LABELS[name],
-                steps=completed[sc.index].steps,
-                actions=sc.actions,
-                kpis=compute_kpis(spec.objective, traj),
-                trajectory=traj,
-                end_min=completed[sc.index].end_min,
-                settled=completed[sc.index].settled,
-                of_best=sc.reward / best if best > 0 else 1.0,
-                of_oracle=sc.reward / oracle_reward if oracle_reward > 0 else None,
-                default=name == shown,
-                limit_check=check_limits({"proposed": traj}, spec.plant),
-            )
+    variants = [
+        _variant(
+            spec,
+            name,
+            LABELS[name],
+            completed[sc.index],
+            rollout,
+            sc.index,
+            best,
+            oracle_reward,
+            default=name == shown,
         )
+        for name, sc in picked.items()
+    ]
     chosen = next(v for v in variants if v.default)
     procedure = _procedure(
         spec,
@@ -504,6 +541,7 @@ def add_oracle_variant(
     procedure: Procedure,
     orc: OracleResult,
     merge_fractions: Sequence[float] = MERGE_FRACTIONS,
+    starts: StartStates | None = None,
 ) -> Procedure:
     """``procedure`` (with its oracle, :func:`add_oracle`) with the oracle's own values as
     steps too, when they beat every variant: the variant ``oracle``, appended. Its values
@@ -511,22 +549,20 @@ def add_oracle_variant(
     the one with the most reward kept), completed with their switches and end state and
     replayed. The procedure's steps and shown variant do not change; ``of_best`` of every
     variant is then against the best of all. A procedure with no variants (to change
-    nothing) is returned as it is.
+    nothing) is returned as it is. ``starts``: the procedure's start state, if the caller has
+    it (else warmed up again).
 
     On the whole plant one PPO update in a minute often does no better than PID alone, while
     the oracle, which follows the answer, finds a procedure for the same scenario: the
     operator gets its steps as soon as it has run."""
     if not procedure.variants:
         return procedure
-    values = dict(procedure.scenario.params)
-    starts: StartStates = warm_up(spec.scenario.name, [values], spec.plant)
+    if starts is None:
+        values = dict(procedure.scenario.params)
+        starts = warm_up(spec.scenario.name, [values], spec.plant)
     initial = np.array([orc.rollout.signals[e.tag][0, 0] for e in spec.elements])
-    at_start = {e.tag: float(initial[j]) for j, e in enumerate(spec.elements)}
     tolerances = [{e.tag: f * (e.hi - e.lo) for e in spec.elements} for f in merge_fractions]
-    lists = [
-        on_grid(spec, extract_steps(orc.values[0], initial, spec.elements, t)[0], at_start)
-        for t in tolerances
-    ]
+    lists = _merges(spec, orc.values[0], initial, tolerances)
     unique = list(dict.fromkeys(m for m in lists if m))
     if not unique:
         return procedure
@@ -540,20 +576,9 @@ def add_oracle_variant(
     shown = [v.kpis.reward for v in procedure.variants if np.isfinite(v.kpis.reward)]
     if shown and reward <= max(shown):
         return procedure
-    traj = Trajectory.from_rollout("proposed", rollout, spec.elements, row=i)
     oracle_reward = float(orc.total_reward[0])
-    found = Variant(
-        name=ORACLE_VARIANT,
-        label=ORACLE_LABEL,
-        steps=completed[i].steps,
-        actions=len(completed[i].steps),
-        kpis=compute_kpis(spec.objective, traj),
-        trajectory=traj,
-        end_min=completed[i].end_min,
-        settled=completed[i].settled,
-        of_best=1.0,
-        of_oracle=reward / oracle_reward if oracle_reward > 0 else None,
-        limit_check=check_limits({"proposed": traj}, spec.plant),
+    found = _variant(
+        spec, ORACLE_VARIANT, ORACLE_LABEL, completed[i], rollout, i, reward, oracle_reward
     )
     variants = tuple(
         replace(v, of_best=v.kpis.reward / reward if reward > 0 else 1.0)

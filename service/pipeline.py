@@ -434,34 +434,26 @@ def complete_comparisons(result: SynthesisResult, ctx: JobContext) -> SynthesisR
     if result.comparisons != "pending":
         return result
     first = result.procedure
+    policy = None
     if result.reused is None:
         if result.oracle_spec is None:
             return replace(result, comparisons="unavailable")
-        spec, values = result.oracle_spec, dict(first.scenario.params)
-        starts = warm_up(spec.scenario.name, [values], spec.plant)
-        orc = oracle(spec, starts, max_iter=ORACLE_ITERATIONS, cache=oracle_cache(ctx))
-        done = add_oracle_variant(spec, add_oracle(first, orc), orc)
-        return replace(
-            result,
-            procedure=done,
-            explanation=explanation(
-                result.plan, done, result.observations, result.candidates or ()
-            ),
-            comparisons="done",
-        )
-    stored = ctx.store.policy(result.reused.policy_id) if ctx.store is not None else None
-    try:
-        if stored is None:
-            raise AgentError(f"stored policy {result.reused.policy_id} is gone")
-        policy = load_run(stored.run_dir)
-    except AgentError as exc:
-        logger.warning("oracle comparison unavailable: %s", exc)
-        return replace(result, comparisons="unavailable")
-    spec, values = policy.spec, dict(first.scenario.params)
+        spec = result.oracle_spec
+    else:
+        stored = ctx.store.policy(result.reused.policy_id) if ctx.store is not None else None
+        try:
+            if stored is None:
+                raise AgentError(f"stored policy {result.reused.policy_id} is gone")
+            policy = load_run(stored.run_dir)
+        except AgentError as exc:
+            logger.warning("oracle comparison unavailable: %s", exc)
+            return replace(result, comparisons="unavailable")
+        spec = policy.spec
+    values = dict(first.scenario.params)
     starts = warm_up(spec.scenario.name, [values], spec.plant)
     orc = oracle(spec, starts, max_iter=ORACLE_ITERATIONS, cache=oracle_cache(ctx))
     done = add_oracle(first, orc)
-    if len(first.variants) == 1:  # the shorter variants were left for now
+    if policy is not None and len(first.variants) == 1:  # the shorter variants were left
         again = synthesize_procedure(
             spec, values, policy.act, oracle_result=orc, variant=first.default_variant or "full"
         )
@@ -469,7 +461,7 @@ def complete_comparisons(result: SynthesisResult, ctx: JobContext) -> SynthesisR
             done = again
         else:  # not expected (the same rollout); the steps an operator has keep
             logger.warning("variants of %s: steps differ from the first answer's", values)
-    done = add_oracle_variant(spec, done, orc)
+    done = add_oracle_variant(spec, done, orc, starts=starts)
     return replace(
         result,
         procedure=done,
